@@ -1,0 +1,763 @@
+//! The case description: what a run simulates, read from TOML with every
+//! value checked and every problem reported with file, line and key.
+
+pub mod diagnostic;
+pub mod reader;
+pub mod tree;
+
+pub use diagnostic::{CaseErrors, Diagnostic, Source, Span};
+
+use crate::geometry::{EdgeTag, Lattice, Notch, QuadratureRule, Shape, P2};
+use reader::{finite, non_negative, point_node, positive, Reader, Table};
+use tree::{Input, Kind};
+
+/// The built-in default case (`cpm run` without a case file).
+pub const DEFAULT_CASE: &str = include_str!("default.toml");
+
+/// A validated case.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// Name (used for the default output directory).
+    pub name: String,
+    /// Spatial dimension (2).
+    pub dimension: usize,
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Body shape and notches.
+    pub geometry: Geometry,
+    /// Particles and quadrature.
+    pub discretization: Discretization,
+    /// Bulk material.
+    pub material: Material,
+    /// Velocity field at t = 0.
+    pub initial_velocity: InitialVelocity,
+    /// Boundary conditions.
+    pub boundaries: Vec<Boundary>,
+    /// Time span and step.
+    pub time: Time,
+    /// What is written and when.
+    pub output: Output,
+}
+
+/// `[geometry]`.
+#[derive(Debug, Clone)]
+pub struct Geometry {
+    /// The body.
+    pub shape: Shape,
+    /// Initial traction-free cracks.
+    pub notches: Vec<Notch>,
+}
+
+/// `[discretization]`.
+#[derive(Debug, Clone)]
+pub struct Discretization {
+    /// Nominal particle spacing (m).
+    pub spacing: f64,
+    /// Support radius over spacing.
+    pub dilation: f64,
+    /// Particle arrangement.
+    pub lattice: Lattice,
+    /// Random displacement of particles, as a fraction of the spacing.
+    pub jitter: f64,
+    /// Quadrature rule per background cell.
+    pub quadrature: QuadratureRule,
+}
+
+/// 2D kinematic assumption.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Plane {
+    /// Plane strain (default).
+    Strain,
+    /// Plane stress.
+    Stress,
+}
+
+/// `[material]`.
+#[derive(Debug, Clone)]
+pub struct Material {
+    /// Mass density (kg/m^3).
+    pub density: f64,
+    /// Young's modulus (Pa).
+    pub youngs_modulus: f64,
+    /// Poisson's ratio.
+    pub poisson_ratio: f64,
+    /// Plane strain or plane stress.
+    pub plane: Plane,
+}
+
+/// `[initial_velocity]`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InitialVelocity {
+    /// At rest.
+    None,
+    /// The same velocity everywhere (m/s).
+    Uniform([f64; 2]),
+    /// `v = strain_rate (X - center)`.
+    Radial {
+        /// 1/s.
+        strain_rate: f64,
+        /// m.
+        center: [f64; 2],
+    },
+    /// `v_axis = strain_rate (X_axis - center_axis)`, the other component 0.
+    Linear {
+        /// 1/s.
+        strain_rate: f64,
+        /// 0 for x, 1 for y.
+        axis: usize,
+        /// m.
+        center: [f64; 2],
+    },
+}
+
+/// Where a boundary condition acts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Region {
+    /// A named part of the boundary.
+    Edge(EdgeTag),
+    /// An axis-aligned box `[[x0, y0], [x1, y1]]`.
+    Box([f64; 2], [f64; 2]),
+    /// A disc.
+    Circle {
+        /// m.
+        center: [f64; 2],
+        /// m.
+        radius: f64,
+    },
+}
+
+/// What a boundary condition prescribes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BoundaryKind {
+    /// Prescribed velocity components (m/s); `None` stays free.
+    Velocity([Option<f64>; 2]),
+    /// Nominal traction on the region's boundary (Pa).
+    Traction([f64; 2]),
+    /// Pressure on the region's boundary (Pa, positive pushes inward).
+    Pressure(f64),
+}
+
+/// Time dependence of a boundary condition's magnitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeFunction {
+    /// Always 1.
+    Constant,
+    /// 1 in `[start, start + duration)` (duration infinite if not given), else 0.
+    Step {
+        /// s.
+        start: f64,
+        /// s.
+        duration: f64,
+    },
+    /// 0 before `start`, rising linearly to 1 over `duration`, then 1.
+    Ramp {
+        /// s.
+        start: f64,
+        /// s.
+        duration: f64,
+    },
+}
+
+impl TimeFunction {
+    /// The factor at time `t`.
+    pub fn at(&self, t: f64) -> f64 {
+        match *self {
+            TimeFunction::Constant => 1.0,
+            TimeFunction::Step { start, duration } => {
+                if t >= start && t < start + duration {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            TimeFunction::Ramp { start, duration } => ((t - start) / duration).clamp(0.0, 1.0),
+        }
+    }
+}
+
+/// `[[boundary]]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Boundary {
+    /// Where.
+    pub region: Region,
+    /// What.
+    pub kind: BoundaryKind,
+    /// When.
+    pub time_function: TimeFunction,
+    /// Position in the case file, for messages about it later.
+    pub index: usize,
+}
+
+/// Time step choice.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeStep {
+    /// `dt = cfl * dt_critical`.
+    Cfl(f64),
+    /// A fixed step (s).
+    Fixed(f64),
+}
+
+/// `[time]`.
+#[derive(Debug, Clone, Copy)]
+pub struct Time {
+    /// End time (s).
+    pub end: f64,
+    /// Step choice.
+    pub step: TimeStep,
+}
+
+/// Fields that can be written to the particle snapshots.
+pub const FIELDS: &[&str] = &["displacement", "velocity", "stress", "strain", "strain_energy_density", "volume", "mass"];
+
+/// Default CFL factor (validated by the energy benchmark, BENCHMARKS.md B2).
+pub const DEFAULT_CFL: f64 = 0.8;
+
+/// `[output]`.
+#[derive(Debug, Clone)]
+pub struct Output {
+    /// Simulated seconds between snapshots; 0: the final state only.
+    pub interval: f64,
+    /// Simulated seconds between history rows.
+    pub history_interval: f64,
+    /// Snapshot fields (names from [`FIELDS`]).
+    pub fields: Vec<String>,
+    /// Output directory; default `runs/<name>`.
+    pub directory: Option<String>,
+}
+
+impl Case {
+    /// Reads a case from text; `file` names it in messages; `sets` are
+    /// `key.path=value` overrides applied before reading.
+    pub fn from_text(file: &str, text: &str, sets: &[String]) -> Result<Case, CaseErrors> {
+        let mut input = Input::parse(file, text)?;
+        input.apply_overrides(sets)?;
+        let mut r = Reader::default();
+        let case = read_case(&mut r, &input.root);
+        if r.diagnostics.is_empty() {
+            if let Some(case) = case {
+                return Ok(case);
+            }
+        }
+        let mut diagnostics = r.diagnostics;
+        diagnostics.sort_by_key(|d| (d.span.source, d.span.start));
+        Err(CaseErrors { sources: input.sources, diagnostics })
+    }
+
+    /// The built-in default case.
+    pub fn default_case(sets: &[String]) -> Result<Case, CaseErrors> {
+        Case::from_text("<built-in default case>", DEFAULT_CASE, sets)
+    }
+
+    /// Support radius (m).
+    pub fn support_radius(&self) -> f64 {
+        self.discretization.dilation * self.discretization.spacing
+    }
+}
+
+fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
+    let mut top = Table::open(r, "", root)?;
+    let name = top.string(r, "name", None, "the case's name");
+    if let Some(n) = &name {
+        if n.trim().is_empty() || n.contains(['/', '\\']) {
+            let span = top.get("name").map_or(top.span, |n| n.span);
+            r.error("name", span, "expected a non-empty name without path separators", None);
+        }
+    }
+    let dimension = top.unsigned(r, "dimension", Some(2), "2");
+    if let Some(d) = dimension {
+        if d != 2 {
+            let span = top.get("dimension").map_or(top.span, |n| n.span);
+            r.error("dimension", span, format!("expected 2 (3D is not available yet), found {d}"), None);
+        }
+    }
+    let seed = top.unsigned(r, "seed", Some(0), "a non-negative integer");
+    let geometry = top.required_table(r, "geometry", "the body's shape").and_then(|t| read_geometry(r, t));
+    let discretization = top
+        .required_table(r, "discretization", "particle spacing and lattice")
+        .and_then(|t| read_discretization(r, t, geometry.as_ref()));
+    let material = top.required_table(r, "material", "density and elastic constants").and_then(|t| read_material(r, t));
+    let initial_velocity = match top.table(r, "initial_velocity") {
+        Some(t) => read_initial_velocity(r, t),
+        None => Some(InitialVelocity::None),
+    };
+    let mut boundaries = Vec::new();
+    for (i, t) in top.tables(r, "boundary").into_iter().enumerate() {
+        if let Some(b) = read_boundary(r, t, i, geometry.as_ref()) {
+            boundaries.push(b);
+        }
+    }
+    let time = top.required_table(r, "time", "end time and time step").and_then(|t| read_time(r, t));
+    let output = match top.table(r, "output") {
+        Some(t) => read_output(r, t, time.as_ref()),
+        None => time.map(|t| Output {
+            interval: 0.0,
+            history_interval: t.end / 2000.0,
+            fields: FIELDS.iter().map(|s| s.to_string()).collect(),
+            directory: None,
+        }),
+    };
+    top.finish(r);
+    Some(Case {
+        name: name?,
+        dimension: dimension? as usize,
+        seed: seed?,
+        geometry: geometry?,
+        discretization: discretization?,
+        material: material?,
+        initial_velocity: initial_velocity?,
+        boundaries,
+        time: time?,
+        output: output?,
+    })
+}
+
+fn p2(a: [f64; 2]) -> P2 {
+    P2::new(a[0], a[1])
+}
+
+fn read_polygon(r: &mut Reader, path: &str, n: &tree::Node, what: &str) -> Option<Vec<P2>> {
+    let Kind::Array(items) = &n.kind else {
+        r.error(path, n.span, format!("expected an array of [x, y] points ({what}), found {}", n.kind.type_name()), None);
+        return None;
+    };
+    let mut pts = Vec::new();
+    let mut ok = true;
+    for (i, x) in items.iter().enumerate() {
+        match point_node::<2>(r, &format!("{path}.{i}"), x, "a vertex") {
+            Some(p) => pts.push(p2(p)),
+            None => ok = false,
+        }
+    }
+    if !ok {
+        return None;
+    }
+    if pts.len() < 3 {
+        r.error(path, n.span, format!("expected at least 3 vertices ({what}), found {}", pts.len()), None);
+        return None;
+    }
+    if shape_area_is_zero(&pts) {
+        r.error(path, n.span, format!("the polygon ({what}) has zero area"), None);
+        return None;
+    }
+    if crate::geometry::shape::self_intersects(&pts) {
+        r.error(path, n.span, format!("the polygon ({what}) intersects itself"), Some("list the vertices in order around the boundary".into()));
+        return None;
+    }
+    Some(pts)
+}
+
+fn shape_area_is_zero(pts: &[P2]) -> bool {
+    let a = crate::geometry::shape::signed_area(pts).abs();
+    let (mut lo, mut hi) = (P2::repeat(f64::INFINITY), P2::repeat(f64::NEG_INFINITY));
+    for p in pts {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    let d = hi - lo;
+    a <= 1e-12 * d.norm_squared()
+}
+
+fn read_geometry(r: &mut Reader, mut t: Table<'_>) -> Option<Geometry> {
+    let shape_kind = t.choice(r, "shape", &["rectangle", "annulus", "disc", "polygon"], None);
+    let shape = match shape_kind {
+        Some(0) => {
+            let width = t.number(r, "width", None, "m", positive);
+            let height = t.number(r, "height", None, "m", positive);
+            let origin = t.point::<2>(r, "origin", Some([0.0, 0.0]), "lower-left corner, m");
+            Some(Shape::Rectangle { origin: p2(origin?), width: width?, height: height? })
+        }
+        Some(1) => {
+            let inner = t.number(r, "inner_radius", None, "m", positive);
+            let outer = t.number(r, "outer_radius", None, "m", positive);
+            let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
+            if let (Some(a), Some(b)) = (inner, outer) {
+                if a >= b {
+                    let span = t.get("outer_radius").map_or(t.span, |n| n.span);
+                    r.error(&t.key_path("outer_radius"), span, format!("expected outer_radius > inner_radius = {a}, found {b}"), None);
+                    return None;
+                }
+            }
+            Some(Shape::Annulus { center: p2(center?), inner_radius: inner?, outer_radius: outer? })
+        }
+        Some(2) => {
+            let radius = t.number(r, "radius", None, "m", positive);
+            let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
+            Some(Shape::Disc { center: p2(center?), radius: radius? })
+        }
+        Some(3) => {
+            let path = t.key_path("vertices");
+            let vertices = match t.get("vertices") {
+                Some(n) => read_polygon(r, &path, n, "outer boundary"),
+                None => {
+                    r.error(&path, t.span, "missing key `vertices` in [geometry]: expected an array of [x, y] points", None);
+                    None
+                }
+            };
+            let mut holes = Vec::new();
+            let mut holes_ok = true;
+            if let Some(n) = t.get("holes") {
+                let hp = t.key_path("holes");
+                match &n.kind {
+                    Kind::Array(items) => {
+                        for (i, h) in items.iter().enumerate() {
+                            match read_polygon(r, &format!("{hp}.{i}"), h, "a hole") {
+                                Some(pts) => {
+                                    if let Some(outer) = &vertices {
+                                        if !pts.iter().all(|p| crate::geometry::shape::polygon_contains(outer, p)) {
+                                            r.error(&format!("{hp}.{i}"), h.span, "the hole is not inside the outer boundary", None);
+                                            holes_ok = false;
+                                        }
+                                    }
+                                    holes.push(pts)
+                                }
+                                None => holes_ok = false,
+                            }
+                        }
+                    }
+                    other => {
+                        r.error(&hp, n.span, format!("expected an array of polygons, found {}", other.type_name()), None);
+                        holes_ok = false;
+                    }
+                }
+            }
+            if !holes_ok {
+                return None;
+            }
+            vertices.map(|v| Shape::Polygon { vertices: v, holes })
+        }
+        _ => None,
+    };
+    let mut notches = Vec::new();
+    for (i, mut nt) in t.tables(r, "notches").into_iter().enumerate() {
+        let from = nt.point::<2>(r, "from", None, "notch end, m");
+        let to = nt.point::<2>(r, "to", None, "notch end, m");
+        let span = nt.span;
+        nt.finish(r);
+        let (Some(from), Some(to)) = (from, to) else { continue };
+        let (a, b) = (p2(from), p2(to));
+        let path = format!("geometry.notches.{i}");
+        if (b - a).norm() == 0.0 {
+            r.error(&path, span, "the notch has zero length (from == to)", None);
+            continue;
+        }
+        if let Some(s) = &shape {
+            let inside = (0..=16).any(|k| s.contains(&(a + (b - a) * (k as f64 / 16.0)), 0.0));
+            if !inside {
+                r.error(&path, span, format!("the notch from {from:?} to {to:?} lies entirely outside the body"), None);
+            }
+        }
+        notches.push(Notch { from: a, to: b });
+    }
+    t.finish(r);
+    Some(Geometry { shape: shape?, notches })
+}
+
+fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geometry>) -> Option<Discretization> {
+    let spacing = t.number(r, "spacing", None, "particle spacing, m", positive);
+    let dilation = t.number(r, "dilation", Some(2.0), "support radius / spacing", |x| {
+        if (1.2..=6.0).contains(&x) {
+            Ok(())
+        } else {
+            Err("a number in [1.2, 6] (a linear MLS basis needs a support of more than one spacing)")
+        }
+    });
+    let lattice = t.choice(r, "lattice", &["square", "hexagonal", "polar"], Some(0)).map(|i| [Lattice::Square, Lattice::Hexagonal, Lattice::Polar][i]);
+    let jitter = t.number(r, "jitter", Some(0.0), "fraction of the spacing", |x| {
+        if (0.0..0.5).contains(&x) {
+            Ok(())
+        } else {
+            Err("a number in [0, 0.5)")
+        }
+    });
+    let quadrature = t
+        .choice(r, "quadrature", &["cell_centre", "gauss2", "gauss3"], Some(0))
+        .map(|i| [QuadratureRule::CellCentre, QuadratureRule::Gauss2, QuadratureRule::Gauss3][i]);
+    if let (Some(s), Some(g)) = (spacing, geometry) {
+        let ext = g.shape.smallest_extent();
+        let need = if matches!(g.shape, Shape::Annulus { .. }) { 1.0 } else { 2.0 };
+        if s * need > ext * (1.0 + 1e-9) {
+            let span = t.get("spacing").map_or(t.span, |n| n.span);
+            r.error(
+                &t.key_path("spacing"),
+                span,
+                format!("expected a spacing of at most {:.4e} m ({need} spacing(s) across the body's smallest extent {ext:.4e} m), found {s}", ext / need),
+                None,
+            );
+        }
+    }
+    if let (Some(Lattice::Polar), Some(g)) = (lattice, geometry) {
+        if !matches!(g.shape, Shape::Annulus { .. } | Shape::Disc { .. }) {
+            let span = t.get("lattice").map_or(t.span, |n| n.span);
+            r.error(&t.key_path("lattice"), span, "the polar lattice needs shape = \"annulus\" or \"disc\"", Some("use \"square\" or \"hexagonal\"".into()));
+        }
+    }
+    t.finish(r);
+    Some(Discretization { spacing: spacing?, dilation: dilation?, lattice: lattice?, jitter: jitter?, quadrature: quadrature? })
+}
+
+fn read_material(r: &mut Reader, mut t: Table<'_>) -> Option<Material> {
+    let density = t.number(r, "density", None, "kg/m^3", positive);
+    let e = t.number(r, "youngs_modulus", None, "Pa", positive);
+    let nu = t.number(r, "poisson_ratio", None, "0 <= nu < 0.5", |x| {
+        if (0.0..0.5).contains(&x) {
+            Ok(())
+        } else {
+            Err("a number in [0, 0.5)")
+        }
+    });
+    let plane = t.choice(r, "plane", &["strain", "stress"], Some(0)).map(|i| [Plane::Strain, Plane::Stress][i]);
+    t.finish(r);
+    Some(Material { density: density?, youngs_modulus: e?, poisson_ratio: nu?, plane: plane? })
+}
+
+fn read_initial_velocity(r: &mut Reader, mut t: Table<'_>) -> Option<InitialVelocity> {
+    let kind = t.choice(r, "kind", &["none", "uniform", "radial", "linear"], None);
+    let out = match kind? {
+        0 => Some(InitialVelocity::None),
+        1 => t.point::<2>(r, "velocity", None, "m/s").map(InitialVelocity::Uniform),
+        2 => {
+            let rate = t.number(r, "strain_rate", None, "1/s", finite);
+            let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
+            Some(InitialVelocity::Radial { strain_rate: rate?, center: center? })
+        }
+        _ => {
+            let rate = t.number(r, "strain_rate", None, "1/s", finite);
+            let axis = t.choice(r, "axis", &["x", "y"], None);
+            let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
+            Some(InitialVelocity::Linear { strain_rate: rate?, axis: axis?, center: center? })
+        }
+    };
+    t.finish(r);
+    out
+}
+
+fn read_region(r: &mut Reader, path: &str, n: &tree::Node, geometry: Option<&Geometry>) -> Option<Region> {
+    let mut t = Table::open(r, path, n)?;
+    let present: Vec<&str> = ["edge", "box", "circle"].into_iter().filter(|k| t.has(k)).collect();
+    if present.len() != 1 {
+        r.error(path, n.span, format!("expected exactly one of `edge`, `box`, `circle`, found {}", if present.is_empty() { "none".to_string() } else { present.join(" and ") }), None);
+        for k in ["edge", "box", "circle"] {
+            t.get(k);
+        }
+        t.finish(r);
+        return None;
+    }
+    let region = match present[0] {
+        "edge" => {
+            let idx = t.choice(r, "edge", &["left", "right", "top", "bottom", "inner", "outer"], None);
+            let tag = idx.and_then(|i| EdgeTag::from_name(["left", "right", "top", "bottom", "inner", "outer"][i]));
+            if let (Some(tag), Some(g)) = (tag, geometry) {
+                let ok = match &g.shape {
+                    Shape::Rectangle { .. } => matches!(tag, EdgeTag::Left | EdgeTag::Right | EdgeTag::Top | EdgeTag::Bottom),
+                    Shape::Annulus { .. } => matches!(tag, EdgeTag::Inner | EdgeTag::Outer),
+                    Shape::Disc { .. } => tag == EdgeTag::Outer,
+                    Shape::Polygon { holes, .. } => tag == EdgeTag::Outer || (tag == EdgeTag::Inner && !holes.is_empty()),
+                };
+                if !ok {
+                    let span = t.get("edge").map_or(n.span, |x| x.span);
+                    r.error(&format!("{path}.edge"), span, format!("this shape has no edge {tag:?}"), Some("rectangles have left/right/top/bottom; annuli inner/outer; discs outer; polygons outer (and inner with holes); use `box` or `circle` for other parts".into()));
+                    return None;
+                }
+            }
+            tag.map(Region::Edge)
+        }
+        "box" => {
+            let bp = format!("{path}.box");
+            let node = t.get("box")?;
+            let Kind::Array(items) = &node.kind else {
+                r.error(&bp, node.span, "expected [[x0, y0], [x1, y1]]", None);
+                return None;
+            };
+            if items.len() != 2 {
+                r.error(&bp, node.span, "expected [[x0, y0], [x1, y1]]", None);
+                return None;
+            }
+            let a = point_node::<2>(r, &bp, &items[0], "lower corner, m")?;
+            let b = point_node::<2>(r, &bp, &items[1], "upper corner, m")?;
+            if !(b[0] > a[0] && b[1] > a[1]) {
+                r.error(&bp, node.span, "expected x1 > x0 and y1 > y0", None);
+                return None;
+            }
+            Some(Region::Box(a, b))
+        }
+        _ => {
+            let cn = t.get("circle")?;
+            let mut c = Table::open(r, &format!("{path}.circle"), cn)?;
+            let center = c.point::<2>(r, "center", None, "m");
+            let radius = c.number(r, "radius", None, "m", positive);
+            c.finish(r);
+            Some(Region::Circle { center: center?, radius: radius? })
+        }
+    };
+    t.finish(r);
+    region
+}
+
+fn read_time_function(r: &mut Reader, mut t: Table<'_>) -> Option<TimeFunction> {
+    let kind = t.choice(r, "kind", &["constant", "step", "ramp"], None);
+    let out = match kind? {
+        0 => Some(TimeFunction::Constant),
+        1 => {
+            let start = t.number(r, "start", Some(0.0), "s", non_negative);
+            let duration = t.number(r, "duration", Some(f64::INFINITY), "s", positive);
+            Some(TimeFunction::Step { start: start?, duration: duration? })
+        }
+        _ => {
+            let start = t.number(r, "start", Some(0.0), "s", non_negative);
+            let duration = t.number(r, "duration", None, "s", positive);
+            Some(TimeFunction::Ramp { start: start?, duration: duration? })
+        }
+    };
+    t.finish(r);
+    out
+}
+
+fn read_boundary(r: &mut Reader, mut t: Table<'_>, index: usize, geometry: Option<&Geometry>) -> Option<Boundary> {
+    let path = t.key_path("");
+    let path = path.trim_end_matches('.').to_string();
+    let region = match t.get("region") {
+        Some(n) => read_region(r, &format!("{path}.region"), n, geometry),
+        None => {
+            r.error(&format!("{path}.region"), t.span, "missing key `region`: expected { edge = ... } or { box = ... } or { circle = ... }", None);
+            None
+        }
+    };
+    let present: Vec<&str> = ["velocity", "traction", "pressure"].into_iter().filter(|k| t.has(k)).collect();
+    let kind = if present.len() != 1 {
+        r.error(&path, t.span, format!("expected exactly one of `velocity`, `traction`, `pressure`, found {}", if present.is_empty() { "none".to_string() } else { present.join(" and ") }), None);
+        for k in ["velocity", "traction", "pressure"] {
+            t.get(k);
+        }
+        None
+    } else {
+        match present[0] {
+            "velocity" => {
+                let vp = format!("{path}.velocity");
+                t.get("velocity").and_then(|n| Table::open(r, &vp, n)).and_then(|mut v| {
+                    let x = v.opt_number(r, "x", "m/s", finite);
+                    let y = v.opt_number(r, "y", "m/s", finite);
+                    let any = v.has("x") || v.has("y");
+                    let span = v.span;
+                    v.finish(r);
+                    if !any {
+                        r.error(&vp, span, "expected at least one of `x`, `y`", None);
+                        return None;
+                    }
+                    Some(BoundaryKind::Velocity([x, y]))
+                })
+            }
+            "traction" => t.point::<2>(r, "traction", None, "Pa").map(BoundaryKind::Traction),
+            _ => t.number(r, "pressure", None, "Pa", finite).map(BoundaryKind::Pressure),
+        }
+    };
+    let tf = match t.table(r, "time_function") {
+        Some(tt) => read_time_function(r, tt),
+        None => Some(TimeFunction::Constant),
+    };
+    t.finish(r);
+    Some(Boundary { region: region?, kind: kind?, time_function: tf?, index })
+}
+
+fn read_time(r: &mut Reader, mut t: Table<'_>) -> Option<Time> {
+    let end = t.number(r, "end", None, "end time, s", positive);
+    let step = match (t.has("cfl"), t.has("dt")) {
+        (true, true) => {
+            let span = t.get("dt").map_or(t.span, |n| n.span);
+            t.get("cfl");
+            r.error(&t.key_path("dt"), span, "give `cfl` or `dt`, not both", None);
+            None
+        }
+        (false, true) => t.number(r, "dt", None, "s", positive).map(TimeStep::Fixed),
+        _ => t
+            .number(r, "cfl", Some(DEFAULT_CFL), "fraction of the critical step", |x| {
+                if x > 0.0 && x <= 1.0 {
+                    Ok(())
+                } else {
+                    Err("a number in (0, 1]")
+                }
+            })
+            .map(TimeStep::Cfl),
+    };
+    t.finish(r);
+    Some(Time { end: end?, step: step? })
+}
+
+fn read_output(r: &mut Reader, mut t: Table<'_>, time: Option<&Time>) -> Option<Output> {
+    let interval = t.number(r, "interval", Some(0.0), "s between snapshots, 0 for the final state only", non_negative);
+    let default_hist = time.map(|t| t.end / 2000.0);
+    let history_interval = match default_hist {
+        Some(d) => t.number(r, "history_interval", Some(d), "s between history rows", positive),
+        None => t.opt_number(r, "history_interval", "s between history rows", positive),
+    };
+    let fields = match t.strings(r, "fields") {
+        None => Some(FIELDS.iter().map(|s| s.to_string()).collect()),
+        Some(list) => {
+            let mut ok = true;
+            for (f, span) in &list {
+                if !FIELDS.contains(&f.as_str()) {
+                    ok = false;
+                    r.error(
+                        &t.key_path("fields"),
+                        *span,
+                        format!("unknown field \"{f}\""),
+                        Some(match reader::suggest(f, FIELDS.iter().copied()) {
+                            Some(s) => format!("did you mean \"{s}\"?"),
+                            None => format!("expected some of: {}", FIELDS.join(", ")),
+                        }),
+                    );
+                }
+            }
+            ok.then(|| list.into_iter().map(|(f, _)| f).collect())
+        }
+    };
+    let directory = t.string(r, "directory", Some(""), "a directory path").filter(|s| !s.is_empty());
+    t.finish(r);
+    Some(Output { interval: interval?, history_interval: history_interval?, fields: fields?, directory })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_case_is_valid() {
+        let c = Case::default_case(&[]).expect("the built-in case must be valid");
+        assert_eq!(c.dimension, 2);
+    }
+
+    fn errors(text: &str) -> String {
+        Case::from_text("t.toml", text, &[]).expect_err("must fail").to_string()
+    }
+
+    #[test]
+    fn a_misspelt_key_is_named_with_line_and_suggestion() {
+        let text = DEFAULT_CASE.replace("density", "densty");
+        let msg = errors(&text);
+        assert!(msg.contains("unknown key `densty` in [material]"), "{msg}");
+        assert!(msg.contains("did you mean `density`?"), "{msg}");
+        let line = DEFAULT_CASE.lines().position(|l| l.starts_with("density")).unwrap() + 1;
+        assert!(msg.contains(&format!("t.toml:{line}:")), "{msg}");
+    }
+
+    #[test]
+    fn several_errors_are_all_reported() {
+        let text = DEFAULT_CASE.replace("density = ", "density = -").replace("poisson_ratio = ", "poisson_ratio = 0.7 + 0 * ");
+        let text = text.replace("poisson_ratio = 0.7 + 0 * ", "poisson_ratio = 0.7 #");
+        let msg = errors(&text);
+        assert!(msg.contains("`material.density`"), "{msg}");
+        assert!(msg.contains("`material.poisson_ratio`"), "{msg}");
+        assert!(msg.contains("2 errors"), "{msg}");
+    }
+
+    #[test]
+    fn overrides_replace_values_and_are_checked() {
+        let c = Case::default_case(&["material.density=1234".into()]).unwrap();
+        assert_eq!(c.material.density, 1234.0);
+        let c = Case::default_case(&["material.plane=stress".into()]).unwrap();
+        assert_eq!(c.material.plane, Plane::Stress);
+        let e = Case::default_case(&["material.density=-1".into()]).unwrap_err().to_string();
+        assert!(e.contains("--set:1:18"), "{e}");
+        let e = Case::default_case(&["material.densty=1".into()]).unwrap_err().to_string();
+        assert!(e.contains("did you mean `density`?"), "{e}");
+    }
+}

@@ -1,0 +1,271 @@
+//! The Model: what the body is (particles, quadrature, material, loads),
+//! built once from a case and immutable during the run.
+
+use crate::case::{BoundaryKind, Case, InitialVelocity, Region, TimeFunction};
+use crate::geometry::{discretize, Notch, P2};
+use crate::material::Elastic;
+use crate::mls::{self, MlsRow};
+use crate::neighbours::{morton_key, CellList};
+use crate::quadrature::{Quadrature, QuadratureError};
+use nalgebra::SVector;
+
+/// Particle data (structure of arrays), sorted along a Morton curve for locality.
+#[derive(Debug, Clone)]
+pub struct Particles<const D: usize> {
+    /// Reference positions `X_I` (m).
+    pub position: Vec<SVector<f64, D>>,
+    /// Volumes `V_I = sum_q V_q N_I(X_q)` (m^2 in 2D).
+    pub volume: Vec<f64>,
+    /// Row-sum lumped masses `rho V_I` (kg per m of thickness in 2D).
+    pub mass: Vec<f64>,
+    /// Support radii `h_I` (m).
+    pub support: Vec<f64>,
+    /// Global id: the generation index, independent of sorting (random streams use it).
+    pub id: Vec<u64>,
+}
+
+impl<const D: usize> Particles<D> {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+}
+
+/// A prescribed velocity component of one particle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prescribed {
+    /// Particle index.
+    pub particle: u32,
+    /// Component (0 = x, 1 = y).
+    pub component: u8,
+    /// Velocity at time-function factor 1 (m/s).
+    pub velocity: f64,
+    /// Index into [`Model::time_functions`].
+    pub time_function: usize,
+}
+
+/// A nodal force from a traction or pressure, `int_Gamma N_I t dGamma`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodalLoad<const D: usize> {
+    /// Particle index.
+    pub particle: u32,
+    /// Force at time-function factor 1 (N per m of thickness in 2D).
+    pub force: SVector<f64, D>,
+    /// Index into [`Model::time_functions`].
+    pub time_function: usize,
+}
+
+/// The discretised body.
+#[derive(Debug, Clone)]
+pub struct Model<const D: usize> {
+    /// Case name.
+    pub name: String,
+    /// Seed of the random streams.
+    pub seed: u64,
+    /// Particles.
+    pub particles: Particles<D>,
+    /// Quadrature points and stored shape-function rows.
+    pub quadrature: Quadrature<D>,
+    /// Bulk material.
+    pub material: Elastic,
+    /// Time functions referenced by loads and prescriptions.
+    pub time_functions: Vec<TimeFunction>,
+    /// Prescribed velocity components, unique per (particle, component), sorted.
+    pub prescribed: Vec<Prescribed>,
+    /// Nodal loads from tractions and pressures.
+    pub loads: Vec<NodalLoad<D>>,
+    /// Initial traction-free cracks (the fracture stage turns them into cracks).
+    pub notches: Vec<Notch>,
+    /// Nominal particle spacing used (m).
+    pub spacing: f64,
+    /// Area of the body (m^2).
+    pub area: f64,
+    /// Initial particle velocities (m/s).
+    pub initial_velocity: Vec<SVector<f64, D>>,
+}
+
+/// Why a model could not be built from a valid case.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum BuildError {
+    /// MLS failed at a quadrature point.
+    #[error("{0}; increase [discretization] dilation or refine the spacing")]
+    Quadrature(#[from] QuadratureError),
+    /// MLS failed at a boundary point.
+    #[error("shape functions at boundary point {position:?} of [[boundary]] #{boundary}: {source}")]
+    BoundaryPoint {
+        /// Boundary entry (0-based).
+        boundary: usize,
+        /// Where.
+        position: [f64; 2],
+        /// Why.
+        source: mls::MlsError,
+    },
+    /// A particle got a non-positive lumped mass.
+    #[error("particle at {position:?} has a non-positive lumped volume {volume:e} m^2; the lattice is too coarse for the geometry there (refine [discretization] spacing)")]
+    NonPositiveMass {
+        /// Where.
+        position: [f64; 2],
+        /// Its volume.
+        volume: f64,
+    },
+    /// A boundary region selects nothing.
+    #[error("[[boundary]] #{boundary} (region {region}) selects no {what}; check the region against the geometry")]
+    EmptyRegion {
+        /// Boundary entry (0-based).
+        boundary: usize,
+        /// The region, formatted.
+        region: String,
+        /// "particle" or "boundary".
+        what: &'static str,
+    },
+}
+
+fn region_contains(region: &Region, p: &P2) -> bool {
+    match region {
+        Region::Box(a, b) => p.x >= a[0] && p.x <= b[0] && p.y >= a[1] && p.y <= b[1],
+        Region::Circle { center, radius } => (p - P2::new(center[0], center[1])).norm() <= *radius,
+        Region::Edge(_) => false,
+    }
+}
+
+/// Builds the 2D model of a case.
+pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
+    let disc = &case.discretization;
+    let shape = &case.geometry.shape;
+    let cloud = discretize(shape, disc.spacing, disc.lattice, disc.quadrature, disc.jitter, case.seed);
+    let spacing = cloud.spacing;
+    let h = disc.dilation * spacing;
+
+    // Sort particles and points along a Morton curve of cells of one support radius.
+    let (lo, _) = shape.bbox();
+    let origin = lo - P2::repeat(h);
+    let mut order: Vec<usize> = (0..cloud.particles.len()).collect();
+    order.sort_by_key(|&i| (morton_key(&cloud.particles[i], &origin, h), i));
+    let position: Vec<P2> = order.iter().map(|&i| cloud.particles[i]).collect();
+    let id: Vec<u64> = order.iter().map(|&i| i as u64).collect();
+    let mut qorder: Vec<usize> = (0..cloud.points.len()).collect();
+    qorder.sort_by_key(|&i| (morton_key(&cloud.points[i], &origin, h), i));
+    let qpos: Vec<P2> = qorder.iter().map(|&i| cloud.points[i]).collect();
+    let qw: Vec<f64> = qorder.iter().map(|&i| cloud.weights[i]).collect();
+
+    let support = vec![h; position.len()];
+    let quadrature = Quadrature::build(qpos, qw, &position, &support, spacing)?;
+    let volume = quadrature.lumped_volumes(position.len());
+    if let Some(i) = volume.iter().position(|&v| v <= 0.0 || !v.is_finite()) {
+        return Err(BuildError::NonPositiveMass { position: [position[i].x, position[i].y], volume: volume[i] });
+    }
+    let material = Elastic::new(&case.material, 2);
+    let mass: Vec<f64> = volume.iter().map(|v| v * material.density).collect();
+
+    let initial_velocity: Vec<P2> = position
+        .iter()
+        .map(|x| match &case.initial_velocity {
+            InitialVelocity::None => P2::zeros(),
+            InitialVelocity::Uniform(v) => P2::new(v[0], v[1]),
+            InitialVelocity::Radial { strain_rate, center } => (x - P2::new(center[0], center[1])) * *strain_rate,
+            InitialVelocity::Linear { strain_rate, axis, center } => {
+                let mut v = P2::zeros();
+                v[*axis] = strain_rate * (x[*axis] - center[*axis]);
+                v
+            }
+        })
+        .collect();
+
+    let boundary = shape.boundary();
+    let mut time_functions = Vec::new();
+    let mut prescribed: Vec<Prescribed> = Vec::new();
+    let mut loads = Vec::new();
+    let cells = CellList::new(&position, h);
+    for b in &case.boundaries {
+        let tf = time_functions.len();
+        time_functions.push(b.time_function);
+        let region_text = format!("{:?}", b.region);
+        match &b.kind {
+            BoundaryKind::Velocity(comps) => {
+                let tol = 0.5 * spacing * (1.0 + 1e-9);
+                let selected: Vec<u32> = (0..position.len() as u32)
+                    .filter(|&i| {
+                        let p = &position[i as usize];
+                        match &b.region {
+                            Region::Edge(tag) => boundary.iter().any(|(c, t)| t == tag && c.distance(p) <= tol),
+                            r => region_contains(r, p),
+                        }
+                    })
+                    .collect();
+                if selected.is_empty() {
+                    return Err(BuildError::EmptyRegion { boundary: b.index, region: region_text, what: "particle" });
+                }
+                for i in selected {
+                    for (k, c) in comps.iter().enumerate() {
+                        if let Some(v) = c {
+                            prescribed.retain(|p| !(p.particle == i && p.component as usize == k));
+                            prescribed.push(Prescribed { particle: i, component: k as u8, velocity: *v, time_function: tf });
+                        }
+                    }
+                }
+            }
+            BoundaryKind::Traction(_) | BoundaryKind::Pressure(_) => {
+                let mut acc: std::collections::BTreeMap<u32, P2> = Default::default();
+                let mut row = MlsRow::default();
+                let mut cand = Vec::new();
+                for (curve, tag) in &boundary {
+                    let pieces = (curve.length() / spacing).ceil().max(1.0) as usize;
+                    let dl = curve.length() / pieces as f64;
+                    for k in 0..pieces {
+                        for g in [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8] {
+                            let t = (k as f64 + 0.5 + 0.5 * g) / pieces as f64;
+                            let (p, n) = curve.at(t);
+                            let inside = match &b.region {
+                                Region::Edge(want) => want == tag,
+                                r => region_contains(r, &p),
+                            };
+                            if !inside {
+                                continue;
+                            }
+                            let traction = match &b.kind {
+                                BoundaryKind::Traction(t) => P2::new(t[0], t[1]),
+                                BoundaryKind::Pressure(pr) => -n * *pr,
+                                BoundaryKind::Velocity(_) => unreachable!(),
+                            };
+                            cells.query(&p, h, &mut cand);
+                            mls::evaluate(&p, &cand, &position, &support, spacing, &mut row).map_err(|source| BuildError::BoundaryPoint {
+                                boundary: b.index,
+                                position: [p.x, p.y],
+                                source,
+                            })?;
+                            let w = 0.5 * dl;
+                            for (j, &i) in row.neighbours.iter().enumerate() {
+                                *acc.entry(i).or_insert_with(P2::zeros) += traction * (row.values[j] * w);
+                            }
+                        }
+                    }
+                }
+                if acc.is_empty() {
+                    return Err(BuildError::EmptyRegion { boundary: b.index, region: region_text, what: "boundary" });
+                }
+                loads.extend(acc.into_iter().map(|(particle, force)| NodalLoad { particle, force, time_function: tf }));
+            }
+        }
+    }
+    prescribed.sort_by_key(|p| (p.particle, p.component));
+
+    Ok(Model {
+        name: case.name.clone(),
+        seed: case.seed,
+        particles: Particles { position, volume, mass, support, id },
+        quadrature,
+        material,
+        time_functions,
+        prescribed,
+        loads,
+        notches: case.geometry.notches.clone(),
+        spacing,
+        area: shape.area(),
+        initial_velocity,
+    })
+}

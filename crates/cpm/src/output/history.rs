@@ -1,0 +1,49 @@
+//! `history.csv`: one row per history interval, appended and flushed row by
+//! row, so a stopped run keeps every row it wrote.
+
+use super::OutputError;
+use crate::solver::Energy;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Column names, in order.
+pub const COLUMNS: &[&str] = &[
+    "time",
+    "kinetic",
+    "strain",
+    "external_work",
+    "dissipated",
+    "total",
+    "balance_error",
+    "momentum_x",
+    "momentum_y",
+    "step",
+];
+
+/// An open history file.
+pub struct History {
+    path: PathBuf,
+    file: std::fs::File,
+}
+
+impl History {
+    /// Creates (truncates) the file and writes the header.
+    pub fn create(path: &Path) -> Result<Self, OutputError> {
+        let err = |source| OutputError { path: path.to_path_buf(), source };
+        let mut file = std::fs::File::create(path).map_err(err)?;
+        file.write_all(format!("{}\n", COLUMNS.join(",")).as_bytes()).map_err(err)?;
+        Ok(History { path: path.to_path_buf(), file })
+    }
+
+    /// Appends one row in a single write.
+    pub fn row(&mut self, time: f64, step: u64, e: &Energy, momentum: [f64; 2]) -> Result<(), OutputError> {
+        let line = format!(
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.9e},{:.9e},{}\n",
+            time, e.kinetic, e.strain, e.external_work, e.dissipated, e.total, e.balance_error, momentum[0], momentum[1], step
+        );
+        self.file
+            .write_all(line.as_bytes())
+            .and_then(|_| self.file.flush())
+            .map_err(|source| OutputError { path: self.path.clone(), source })
+    }
+}

@@ -1,0 +1,158 @@
+//! Quadrature points with their stored shape-function rows, in two layouts:
+//! point-major (for the strain gather) and particle-major (for the force
+//! gather), so that each pass of the step reads its data in order and
+//! writes only its own entries.
+
+use crate::mls::{self, MlsError, MlsRow};
+use crate::neighbours::CellList;
+use nalgebra::SVector;
+use rayon::prelude::*;
+
+/// A compressed sparse row table: row `r` holds entries
+/// `offsets[r]..offsets[r+1]` of `index` and `grad`.
+#[derive(Debug, Clone, Default)]
+pub struct Rows<const D: usize> {
+    /// Row starts, `len = rows + 1`.
+    pub offsets: Vec<usize>,
+    /// Column index of each entry.
+    pub index: Vec<u32>,
+    /// Vector of each entry.
+    pub grad: Vec<SVector<f64, D>>,
+}
+
+impl<const D: usize> Rows<D> {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Entry range of row `r`.
+    #[inline]
+    pub fn range(&self, r: usize) -> std::ops::Range<usize> {
+        self.offsets[r]..self.offsets[r + 1]
+    }
+}
+
+/// The quadrature points of the body and everything stored at them.
+#[derive(Debug, Clone)]
+pub struct Quadrature<const D: usize> {
+    /// Reference positions (m).
+    pub position: Vec<SVector<f64, D>>,
+    /// Weights (m^2 in 2D).
+    pub weight: Vec<f64>,
+    /// Point-major rows: particle `I` and `grad N_I(X_q)`.
+    pub rows: Rows<D>,
+    /// `N_I(X_q)`, aligned with `rows`.
+    pub values: Vec<f64>,
+    /// Particle-major rows: point `q` and `V_q grad N_I(X_q)`, for the force gather.
+    pub by_particle: Rows<D>,
+    /// Kernel weight `w(X_I - X_q, h_I)`, aligned with `by_particle` (non-local averages).
+    pub kernel_by_particle: Vec<f64>,
+}
+
+/// A point where shape functions could not be built.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("shape functions at quadrature point {point} ({position}): {source}")]
+pub struct QuadratureError {
+    /// Index of the point.
+    pub point: usize,
+    /// Its position, formatted.
+    pub position: String,
+    /// Why.
+    pub source: MlsError,
+}
+
+impl<const D: usize> Quadrature<D> {
+    /// Builds the rows of every point. `support` is `h_I` per particle,
+    /// `scale` the MLS basis length.
+    pub fn build(
+        position: Vec<SVector<f64, D>>,
+        weight: Vec<f64>,
+        particles: &[SVector<f64, D>],
+        support: &[f64],
+        scale: f64,
+    ) -> Result<Self, QuadratureError> {
+        let hmax = support.iter().cloned().fold(0.0, f64::max);
+        let cells = CellList::new(particles, hmax);
+        let evaluated: Vec<Result<MlsRow<D>, QuadratureError>> = position
+            .par_iter()
+            .enumerate()
+            .map_init(Vec::new, |cand, (q, x)| {
+                cells.query(x, hmax, cand);
+                let mut row = MlsRow::default();
+                mls::evaluate(x, cand, particles, support, scale, &mut row).map_err(|source| QuadratureError {
+                    point: q,
+                    position: format!("{:?}", x.as_slice()),
+                    source,
+                })?;
+                Ok(row)
+            })
+            .collect();
+        let mut rows = Rows { offsets: vec![0], ..Default::default() };
+        let mut values = Vec::new();
+        let mut kernel = Vec::new();
+        for r in evaluated {
+            let r = r?;
+            rows.index.extend_from_slice(&r.neighbours);
+            rows.grad.extend_from_slice(&r.gradients);
+            values.extend_from_slice(&r.values);
+            kernel.extend_from_slice(&r.weights);
+            rows.offsets.push(rows.index.len());
+        }
+        // Transpose: entries of particle I in ascending q (a counting sort).
+        let n = particles.len();
+        let mut counts = vec![0usize; n + 1];
+        for &i in &rows.index {
+            counts[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            counts[i + 1] += counts[i];
+        }
+        let nnz = rows.index.len();
+        let mut by_particle = Rows {
+            offsets: counts.clone(),
+            index: vec![0; nnz],
+            grad: vec![SVector::zeros(); nnz],
+        };
+        let mut kernel_by_particle = vec![0.0; nnz];
+        let mut fill = counts;
+        for q in 0..position.len() {
+            for e in rows.range(q) {
+                let i = rows.index[e] as usize;
+                let k = fill[i];
+                by_particle.index[k] = q as u32;
+                by_particle.grad[k] = rows.grad[e] * weight[q];
+                kernel_by_particle[k] = kernel[e];
+                fill[i] += 1;
+            }
+        }
+        Ok(Quadrature { position, weight, rows, values, by_particle, kernel_by_particle })
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Row-sum lumped integral of each shape function, `sum_q V_q N_I(X_q)`
+    /// (m^2 in 2D): the particle volumes, and with the density the lumped masses.
+    pub fn lumped_volumes(&self, particles: usize) -> Vec<f64> {
+        let mut vol = vec![0.0; particles];
+        for q in 0..self.len() {
+            for e in self.rows.range(q) {
+                vol[self.rows.index[e] as usize] += self.weight[q] * self.values[e];
+            }
+        }
+        vol
+    }
+}

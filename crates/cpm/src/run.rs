@@ -1,0 +1,223 @@
+//! A whole run: plan, time loop, observation (history rows, snapshots,
+//! summary). The binary adds the command line and the progress bar.
+
+use crate::case::{Case, TimeStep};
+use crate::model::Model;
+use crate::output::fields::particle_arrays;
+use crate::output::history::History;
+use crate::output::summary::{Summary, SCHEMA_VERSION};
+use crate::output::vtk::{vtu_bytes, write_pvd, PvdEntry};
+use crate::output::{write_atomic, OutputError};
+use crate::solver::{critical_time_step, CriticalStep, State, Stepper};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Particle-steps per second per thread assumed by the time estimate (a
+/// conservative figure from `docs/performance.md`).
+pub const ASSUMED_RATE_PER_THREAD: f64 = 5e6;
+
+/// What a run will be, before it runs.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Plan {
+    /// Particles.
+    pub particles: usize,
+    /// Quadrature points.
+    pub quadrature_points: usize,
+    /// Stored shape-function entries (per layout).
+    pub row_entries: usize,
+    /// Spacing used (m).
+    pub spacing: f64,
+    /// Critical-step estimate.
+    pub critical: CriticalStep,
+    /// Step used (s).
+    pub dt: f64,
+    /// Steps to the end time.
+    pub steps: u64,
+    /// Estimated memory of model and state (bytes).
+    pub memory_bytes: usize,
+    /// Estimated wall time of the time loop on `threads` threads (s).
+    pub estimated_seconds: f64,
+    /// Threads assumed.
+    pub threads: usize,
+    /// Snapshots that will be written.
+    pub snapshots: usize,
+}
+
+/// Computes the step and the plan of a run (builds the critical step estimate).
+pub fn plan(case: &Case, model: &Model<2>, threads: usize) -> Plan {
+    let critical = critical_time_step(model, 300, 1e-4);
+    let dt = match case.time.step {
+        TimeStep::Cfl(c) => c * critical.dt_critical,
+        TimeStep::Fixed(dt) => dt,
+    };
+    let steps = (case.time.end / dt).ceil() as u64;
+    let n = model.particles.len();
+    let nq = model.quadrature.len();
+    let nnz = model.quadrature.rows.index.len();
+    // Per entry: index 4 + grad 16, twice (two layouts), + N and kernel 16.
+    let memory_bytes = nnz * (2 * 20 + 16) + n * (8 * 16 + 4 * 8) + nq * (8 * 2 + 8 * 2 + 32 + 8);
+    let snapshots = if case.output.interval > 0.0 { (case.time.end / case.output.interval).floor() as usize + 2 } else { 1 };
+    Plan {
+        particles: n,
+        quadrature_points: nq,
+        row_entries: nnz,
+        spacing: model.spacing,
+        critical,
+        dt,
+        steps,
+        memory_bytes,
+        estimated_seconds: steps as f64 * n as f64 / (ASSUMED_RATE_PER_THREAD * threads as f64),
+        threads,
+        snapshots,
+    }
+}
+
+/// Progress of the time loop, for a progress display.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Simulated time (s).
+    pub time: f64,
+    /// End time (s).
+    pub end: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Steps in all.
+    pub steps: u64,
+    /// Particle-steps per second so far.
+    pub particle_steps_per_second: f64,
+}
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The solution blew up.
+    #[error("the solution is not finite at step {step} (t = {time:e} s), first at particle {particle} at {position:?}; the time step is probably too large (dt = {dt:e} s, critical {dt_critical:e} s) or a parameter is unphysical")]
+    NonFinite {
+        /// Step.
+        step: u64,
+        /// Time (s).
+        time: f64,
+        /// Particle index.
+        particle: usize,
+        /// Its reference position.
+        position: [f64; 2],
+        /// Step used.
+        dt: f64,
+        /// Critical step.
+        dt_critical: f64,
+    },
+}
+
+/// Output directory of a case: `[output] directory`, else `runs/<name>`.
+pub fn default_out_dir(case: &Case) -> PathBuf {
+    match &case.output.directory {
+        Some(d) => PathBuf::from(d),
+        None => Path::new("runs").join(&case.name),
+    }
+}
+
+struct Snapshots<'a> {
+    dir: &'a Path,
+    entries: Vec<PvdEntry>,
+    fields: &'a [String],
+}
+
+impl Snapshots<'_> {
+    fn write(&mut self, model: &Model<2>, s: &State<2>) -> Result<(), OutputError> {
+        let file = format!("particles_{:06}.vtu", self.entries.len());
+        let points: Vec<[f64; 3]> = model.particles.position.iter().zip(&s.u).map(|(x, u)| [x.x + u.x, x.y + u.y, 0.0]).collect();
+        let arrays = particle_arrays(model, s, self.fields);
+        write_atomic(&self.dir.join(&file), &vtu_bytes(&points, &arrays))?;
+        self.entries.push(PvdEntry { time: s.time, part: 0, file });
+        write_pvd(&self.dir.join("particles.pvd"), &self.entries)
+    }
+}
+
+/// Runs a case on a built model into `out`, calling `progress` now and then.
+pub fn run(case: &Case, model: &Model<2>, plan: &Plan, out: &Path, progress: &mut dyn FnMut(&Progress)) -> Result<Summary, RunError> {
+    std::fs::create_dir_all(out).map_err(|source| OutputError { path: out.to_path_buf(), source })?;
+    let mut state = State::initial(model);
+    let mut stepper = Stepper::new(model, plan.dt);
+    stepper.initialize(&mut state);
+    let mut history = History::create(&out.join("history.csv"))?;
+    let mut snaps = Snapshots { dir: out, entries: Vec::new(), fields: &case.output.fields };
+
+    let end = case.time.end;
+    let hist_every = case.output.history_interval;
+    let snap_every = case.output.interval;
+    let mut next_hist = 0.0;
+    let mut next_snap = if snap_every > 0.0 { 0.0 } else { f64::INFINITY };
+    let n = model.particles.len();
+    let started = Instant::now();
+    let mut last_report = Instant::now();
+    let record = |stepper: &Stepper<2>, state: &State<2>, history: &mut History| -> Result<(), RunError> {
+        let e = stepper.energy(state);
+        let p = stepper.momentum(state);
+        if !(e.kinetic.is_finite() && e.strain.is_finite()) {
+            let particle = (0..n).find(|&i| !(state.u[i].norm().is_finite() && state.v[i].norm().is_finite())).unwrap_or(0);
+            let x = model.particles.position[particle];
+            return Err(RunError::NonFinite {
+                step: state.step,
+                time: state.time,
+                particle,
+                position: [x.x, x.y],
+                dt: plan.dt,
+                dt_critical: plan.critical.dt_critical,
+            });
+        }
+        history.row(state.time, state.step, &e, [p.x, p.y])?;
+        Ok(())
+    };
+    loop {
+        let t = state.time;
+        let last = state.step >= plan.steps;
+        if t >= next_hist - 1e-12 * hist_every || last {
+            record(&stepper, &state, &mut history)?;
+            while next_hist <= t + 1e-12 * hist_every {
+                next_hist += hist_every;
+            }
+        }
+        if t >= next_snap - 1e-12 * snap_every || (last && snap_every == 0.0) {
+            snaps.write(model, &state)?;
+            while next_snap <= t + 1e-12 * snap_every {
+                next_snap += snap_every;
+            }
+        } else if last && snaps.entries.last().is_none_or(|e| e.time < t) {
+            snaps.write(model, &state)?;
+        }
+        if last {
+            break;
+        }
+        stepper.step(&mut state);
+        if last_report.elapsed().as_millis() >= 100 {
+            last_report = Instant::now();
+            let wall = started.elapsed().as_secs_f64();
+            progress(&Progress { time: state.time, end, step: state.step, steps: plan.steps, particle_steps_per_second: state.step as f64 * n as f64 / wall.max(1e-9) });
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let energy = stepper.energy(&state);
+    let p = stepper.momentum(&state);
+    let summary = Summary {
+        schema_version: SCHEMA_VERSION,
+        case: case.name.clone(),
+        dimension: 2,
+        particles: n,
+        quadrature_points: model.quadrature.len(),
+        steps: state.step,
+        time: state.time,
+        dt: plan.dt,
+        dt_critical: plan.critical.dt_critical,
+        threads: rayon::current_num_threads(),
+        wall_seconds: wall,
+        particle_steps_per_second: state.step as f64 * n as f64 / wall.max(1e-9),
+        energy,
+        momentum: [p.x, p.y],
+    };
+    let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError { path: out.join("summary.json"), source: std::io::Error::other(e) })?;
+    write_atomic(&out.join("summary.json"), &json)?;
+    Ok(summary)
+}

@@ -1,0 +1,42 @@
+//! The explicit step: forces, lumped masses, the stable time step and the
+//! central-difference integrator.
+
+pub mod state;
+pub mod step;
+pub mod timestep;
+
+pub use state::{Energy, State};
+pub use step::{Stepper, Workspace};
+pub use timestep::{critical_time_step, CriticalStep};
+
+use rayon::prelude::*;
+
+/// Entries per chunk of a deterministic reduction.
+const CHUNK: usize = 2048;
+
+/// Sum of `f(i)` for `i in 0..n`, bitwise the same for any thread count:
+/// fixed chunks are summed in parallel, then the chunk sums in order.
+pub fn deterministic_sum<F>(n: usize, f: F) -> f64
+where
+    F: Fn(usize) -> f64 + Sync,
+{
+    let chunks = n.div_ceil(CHUNK);
+    let partial: Vec<f64> = (0..chunks)
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
+        .collect();
+    partial.iter().sum()
+}
+
+/// Vector sum of `f(i)`, deterministic like [`deterministic_sum`].
+pub fn deterministic_vector_sum<const D: usize, F>(n: usize, f: F) -> nalgebra::SVector<f64, D>
+where
+    F: Fn(usize) -> nalgebra::SVector<f64, D> + Sync,
+{
+    let chunks = n.div_ceil(CHUNK);
+    let partial: Vec<nalgebra::SVector<f64, D>> = (0..chunks)
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
+        .collect();
+    partial.iter().sum()
+}

@@ -1,0 +1,64 @@
+//! The State: where the body is now. It is what a checkpoint saves.
+
+use crate::model::Model;
+use nalgebra::SVector;
+
+/// Energy ledger (J per m of thickness in 2D).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Energy {
+    /// Kinetic energy.
+    pub kinetic: f64,
+    /// Strain energy.
+    pub strain: f64,
+    /// Work done by tractions, pressures and prescribed velocities.
+    pub external_work: f64,
+    /// Energy dissipated (damage, cohesive cracks).
+    pub dissipated: f64,
+    /// `kinetic + strain + dissipated`.
+    pub total: f64,
+    /// `|kinetic + strain + dissipated - kinetic0 - strain0 - external_work| / max(...)`.
+    pub balance_error: f64,
+}
+
+/// Kinematic and material state at one time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State<const D: usize> {
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Particle displacements `u_I` (m).
+    pub u: Vec<SVector<f64, D>>,
+    /// Particle velocities (m/s).
+    pub v: Vec<SVector<f64, D>>,
+    /// Net nodal force `f_ext - f_int` at `time` (N per m in 2D).
+    pub force: Vec<SVector<f64, D>>,
+    /// Damage per quadrature point (0 while the bulk is elastic).
+    pub damage: Vec<f64>,
+    /// Work done on the body so far (J per m).
+    pub external_work: f64,
+    /// Energy dissipated so far (J per m).
+    pub dissipated: f64,
+    /// Kinetic + strain energy at t = 0 (J per m).
+    pub initial_energy: f64,
+}
+
+impl<const D: usize> State<D> {
+    /// The state at t = 0: undeformed, moving with the model's initial
+    /// velocity. Forces and the initial energy are filled in by
+    /// [`crate::solver::Stepper::initialize`].
+    pub fn initial(model: &Model<D>) -> Self {
+        let n = model.particles.len();
+        State {
+            time: 0.0,
+            step: 0,
+            u: vec![SVector::zeros(); n],
+            v: model.initial_velocity.clone(),
+            force: vec![SVector::zeros(); n],
+            damage: vec![0.0; model.quadrature.len()],
+            external_work: 0.0,
+            dissipated: 0.0,
+            initial_energy: 0.0,
+        }
+    }
+}

@@ -1,0 +1,67 @@
+//! The stable time step from the largest eigenvalue of `M^-1 K`.
+
+use super::deterministic_sum;
+use super::step::{internal_force, stress_pass, Kinematics};
+use crate::model::Model;
+use crate::stochastic::{uniform, STREAM_POWER_ITERATION};
+use nalgebra::{SMatrix, SVector};
+use rayon::prelude::*;
+
+/// Result of the eigenvalue estimate.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CriticalStep {
+    /// `2 / sqrt(lambda_max)` (s).
+    pub dt_critical: f64,
+    /// Largest eigenvalue of `M^-1 K` found (1/s^2).
+    pub lambda_max: f64,
+    /// Power iterations used.
+    pub iterations: usize,
+    /// Relative change of the estimate in the last iteration.
+    pub last_change: f64,
+    /// The simple estimate `spacing / c_d` for comparison (s).
+    pub spacing_over_wave_speed: f64,
+}
+
+/// Power iteration (Rayleigh quotient in the mass inner product) on the
+/// linearised stiffness at the reference state. Stops when the estimate
+/// changes by less than `tol` relative, or after `max_iter`.
+pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol: f64) -> CriticalStep {
+    let n = model.particles.len();
+    let mass = &model.particles.mass;
+    let damage = vec![0.0; model.quadrature.len()];
+    let mut pk1 = vec![SMatrix::<f64, D, D>::zeros(); model.quadrature.len()];
+    let mut x: Vec<SVector<f64, D>> = (0..n)
+        .map(|i| SVector::from_fn(|k, _| uniform(model.seed, STREAM_POWER_ITERATION, model.particles.id[i], k as u64) - 0.5))
+        .collect();
+    let mut kx = vec![SVector::<f64, D>::zeros(); n];
+    let mut lambda = 0.0;
+    let mut change = f64::INFINITY;
+    let mut iterations = 0;
+    for it in 0..max_iter {
+        iterations = it + 1;
+        stress_pass(model, &x, &damage, &mut pk1, Kinematics::Linear);
+        kx.par_iter_mut().enumerate().for_each(|(i, f)| *f = internal_force(model, &pk1, i));
+        let xkx = deterministic_sum(n, |i| x[i].dot(&kx[i]));
+        let xmx = deterministic_sum(n, |i| mass[i] * x[i].norm_squared());
+        let new = xkx / xmx;
+        change = ((new - lambda) / new).abs();
+        lambda = new;
+        // x <- M^-1 K x, normalised in the mass norm.
+        let y: Vec<SVector<f64, D>> = (0..n).map(|i| kx[i] / mass[i]).collect();
+        let norm = deterministic_sum(n, |i| mass[i] * y[i].norm_squared()).sqrt();
+        if !(norm > 0.0) {
+            break;
+        }
+        x = y.into_iter().map(|v| v / norm).collect();
+        if change < tol {
+            break;
+        }
+    }
+    CriticalStep {
+        dt_critical: 2.0 / lambda.sqrt(),
+        lambda_max: lambda,
+        iterations,
+        last_change: change,
+        spacing_over_wave_speed: model.spacing / model.material.dilatational_speed(),
+    }
+}
