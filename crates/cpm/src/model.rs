@@ -2,11 +2,11 @@
 //! built once from a case and immutable during the run.
 
 use crate::case::{BoundaryKind, Case, InitialVelocity, Region, TimeFunction};
-use crate::geometry::{discretize, Notch, P2};
+use crate::geometry::{cell::Cell, discretize, Notch, P2};
 use crate::material::Elastic;
 use crate::mls::{self, MlsRow};
 use crate::neighbours::{morton_key, CellList};
-use crate::quadrature::{Quadrature, QuadratureError};
+use crate::quadrature::{ContourFn, Quadrature, QuadratureError};
 use nalgebra::SVector;
 
 /// Particle data (structure of arrays), sorted along a Morton curve for locality.
@@ -152,9 +152,11 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     qorder.sort_by_key(|&i| (morton_key(&cloud.points[i], &origin, h), i));
     let qpos: Vec<P2> = qorder.iter().map(|&i| cloud.points[i]).collect();
     let qw: Vec<f64> = qorder.iter().map(|&i| cloud.weights[i]).collect();
+    let qcells: Vec<Cell> = if cloud.cells.is_empty() { Vec::new() } else { qorder.iter().map(|&i| cloud.cells[i]).collect() };
+    let contour = |q: usize| qcells[q].contour(shape);
 
     let support = vec![h; position.len()];
-    let quadrature = Quadrature::build(qpos, qw, &position, &support, spacing)?;
+    let quadrature = Quadrature::build(qpos, qw, &position, &support, spacing, (!qcells.is_empty()).then_some(&contour as ContourFn<'_, 2>))?;
     let volume = quadrature.lumped_volumes(position.len());
     if let Some(i) = volume.iter().position(|&v| v <= 0.0 || !v.is_finite()) {
         return Err(BuildError::NonPositiveMass { position: [position[i].x, position[i].y], volume: volume[i] });

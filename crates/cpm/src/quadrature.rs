@@ -67,15 +67,77 @@ pub struct QuadratureError {
     pub source: MlsError,
 }
 
+/// A contour rule of a cell: points with `n dGamma` (see [`crate::geometry::cell`]).
+pub type Contour<const D: usize> = Vec<(SVector<f64, D>, SVector<f64, D>)>;
+
+/// Gives the contour rule of point `q`'s cell, for cell-mean gradients.
+pub type ContourFn<'a, const D: usize> = &'a (dyn Fn(usize) -> Contour<D> + Sync);
+
+/// Shape functions at one point: the value row at the point and, with a
+/// contour, gradients replaced by the cell mean
+/// `G^-T oint N_I n dGamma` with `G = oint (x - x_q) (x) n dGamma`
+/// (`G = A I` for an exact contour; the normalisation keeps
+/// `sum_I (X_I - x_q) (x) grad~ N_I = I` exact on curved contours), and the
+/// gradients' sum removed in proportion to `N_I(x_q)` so that
+/// `sum_I grad~ N_I = 0` holds to round-off.
+fn point_row<const D: usize>(
+    x: &SVector<f64, D>,
+    contour: Option<Contour<D>>,
+    cells: &CellList<D>,
+    hmax: f64,
+    particles: &[SVector<f64, D>],
+    support: &[f64],
+    scale: f64,
+    cand: &mut Vec<u32>,
+) -> Result<MlsRow<D>, MlsError> {
+    cells.query(x, hmax, cand);
+    let mut row = MlsRow::default();
+    mls::evaluate(x, cand, particles, support, scale, &mut row)?;
+    let Some(contour) = contour else {
+        return Ok(row);
+    };
+    // Union of the neighbours of the contour points, with sum N_I n w.
+    let mut acc: std::collections::BTreeMap<u32, SVector<f64, D>> = std::collections::BTreeMap::new();
+    let mut g = nalgebra::SMatrix::<f64, D, D>::zeros();
+    let mut sub = MlsRow::default();
+    for (xb, nw) in &contour {
+        cells.query(xb, hmax, cand);
+        mls::evaluate(xb, cand, particles, support, scale, &mut sub)?;
+        for (k, &i) in sub.neighbours.iter().enumerate() {
+            *acc.entry(i).or_insert_with(SVector::zeros) += nw * sub.values[k];
+        }
+        g += (xb - x) * nw.transpose();
+    }
+    let ginv_t = g.try_inverse().ok_or(MlsError::Singular { pivot_ratio: 0.0 })?.transpose();
+    let mut out = MlsRow::default();
+    for (i, v) in acc {
+        let (value, weight) = match row.neighbours.binary_search(&i) {
+            Ok(k) => (row.values[k], row.weights[k]),
+            Err(_) => (0.0, 0.0),
+        };
+        out.neighbours.push(i);
+        out.values.push(value);
+        out.weights.push(weight);
+        out.gradients.push(ginv_t * v);
+    }
+    let sum: SVector<f64, D> = out.gradients.iter().sum();
+    for (grad, value) in out.gradients.iter_mut().zip(&out.values) {
+        *grad -= sum * *value;
+    }
+    Ok(out)
+}
+
 impl<const D: usize> Quadrature<D> {
     /// Builds the rows of every point. `support` is `h_I` per particle,
-    /// `scale` the MLS basis length.
+    /// `scale` the MLS basis length; with `contour`, each point carries the
+    /// mean gradient over its cell.
     pub fn build(
         position: Vec<SVector<f64, D>>,
         weight: Vec<f64>,
         particles: &[SVector<f64, D>],
         support: &[f64],
         scale: f64,
+        contour: Option<ContourFn<'_, D>>,
     ) -> Result<Self, QuadratureError> {
         let hmax = support.iter().cloned().fold(0.0, f64::max);
         let cells = CellList::new(particles, hmax);
@@ -83,14 +145,9 @@ impl<const D: usize> Quadrature<D> {
             .par_iter()
             .enumerate()
             .map_init(Vec::new, |cand, (q, x)| {
-                cells.query(x, hmax, cand);
-                let mut row = MlsRow::default();
-                mls::evaluate(x, cand, particles, support, scale, &mut row).map_err(|source| QuadratureError {
-                    point: q,
-                    position: format!("{:?}", x.as_slice()),
-                    source,
-                })?;
-                Ok(row)
+                point_row(x, contour.map(|c| c(q)), &cells, hmax, particles, support, scale, cand).map_err(|source| {
+                    QuadratureError { point: q, position: format!("{:?}", x.as_slice()), source }
+                })
             })
             .collect();
         let mut rows = Rows { offsets: vec![0], ..Default::default() };

@@ -46,11 +46,16 @@ pub struct Plan {
 /// Computes the step and the plan of a run (builds the critical step estimate).
 pub fn plan(case: &Case, model: &Model<2>, threads: usize) -> Plan {
     let critical = critical_time_step(model, 300, 1e-4);
-    let dt = match case.time.step {
-        TimeStep::Cfl(c) => c * critical.dt_critical,
-        TimeStep::Fixed(dt) => dt,
+    // With a CFL factor the step is shortened so that whole steps reach the
+    // end time exactly; a fixed step is kept as given (the run ends at the
+    // first step at or past the end time).
+    let (dt, steps) = match case.time.step {
+        TimeStep::Cfl(c) => {
+            let steps = ((case.time.end / (c * critical.dt_critical)).ceil() as u64).max(1);
+            (case.time.end / steps as f64, steps)
+        }
+        TimeStep::Fixed(dt) => (dt, ((case.time.end / dt) * (1.0 - 1e-12)).ceil().max(1.0) as u64),
     };
-    let steps = (case.time.end / dt).ceil() as u64;
     let n = model.particles.len();
     let nq = model.quadrature.len();
     let nnz = model.quadrature.rows.index.len();

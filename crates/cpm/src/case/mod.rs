@@ -470,8 +470,8 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
         }
     });
     let quadrature = t
-        .choice(r, "quadrature", &["cell_centre", "gauss2", "gauss3"], Some(0))
-        .map(|i| [QuadratureRule::CellCentre, QuadratureRule::Gauss2, QuadratureRule::Gauss3][i]);
+        .choice(r, "quadrature", &["cell_centre", "centre_point", "gauss2", "gauss3"], Some(0))
+        .map(|i| [QuadratureRule::CellCentre, QuadratureRule::CentrePoint, QuadratureRule::Gauss2, QuadratureRule::Gauss3][i]);
     if let (Some(s), Some(g)) = (spacing, geometry) {
         let ext = g.shape.smallest_extent();
         let need = if matches!(g.shape, Shape::Annulus { .. }) { 1.0 } else { 2.0 };

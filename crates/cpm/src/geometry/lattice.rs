@@ -1,5 +1,6 @@
 //! Particle lattices and background quadrature cells for each shape.
 
+use super::cell::Cell;
 use super::shape::{Shape, P2};
 use crate::stochastic::{uniform, STREAM_JITTER};
 use std::f64::consts::PI;
@@ -18,8 +19,13 @@ pub enum Lattice {
 /// Quadrature rule in each background cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum QuadratureRule {
-    /// One point per cell, at the centroid of its part inside the body.
+    /// One point per cell, at the centroid of its part inside the body,
+    /// carrying the cell-mean gradient `(1/A) oint N_I n` (smoothed, as in
+    /// stabilised conforming integration): passes the patch test.
     CellCentre,
+    /// One point per cell with the point value of the gradient there
+    /// (cheaper rows; fails the patch test near boundaries and on irregular clouds).
+    CentrePoint,
     /// 2 x 2 Gauss points per cell.
     Gauss2,
     /// 3 x 3 Gauss points per cell.
@@ -36,7 +42,7 @@ impl QuadratureRule {
             (0.774_596_669_241_483_4, 5.0 / 9.0),
         ];
         match self {
-            QuadratureRule::CellCentre => &G1,
+            QuadratureRule::CellCentre | QuadratureRule::CentrePoint => &G1,
             QuadratureRule::Gauss2 => &G2,
             QuadratureRule::Gauss3 => &G3,
         }
@@ -52,6 +58,9 @@ pub struct Cloud {
     pub points: Vec<P2>,
     /// Quadrature weights (areas, m^2); they sum to the body's area.
     pub weights: Vec<f64>,
+    /// For [`QuadratureRule::CellCentre`]: the cell of each point (its
+    /// gradient is the cell mean); empty for the other rules.
+    pub cells: Vec<Cell>,
     /// Nominal particle spacing actually used (m).
     pub spacing: f64,
 }
@@ -113,30 +122,47 @@ fn rows(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule) -> 
     }
     let mut points = Vec::new();
     let mut weights = Vec::new();
+    let mut cells = Vec::new();
     for j in 0..ny {
         for i in 0..nx {
-            let (x0, y0) = (lo.x + i as f64 * sx, lo.y + j as f64 * sy);
-            cell_points(shape, rule, x0, x0 + sx, y0, y0 + sy, &mut points, &mut weights);
+            // Both neighbours of an edge compute its coordinates the same way.
+            let (x0, x1) = (lo.x + i as f64 * sx, lo.x + (i + 1) as f64 * sx);
+            let (y0, y1) = (lo.y + j as f64 * sy, lo.y + (j + 1) as f64 * sy);
+            cell_points(shape, rule, x0, x1, y0, y1, &mut points, &mut weights, &mut cells);
         }
     }
-    Cloud { particles, points, weights, spacing: sx.max(sy / row_factor) }
+    Cloud { particles, points, weights, cells, spacing: sx.max(sy / row_factor) }
 }
 
 /// Quadrature points of one rectangular cell: Gauss points of the full cell
 /// when it is inside the body; otherwise the Gauss points that fall inside,
 /// rescaled to the exact inside area (or one point at the inside centroid).
-fn cell_points(shape: &Shape, rule: QuadratureRule, x0: f64, x1: f64, y0: f64, y1: f64, points: &mut Vec<P2>, weights: &mut Vec<f64>) {
+fn cell_points(
+    shape: &Shape,
+    rule: QuadratureRule,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+    points: &mut Vec<P2>,
+    weights: &mut Vec<f64>,
+    cells: &mut Vec<Cell>,
+) {
     let full = (x1 - x0) * (y1 - y0);
     let area = shape.box_area(x0, x1, y0, y1);
     if area <= 1e-14 * full {
         return;
+    }
+    if rule == QuadratureRule::CellCentre {
+        cells.push(Cell::Rect { x0, x1, y0, y1, full: area >= full * (1.0 - 1e-12) });
     }
     let g = rule.gauss();
     let (cx, cy, hx, hy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (x1 - x0), 0.5 * (y1 - y0));
     let tol = 1e-12 * (x1 - x0);
     let is_full = area >= full * (1.0 - 1e-12);
     let mut pts = Vec::new();
-    if rule != QuadratureRule::CellCentre || is_full {
+    let one_point = matches!(rule, QuadratureRule::CellCentre | QuadratureRule::CentrePoint);
+    if !one_point || is_full {
         for &(a, wa) in g {
             for &(b, wb) in g {
                 let p = P2::new(cx + a * hx, cy + b * hy);
@@ -213,17 +239,29 @@ fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule) -> Cloud {
     let g = rule.gauss();
     let mut points = Vec::new();
     let mut weights = Vec::new();
+    let mut cells = Vec::new();
+    let radius = |i: usize| r_in + i as f64 * dr;
+    let sectors = |i: usize| {
+        let (ra, rb) = (radius(i), radius(i + 1));
+        ((PI * (ra + rb) / spacing).round() as usize).max(if ra == 0.0 { 4 } else { 6 })
+    };
     for i in 0..nr {
-        let (ra, rb) = (r_in + i as f64 * dr, r_in + (i + 1) as f64 * dr);
-        let m = ((PI * (ra + rb) / spacing).round() as usize).max(if ra == 0.0 { 4 } else { 6 });
+        let (ra, rb) = (radius(i), radius(i + 1));
+        let m = sectors(i);
         let dth = 2.0 * PI / m as f64;
+        let inner_step = if i > 0 { 2.0 * PI / sectors(i - 1) as f64 } else { 0.0 };
+        let outer_step = if i + 1 < nr { 2.0 * PI / sectors(i + 1) as f64 } else { 0.0 };
         for k in 0..m {
             let th0 = k as f64 * dth;
-            if rule == QuadratureRule::CellCentre {
+            let th1 = (k + 1) as f64 * dth;
+            if matches!(rule, QuadratureRule::CellCentre | QuadratureRule::CentrePoint) {
                 let rc = (2.0 / 3.0) * (rb.powi(3) - ra.powi(3)) / (rb * rb - ra * ra) * (0.5 * dth).sin() / (0.5 * dth);
                 let th = th0 + 0.5 * dth;
                 points.push(center + P2::new(th.cos(), th.sin()) * rc);
                 weights.push(0.5 * dth * (rb * rb - ra * ra));
+                if rule == QuadratureRule::CellCentre {
+                    cells.push(Cell::Sector { center, ra, rb, th0, th1, inner_step, outer_step });
+                }
                 continue;
             }
             for &(a, wa) in g {
@@ -236,7 +274,7 @@ fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule) -> Cloud {
             }
         }
     }
-    Cloud { particles, points, weights, spacing }
+    Cloud { particles, points, weights, cells, spacing }
 }
 
 #[cfg(test)]
@@ -263,7 +301,7 @@ mod tests {
             },
         ];
         for s in &shapes {
-            for rule in [QuadratureRule::CellCentre, QuadratureRule::Gauss2, QuadratureRule::Gauss3] {
+            for rule in [QuadratureRule::CellCentre, QuadratureRule::CentrePoint, QuadratureRule::Gauss2, QuadratureRule::Gauss3] {
                 check_total(s.clone(), Lattice::Square, rule);
                 check_total(s.clone(), Lattice::Hexagonal, rule);
                 if matches!(s, Shape::Disc { .. } | Shape::Annulus { .. }) {

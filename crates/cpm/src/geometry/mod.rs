@@ -1,5 +1,6 @@
 //! Shapes, notches and particle generation.
 
+pub mod cell;
 pub mod lattice;
 pub mod shape;
 

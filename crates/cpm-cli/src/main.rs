@@ -1,0 +1,169 @@
+//! `cpm`: the command line of the cracking particles method.
+//!
+//! Exit codes: 0 success; 2 bad input (case file or command line); 1 a
+//! failure while running.
+
+use clap::{Parser, Subcommand};
+use cpm::run::{default_out_dir, plan, Plan, Progress};
+use cpm::Case;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "cpm", version, about = "Cracking particles method: meshfree dynamic fracture and fragmentation")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args)]
+struct CaseArgs {
+    /// Case file (TOML); the built-in default case when left out.
+    case: Option<PathBuf>,
+    /// Override a case key: `--set material.density=2450` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case and write its outputs.
+    Run {
+        #[command(flatten)]
+        args: CaseArgs,
+        /// Output directory (default: `[output] directory`, else `runs/<name>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Validate a case and print what the run will be, without running it.
+    Check {
+        #[command(flatten)]
+        args: CaseArgs,
+    },
+    /// Print the built-in default case (a starting point for your own).
+    DefaultCase,
+}
+
+/// A failure with its exit code.
+enum Failure {
+    /// Bad input: exit 2.
+    Input(String),
+    /// Failure while running: exit 1.
+    Run(String),
+}
+
+fn load(args: &CaseArgs) -> Result<Case, Failure> {
+    if let Some(n) = args.threads {
+        if n == 0 {
+            return Err(Failure::Input("error: --threads must be at least 1".into()));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| Failure::Run(format!("error: cannot start {n} threads: {e}")))?;
+    }
+    let result = match &args.case {
+        None => Case::default_case(&args.set),
+        Some(path) => {
+            let text = std::fs::read(path).map_err(|e| Failure::Input(format!("error: cannot read case file {}: {e}", path.display())))?;
+            let text = String::from_utf8(text).map_err(|_| Failure::Input(format!("error: case file {} is not UTF-8 text", path.display())))?;
+            Case::from_text(&path.display().to_string(), &text, &args.set)
+        }
+    };
+    result.map_err(|e| Failure::Input(e.to_string()))
+}
+
+fn build(case: &Case) -> Result<cpm::Model<2>, Failure> {
+    cpm::build(case).map_err(|e| Failure::Input(format!("error: cannot discretise case `{}`: {e}", case.name)))
+}
+
+fn human_bytes(b: usize) -> String {
+    let b = b as f64;
+    if b > 1e9 {
+        format!("{:.2} GB", b / 1e9)
+    } else if b > 1e6 {
+        format!("{:.1} MB", b / 1e6)
+    } else {
+        format!("{:.0} kB", b / 1e3)
+    }
+}
+
+fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
+    println!("case                 {}", case.name);
+    println!("particles            {}", p.particles);
+    println!("quadrature points    {} ({} stored shape-function entries)", p.quadrature_points, p.row_entries);
+    println!("spacing              {:.4e} m (support radius {:.4e} m)", p.spacing, p.spacing * case.discretization.dilation);
+    println!(
+        "dt critical          {:.4e} s (power iteration, {} iterations, last change {:.1e}; spacing/c_d = {:.4e} s)",
+        p.critical.dt_critical, p.critical.iterations, p.critical.last_change, p.critical.spacing_over_wave_speed
+    );
+    println!("dt                   {:.4e} s", p.dt);
+    println!("steps                {} to t = {:.4e} s", p.steps, case.time.end);
+    println!("snapshots            {}", p.snapshots);
+    println!("memory (estimate)    {}", human_bytes(p.memory_bytes));
+    println!("time (estimate)      {:.1} s on {} thread(s)", p.estimated_seconds, p.threads);
+    println!("output directory     {}", out.display());
+}
+
+fn main_inner(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::DefaultCase => {
+            print!("{}", cpm::case::DEFAULT_CASE);
+            Ok(())
+        }
+        Command::Check { args } => {
+            let case = load(&args)?;
+            let model = build(&case)?;
+            let p = plan(&case, &model, rayon::current_num_threads());
+            print_plan(&case, &p, &default_out_dir(&case));
+            println!("ok: the case is valid");
+            Ok(())
+        }
+        Command::Run { args, out } => {
+            let case = load(&args)?;
+            let model = build(&case)?;
+            let p = plan(&case, &model, rayon::current_num_threads());
+            let out = out.unwrap_or_else(|| default_out_dir(&case));
+            print_plan(&case, &p, &out);
+            let bar = ProgressBar::with_draw_target(Some(p.steps), ProgressDrawTarget::stderr());
+            bar.set_style(
+                ProgressStyle::with_template("{bar:30} t = {msg} [{elapsed_precise} elapsed, ETA {eta}]")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            let mut on_progress = |pr: &Progress| {
+                bar.set_position(pr.step);
+                bar.set_message(format!("{:.3e} / {:.3e} s, {:.2e} particle-steps/s", pr.time, pr.end, pr.particle_steps_per_second));
+            };
+            let result = cpm::run::run(&case, &model, &p, &out, &mut on_progress);
+            bar.finish_and_clear();
+            let s = result.map_err(|e| Failure::Run(format!("error: run `{}` failed: {e}", case.name)))?;
+            println!("done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {} thread(s)", s.steps, s.wall_seconds, s.particle_steps_per_second, s.threads);
+            println!(
+                "energy (J/m)         kinetic {:.6e}, strain {:.6e}, external work {:.6e}, total {:.6e}, balance error {:.2e}",
+                s.energy.kinetic, s.energy.strain, s.energy.external_work, s.energy.total, s.energy.balance_error
+            );
+            println!("momentum (kg m/s/m)  [{:.6e}, {:.6e}]", s.momentum[0], s.momentum[1]);
+            println!("outputs              {}/{{particles.pvd, history.csv, summary.json}}", out.display());
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match main_inner(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(msg)) => {
+            eprintln!("{msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(msg)) => {
+            eprintln!("{msg}");
+            ExitCode::from(1)
+        }
+    }
+}

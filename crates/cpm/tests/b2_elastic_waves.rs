@@ -1,0 +1,266 @@
+//! BENCHMARKS.md B2: elastic waves and energy. A bar (plane stress, nu = 0,
+//! 200 particles along) carries a velocity front at the bar speed; a free
+//! body conserves energy over 10 transits and momentum to round-off; the
+//! patch test gives the exact uniform strain.
+
+mod common;
+
+use cpm::solver::step::{displacement_gradient, internal_force, stress_pass, Kinematics};
+use cpm::solver::{deterministic_sum, State, Stepper};
+use nalgebra::{Matrix2, Vector2};
+
+/// Steel-like bar: c = sqrt(2e11 / 8000) = 5000 m/s; 0.2 m long, 201 x 5 particles.
+fn bar(extra: &str) -> String {
+    format!(
+        r#"
+name = "bar"
+[geometry]
+shape = "rectangle"
+width = 0.2
+height = 0.004
+[discretization]
+spacing = 0.001
+[material]
+density = 8000.0
+youngs_modulus = 2e11
+poisson_ratio = 0.0
+plane = "stress"
+{extra}
+"#
+    )
+}
+
+const C: f64 = 5000.0;
+const L: f64 = 0.2;
+
+/// x where the centreline velocity first reaches `level`, scanning from the
+/// undisturbed end back towards the loaded end, interpolated linearly.
+fn front_position(x: &[f64], v: &[f64], level: f64) -> f64 {
+    for k in (0..x.len() - 1).rev() {
+        if v[k] >= level {
+            let t = (v[k] - level) / (v[k] - v[k + 1]);
+            return x[k] + t * (x[k + 1] - x[k]);
+        }
+    }
+    panic!("no front found");
+}
+
+#[test]
+fn velocity_front_travels_at_the_bar_speed() {
+    let text = bar(&format!(
+        r#"
+[[boundary]]
+region = {{ edge = "left" }}
+velocity = {{ x = 1.0 }}
+[time]
+end = {}
+"#,
+        0.75 * L / C
+    ));
+    let (_, model, plan) = common::model(&text);
+    let n_along = model.particles.position.iter().filter(|p| p.y.abs() < 1e-12).count();
+    assert!(n_along >= 200, "the bar must have 200 particles along, has {n_along}");
+    let mut state = State::initial(&model);
+    let mut stepper = Stepper::new(&model, plan.dt);
+    stepper.initialize(&mut state);
+    // Centreline particles sorted by x.
+    let mut line: Vec<usize> = (0..model.particles.len()).filter(|&i| (model.particles.position[i].y - 0.002).abs() < 1e-9).collect();
+    line.sort_by(|&a, &b| model.particles.position[a].x.total_cmp(&model.particles.position[b].x));
+    let xs: Vec<f64> = line.iter().map(|&i| model.particles.position[i].x).collect();
+    let mut samples = Vec::new();
+    for target in [0.3 * L / C, 0.7 * L / C] {
+        while state.time < target - 0.5 * plan.dt {
+            stepper.step(&mut state);
+        }
+        let vs: Vec<f64> = line.iter().map(|&i| state.v[i].x).collect();
+        samples.push((state.time, front_position(&xs, &vs, 0.5)));
+    }
+    let speed = (samples[1].1 - samples[0].1) / (samples[1].0 - samples[0].0);
+    let err = (speed - C).abs() / C;
+    println!("B2 front speed {speed:.2} m/s vs c = {C} m/s: relative error {err:.2e} (dt = {:.3e} s)", plan.dt);
+    assert!(err < 0.01, "front speed {speed} m/s is {:.2} % off c", 100.0 * err);
+}
+
+/// Runs `steps` steps, returning the worst relative deviation of the total
+/// energy from its initial value and the momentum drift relative to sum m|v|.
+fn conservation(text: &str, end_steps: Option<u64>) -> (f64, f64, u64) {
+    let (_, model, plan) = common::model(text);
+    let mut state = State::initial(&model);
+    let mut stepper = Stepper::new(&model, plan.dt);
+    stepper.initialize(&mut state);
+    let e0 = stepper.energy(&state).total;
+    let p0 = stepper.momentum(&state);
+    let mass = &model.particles.mass;
+    let scale = deterministic_sum(mass.len(), |i| mass[i] * state.v[i].norm());
+    let steps = end_steps.unwrap_or(plan.steps);
+    let mut worst: f64 = 0.0;
+    for k in 0..steps {
+        stepper.step(&mut state);
+        if k % 10 == 0 || k + 1 == steps {
+            worst = worst.max((stepper.energy(&state).total - e0).abs() / e0);
+        }
+    }
+    let dp = (stepper.momentum(&state) - p0).norm() / scale;
+    (worst, dp, steps)
+}
+
+#[test]
+fn free_bar_conserves_energy_over_ten_transits_and_momentum_to_round_off() {
+    // Stretching and translating (centre away from the centre of mass), free.
+    let text = bar(&format!(
+        r#"
+[initial_velocity]
+kind = "linear"
+axis = "x"
+strain_rate = 10.0
+center = [0.05, 0.0]
+[time]
+end = {}
+"#,
+        10.0 * L / C
+    ));
+    let (drift, dp, steps) = conservation(&text, None);
+    println!("B2 free bar, 10 transits ({steps} steps): energy deviation {drift:.2e}, momentum drift {dp:.2e}");
+    assert!(drift < 0.005, "energy drifted by {:.3} %", 100.0 * drift);
+    assert!(dp < 1e-12, "momentum changed by {dp:e} of sum m|v|");
+}
+
+#[test]
+fn breathing_ring_conserves_energy_and_momentum() {
+    let (drift, dp, steps) = conservation(cpm::case::DEFAULT_CASE, None);
+    println!("B2 breathing ring (default case, {steps} steps): energy deviation {drift:.2e}, momentum drift {dp:.2e}");
+    assert!(drift < 0.005, "energy drifted by {:.3} %", 100.0 * drift);
+    assert!(dp < 1e-12, "momentum changed by {dp:e} of sum m|v|");
+}
+
+/// Patch test: particles whose support reaches the boundary carry the
+/// linear field `u = G X` (they are the ones with `N_I != 0` on the
+/// boundary); the rest are solved for static equilibrium by conjugate
+/// gradients on the stiffness operator. Returns the worst relative strain
+/// error over all quadrature points.
+fn patch_test(geometry: &str, lattice: &str, jitter: f64, quadrature: &str, distance_to_boundary: fn(&Vector2<f64>) -> f64) -> f64 {
+    let text = format!(
+        r#"
+name = "patch"
+seed = 3
+[geometry]
+{geometry}
+[discretization]
+spacing = 0.05
+lattice = "{lattice}"
+jitter = {jitter}
+quadrature = "{quadrature}"
+[material]
+density = 1000.0
+youngs_modulus = 1e9
+poisson_ratio = 0.25
+[time]
+end = 1e-3
+"#
+    );
+    let (_, model, _) = common::model(&text);
+    let g = Matrix2::new(1e-3, 2e-4, -5e-4, 3e-4);
+    let h = model.particles.support[0];
+    let pos = &model.particles.position;
+    let n = pos.len();
+    let fixed: Vec<bool> = pos.iter().map(|p| distance_to_boundary(p) < h).collect();
+    assert!(fixed.iter().filter(|f| !**f).count() > 20, "too few free particles");
+    let nq = model.quadrature.len();
+    let damage = vec![0.0; nq];
+    let mut pk1 = vec![Matrix2::zeros(); nq];
+    let mut apply = |x: &[Vector2<f64>]| -> Vec<Vector2<f64>> {
+        stress_pass(&model, x, &damage, &mut pk1, Kinematics::Linear);
+        (0..n).map(|i| internal_force(&model, &pk1, i)).collect()
+    };
+    let exact: Vec<Vector2<f64>> = pos.iter().map(|p| g * p).collect();
+    // Free part: K_ff u_f = -K_fp u_p.
+    let mut u: Vec<Vector2<f64>> = (0..n).map(|i| if fixed[i] { exact[i] } else { Vector2::zeros() }).collect();
+    let mask = |v: &mut Vec<Vector2<f64>>| {
+        for i in 0..n {
+            if fixed[i] {
+                v[i] = Vector2::zeros();
+            }
+        }
+    };
+    let mut r: Vec<Vector2<f64>> = apply(&u).into_iter().map(|f| -f).collect();
+    mask(&mut r);
+    let mut p = r.clone();
+    let dot = |a: &[Vector2<f64>], b: &[Vector2<f64>]| (0..n).map(|i| a[i].dot(&b[i])).sum::<f64>();
+    let mut rr = dot(&r, &r);
+    let rr0 = rr;
+    let mut iters = 0;
+    while rr > 1e-30 * rr0 && iters < 5000 {
+        iters += 1;
+        let mut kp = apply(&p);
+        mask(&mut kp);
+        let alpha = rr / dot(&p, &kp);
+        for i in 0..n {
+            u[i] += p[i] * alpha;
+            r[i] -= kp[i] * alpha;
+        }
+        let rr_new = dot(&r, &r);
+        let beta = rr_new / rr;
+        rr = rr_new;
+        for i in 0..n {
+            p[i] = r[i] + p[i] * beta;
+        }
+    }
+    assert!(rr <= 1e-28 * rr0, "CG did not converge in {iters} iterations");
+    let want = (g + g.transpose()) * 0.5;
+    (0..nq)
+        .map(|q| {
+            let hq = displacement_gradient(&model, &u, q);
+            ((hq + hq.transpose()) * 0.5 - want).abs().max() / want.abs().max()
+        })
+        .fold(0.0, f64::max)
+}
+
+const SQUARE: &str = "shape = \"rectangle\"\nwidth = 1.0\nheight = 1.0";
+const DISC: &str = "shape = \"disc\"\nradius = 0.5\ncenter = [0.5, 0.5]";
+
+fn to_square_edge(p: &Vector2<f64>) -> f64 {
+    p.x.min(p.y).min(1.0 - p.x).min(1.0 - p.y)
+}
+
+fn to_circle(p: &Vector2<f64>) -> f64 {
+    0.5 - (p - Vector2::new(0.5, 0.5)).norm()
+}
+
+#[test]
+fn patch_test_gives_the_exact_uniform_strain_with_the_default_quadrature() {
+    let err = patch_test(SQUARE, "square", 0.0, "cell_centre", to_square_edge);
+    println!("B2 patch test, square lattice, cell_centre (cell-mean gradient): max relative strain error {err:.2e}");
+    assert!(err < 1e-6, "strain error {err:e}");
+}
+
+#[test]
+fn patch_test_is_exact_on_irregular_clouds_and_curved_boundaries_with_cell_mean_gradients() {
+    for (geometry, lattice, jitter, dist) in [
+        (SQUARE, "hexagonal", 0.0, to_square_edge as fn(&Vector2<f64>) -> f64),
+        (SQUARE, "square", 0.3, to_square_edge),
+        (DISC, "square", 0.0, to_circle),
+        (DISC, "polar", 0.0, to_circle),
+    ] {
+        let err = patch_test(geometry, lattice, jitter, "cell_centre", dist);
+        let shape = if geometry == SQUARE { "square" } else { "disc" };
+        println!("B2 patch test, {shape} body, {lattice} lattice, jitter {jitter}, cell_centre: max relative strain error {err:.2e}");
+        assert!(err < 1e-6, "{shape}/{lattice}/{jitter}: strain error {err:e}");
+    }
+}
+
+#[test]
+fn patch_test_figures_for_point_rules() {
+    // Point-value gradients do not integrate grad N_I consistently: the
+    // figures are reported (docs/validation.md), asserted only to be bounded.
+    for (lattice, jitter, rule) in [
+        ("square", 0.0, "centre_point"),
+        ("square", 0.0, "gauss2"),
+        ("square", 0.0, "gauss3"),
+        ("square", 0.3, "centre_point"),
+        ("square", 0.3, "gauss3"),
+    ] {
+        let err = patch_test(SQUARE, lattice, jitter, rule, to_square_edge);
+        println!("B2 patch test, {lattice} lattice, jitter {jitter}, {rule}: max relative strain error {err:.2e}");
+        assert!(err < 0.5, "{lattice}/{rule}: strain error {err:e} is not even roughly uniform");
+    }
+}
