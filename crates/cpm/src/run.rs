@@ -16,6 +16,10 @@ use std::time::Instant;
 /// conservative figure from `docs/performance.md`).
 pub const ASSUMED_RATE_PER_THREAD: f64 = 5e6;
 
+/// An energy balance error above this stops the run as a blow-up: the
+/// books are off by more than half the energy in play.
+pub const BLOW_UP_BALANCE: f64 = 0.5;
+
 /// What a run will be, before it runs.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Plan {
@@ -99,8 +103,10 @@ pub enum RunError {
     #[error(transparent)]
     Output(#[from] OutputError),
     /// The solution blew up.
-    #[error("the solution is not finite at step {step} (t = {time:e} s), first at particle {particle} at {position:?}; the time step is probably too large (dt = {dt:e} s, critical {dt_critical:e} s) or a parameter is unphysical")]
+    #[error("the solution blew up at step {step} (t = {time:e} s; energy balance error {balance_error:.2e}), fastest at particle {particle} at {position:?} m; the time step is probably too large (dt = {dt:e} s, critical {dt_critical:e} s) or a parameter is unphysical")]
     NonFinite {
+        /// Energy balance error when detected.
+        balance_error: f64,
         /// Step.
         step: u64,
         /// Time (s).
@@ -161,10 +167,21 @@ pub fn run(case: &Case, model: &Model<2>, plan: &Plan, out: &Path, progress: &mu
     let record = |stepper: &Stepper<2>, state: &State<2>, history: &mut History| -> Result<(), RunError> {
         let e = stepper.energy(state);
         let p = stepper.momentum(state);
-        if !(e.kinetic.is_finite() && e.strain.is_finite()) {
-            let particle = (0..n).find(|&i| !(state.u[i].norm().is_finite() && state.v[i].norm().is_finite())).unwrap_or(0);
+        let finite = e.kinetic.is_finite() && e.strain.is_finite();
+        if !finite || e.balance_error > BLOW_UP_BALANCE {
+            // The particle moving fastest (or first non-finite) names the place.
+            let particle = (0..n)
+                .map(|i| (i, state.v[i].norm()))
+                .max_by(|a, b| match (a.1.is_finite(), b.1.is_finite()) {
+                    (true, true) => a.1.total_cmp(&b.1),
+                    (false, true) => std::cmp::Ordering::Greater,
+                    (true, false) => std::cmp::Ordering::Less,
+                    (false, false) => b.0.cmp(&a.0),
+                })
+                .map_or(0, |(i, _)| i);
             let x = model.particles.position[particle];
             return Err(RunError::NonFinite {
+                balance_error: e.balance_error,
                 step: state.step,
                 time: state.time,
                 particle,

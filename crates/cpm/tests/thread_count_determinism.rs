@@ -1,0 +1,93 @@
+//! Results are bitwise identical for 1 and 2 threads: the build (rows,
+//! masses, critical step) and every step (gather passes, fixed-order
+//! reductions), with prescribed velocities, tractions and a jittered cloud.
+
+mod common;
+
+use cpm::run::plan;
+use cpm::solver::{State, Stepper};
+use cpm::{build, Case};
+
+const CASE: &str = r#"
+name = "determinism"
+seed = 11
+[geometry]
+shape = "polygon"
+vertices = [[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.1, 0.14], [0.0, 0.1]]
+holes = [[[0.05, 0.03], [0.08, 0.03], [0.08, 0.06], [0.05, 0.06]]]
+[discretization]
+spacing = 0.002
+lattice = "hexagonal"
+jitter = 0.2
+[material]
+density = 2450.0
+youngs_modulus = 32e9
+poisson_ratio = 0.2
+[initial_velocity]
+kind = "uniform"
+velocity = [1.0, -0.5]
+[[boundary]]
+region = { box = [[-0.001, -0.001], [0.001, 0.101]] }
+velocity = { x = -2.0 }
+time_function = { kind = "ramp", start = 0.0, duration = 2e-6 }
+[[boundary]]
+region = { box = [[0.15, 0.09], [0.21, 0.13]] }
+traction = [1e6, 2e6]
+[[boundary]]
+region = { edge = "inner" }
+pressure = 5e6
+time_function = { kind = "step", start = 1e-6, duration = 3e-6 }
+[time]
+end = 10e-6
+"#;
+
+/// Everything that defines the state, as bits.
+fn fingerprint(s: &State<2>) -> Vec<u64> {
+    let mut bits: Vec<u64> = Vec::new();
+    for v in s.u.iter().chain(&s.v).chain(&s.force) {
+        bits.extend(v.iter().map(|x| x.to_bits()));
+    }
+    bits.push(s.external_work.to_bits());
+    bits.push(s.initial_energy.to_bits());
+    bits
+}
+
+fn run_with(threads: usize) -> (Vec<u64>, u64, Vec<u64>) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    pool.install(|| {
+        let case = Case::from_text("determinism.toml", CASE, &[]).unwrap_or_else(|e| panic!("{e}"));
+        let model = build(&case).unwrap_or_else(|e| panic!("{e}"));
+        assert!(model.particles.len() > 4000, "the model must be large enough to split across threads");
+        let p = plan(&case, &model, threads);
+        let mut state = State::initial(&model);
+        let mut stepper = Stepper::new(&model, p.dt);
+        stepper.initialize(&mut state);
+        for _ in 0..p.steps {
+            stepper.step(&mut state);
+        }
+        let e = stepper.energy(&state);
+        let build_bits: Vec<u64> = model
+            .particles
+            .mass
+            .iter()
+            .chain(&model.quadrature.values)
+            .chain(model.quadrature.by_particle.grad.iter().flat_map(|g| g.iter()))
+            .map(|x| x.to_bits())
+            .collect();
+        let mut fp = fingerprint(&state);
+        fp.extend([e.kinetic, e.strain, e.total].map(f64::to_bits));
+        (fp, p.dt.to_bits(), build_bits)
+    })
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits() {
+    let (a, dt_a, build_a) = run_with(1);
+    let (b, dt_b, build_b) = run_with(2);
+    assert_eq!(build_a, build_b, "the build differs between thread counts");
+    assert_eq!(dt_a, dt_b, "the time step differs between thread counts");
+    let first = a.iter().zip(&b).position(|(x, y)| x != y);
+    assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());
+    // The run did something: work was done by the loads.
+    assert!(f64::from_bits(a[a.len() - 5]) != 0.0);
+}
