@@ -11,7 +11,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "cpm", version, about = "Cracking particles method: meshfree dynamic fracture and fragmentation")]
+#[command(
+    name = "cpm",
+    version,
+    about = "Cracking particles method: meshfree dynamic fracture and fragmentation"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -69,8 +73,10 @@ fn load(args: &CaseArgs) -> Result<Case, Failure> {
     let result = match &args.case {
         None => Case::default_case(&args.set),
         Some(path) => {
-            let text = std::fs::read(path).map_err(|e| Failure::Input(format!("error: cannot read case file {}: {e}", path.display())))?;
-            let text = String::from_utf8(text).map_err(|_| Failure::Input(format!("error: case file {} is not UTF-8 text", path.display())))?;
+            let text = std::fs::read(path)
+                .map_err(|e| Failure::Input(format!("error: cannot read case file {}: {e}", path.display())))?;
+            let text = String::from_utf8(text)
+                .map_err(|_| Failure::Input(format!("error: case file {} is not UTF-8 text", path.display())))?;
             Case::from_text(&path.display().to_string(), &text, &args.set)
         }
     };
@@ -95,8 +101,15 @@ fn human_bytes(b: usize) -> String {
 fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
     println!("case                 {}", case.name);
     println!("particles            {}", p.particles);
-    println!("quadrature points    {} ({} stored shape-function entries)", p.quadrature_points, p.row_entries);
-    println!("spacing              {:.4e} m (support radius {:.4e} m)", p.spacing, p.spacing * case.discretization.dilation);
+    println!(
+        "quadrature points    {} ({} stored shape-function entries)",
+        p.quadrature_points, p.row_entries
+    );
+    println!(
+        "spacing              {:.4e} m (support radius {:.4e} m)",
+        p.spacing,
+        p.spacing * case.discretization.dilation
+    );
     println!(
         "dt critical          {:.4e} s (power iteration, {} iterations, last change {:.1e}; spacing/c_d = {:.4e} s)",
         p.critical.dt_critical, p.critical.iterations, p.critical.last_change, p.critical.spacing_over_wave_speed
@@ -105,7 +118,10 @@ fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
     println!("steps                {} to t = {:.4e} s", p.steps, case.time.end);
     println!("snapshots            {}", p.snapshots);
     println!("memory (estimate)    {}", human_bytes(p.memory_bytes));
-    println!("time (estimate)      {:.1} s on {} thread(s)", p.estimated_seconds, p.threads);
+    println!(
+        "time (estimate)      {:.1} s on {} thread(s)",
+        p.estimated_seconds, p.threads
+    );
     println!("output directory     {}", out.display());
 }
 
@@ -136,18 +152,27 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             );
             let mut on_progress = |pr: &Progress| {
                 bar.set_position(pr.step);
-                bar.set_message(format!("{:.3e} / {:.3e} s, {:.2e} particle-steps/s", pr.time, pr.end, pr.particle_steps_per_second));
+                bar.set_message(format!(
+                    "{:.3e} / {:.3e} s, {:.2e} particle-steps/s",
+                    pr.time, pr.end, pr.particle_steps_per_second
+                ));
             };
             let result = cpm::run::run(&case, &model, &p, &out, &mut on_progress);
             bar.finish_and_clear();
             let s = result.map_err(|e| Failure::Run(format!("error: run `{}` failed: {e}", case.name)))?;
-            println!("done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {} thread(s)", s.steps, s.wall_seconds, s.particle_steps_per_second, s.threads);
+            println!(
+                "done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {} thread(s)",
+                s.steps, s.wall_seconds, s.particle_steps_per_second, s.threads
+            );
             println!(
                 "energy (J/m)         kinetic {:.6e}, strain {:.6e}, external work {:.6e}, total {:.6e}, balance error {:.2e}",
                 s.energy.kinetic, s.energy.strain, s.energy.external_work, s.energy.total, s.energy.balance_error
             );
             println!("momentum (kg m/s/m)  [{:.6e}, {:.6e}]", s.momentum[0], s.momentum[1]);
-            println!("outputs              {}/{{particles.pvd, history.csv, summary.json}}", out.display());
+            println!(
+                "outputs              {}/{{particles.pvd, history.csv, summary.json}}",
+                out.display()
+            );
             Ok(())
         }
     }

@@ -5,7 +5,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn cpm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cpm")).args(args).output().expect("cpm runs")
+    Command::new(env!("CARGO_BIN_EXE_cpm"))
+        .args(args)
+        .output()
+        .expect("cpm runs")
 }
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -19,7 +22,11 @@ fn temp_dir(name: &str) -> PathBuf {
 /// the path and the 1-based line of the replacement.
 fn broken_case(dir: &Path, from: &str, to: &str) -> (PathBuf, usize) {
     let text = cpm::case::DEFAULT_CASE;
-    let line = text.lines().position(|l| l.contains(from)).expect("pattern in the default case") + 1;
+    let line = text
+        .lines()
+        .position(|l| l.contains(from))
+        .expect("pattern in the default case")
+        + 1;
     let path = dir.join("case.toml");
     std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
     (path, line)
@@ -36,7 +43,12 @@ fn misspelt_key_exits_2_naming_key_line_and_suggestion() {
     let o = cpm(&["check", path.to_str().unwrap()]);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains(&format!("case.toml:{line}:1: `material.densty`: unknown key `densty` in [material]")), "{e}");
+    assert!(
+        e.contains(&format!(
+            "case.toml:{line}:1: `material.densty`: unknown key `densty` in [material]"
+        )),
+        "{e}"
+    );
     assert!(e.contains("did you mean `density`?"), "{e}");
 }
 
@@ -47,8 +59,16 @@ fn wrong_type_exits_2_naming_key_and_line() {
     let o = cpm(&["run", path.to_str().unwrap(), "--out", d.join("out").to_str().unwrap()]);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains(&format!("case.toml:{line}:12: `material.density`: expected a number (kg/m^3), found a string")), "{e}");
-    assert!(!d.join("out").exists(), "a rejected case must not start writing outputs");
+    assert!(
+        e.contains(&format!(
+            "case.toml:{line}:12: `material.density`: expected a number (kg/m^3), found a string"
+        )),
+        "{e}"
+    );
+    assert!(
+        !d.join("out").exists(),
+        "a rejected case must not start writing outputs"
+    );
 }
 
 #[test]
@@ -58,7 +78,12 @@ fn negative_density_exits_2_naming_key_line_and_underlining_the_value() {
     let o = cpm(&["check", path.to_str().unwrap()]);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains(&format!("case.toml:{line}:11: `material.density`: expected a number > 0 (kg/m^3), found -2750")), "{e}");
+    assert!(
+        e.contains(&format!(
+            "case.toml:{line}:11: `material.density`: expected a number > 0 (kg/m^3), found -2750"
+        )),
+        "{e}"
+    );
     assert!(e.contains(&format!("{line} | density = -2750.0")), "{e}");
     assert!(e.contains("^^^^^^^"), "the value is underlined: {e}");
 }
@@ -75,7 +100,13 @@ fn several_errors_are_all_reported() {
     let o = cpm(&["check", path.to_str().unwrap()]);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    for key in ["`material.density`", "`material.poisson_ratio`", "`discretization.lattice`", "did you mean \"polar\"?", "3 errors in the case"] {
+    for key in [
+        "`material.density`",
+        "`material.poisson_ratio`",
+        "`discretization.lattice`",
+        "did you mean \"polar\"?",
+        "3 errors in the case",
+    ] {
         assert!(e.contains(key), "missing {key} in: {e}");
     }
 }
@@ -90,7 +121,11 @@ fn bad_command_line_and_missing_file_exit_2() {
     assert!(stderr(&o).contains("--set:1:18: `material.density`"), "{}", stderr(&o));
     let o = cpm(&["check", "/nonexistent/case.toml"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("cannot read case file /nonexistent/case.toml"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("cannot read case file /nonexistent/case.toml"),
+        "{}",
+        stderr(&o)
+    );
     let o = cpm(&["frobnicate"]);
     assert_eq!(o.status.code(), Some(2));
 }
@@ -99,7 +134,15 @@ fn bad_command_line_and_missing_file_exit_2() {
 fn a_blow_up_exits_1_naming_step_and_cause() {
     let d = temp_dir("blowup");
     // Ten times the critical step.
-    let o = cpm(&["run", "--set", "time.dt=3e-7", "--set", "time.end=3e-5", "--out", d.to_str().unwrap()]);
+    let o = cpm(&[
+        "run",
+        "--set",
+        "time.dt=3e-7",
+        "--set",
+        "time.end=3e-5",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("blew up at step"), "{e}");
@@ -111,7 +154,14 @@ fn check_prints_the_plan_without_running() {
     let o = cpm(&["check"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    for line in ["particles            1000", "dt critical", "steps", "memory (estimate)", "time (estimate)", "ok: the case is valid"] {
+    for line in [
+        "particles            1000",
+        "dt critical",
+        "steps",
+        "memory (estimate)",
+        "time (estimate)",
+        "ok: the case is valid",
+    ] {
         assert!(out.contains(line), "missing {line:?} in {out}");
     }
 }
@@ -123,28 +173,56 @@ fn default_run_writes_summary_history_and_snapshots() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap();
     for key in [
-        "schema_version", "case", "dimension", "particles", "quadrature_points", "steps", "time", "dt", "dt_critical",
-        "threads", "wall_seconds", "particle_steps_per_second", "energy", "momentum",
+        "schema_version",
+        "case",
+        "dimension",
+        "particles",
+        "quadrature_points",
+        "steps",
+        "time",
+        "dt",
+        "dt_critical",
+        "threads",
+        "wall_seconds",
+        "particle_steps_per_second",
+        "energy",
+        "momentum",
     ] {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}");
     }
-    for key in ["kinetic", "strain", "external_work", "dissipated", "total", "balance_error"] {
+    for key in [
+        "kinetic",
+        "strain",
+        "external_work",
+        "dissipated",
+        "total",
+        "balance_error",
+    ] {
         assert!(summary["energy"].get(key).is_some(), "summary.json energy lacks {key}");
     }
     assert_eq!(summary["particles"], 1000);
     assert!(summary["energy"]["balance_error"].as_f64().unwrap() < 0.005);
     let history = std::fs::read_to_string(d.join("history.csv")).unwrap();
     let header = history.lines().next().unwrap();
-    assert!(header.starts_with("time,kinetic,strain,external_work,dissipated,total,balance_error,momentum_x,momentum_y"), "{header}");
+    assert!(
+        header.starts_with("time,kinetic,strain,external_work,dissipated,total,balance_error,momentum_x,momentum_y"),
+        "{header}"
+    );
     // A row every end/2000 s, here shorter than dt: one per step, and t = 0.
     let rows = history.lines().count() - 1;
     let steps = summary["steps"].as_u64().unwrap() as usize;
     assert_eq!(rows, steps.min(2000) + 1, "{rows} history rows for {steps} steps");
     let pvd = std::fs::read_to_string(d.join("particles.pvd")).unwrap();
-    let files: Vec<&str> = pvd.split("file=\"").skip(1).map(|s| s.split('"').next().unwrap()).collect();
+    let files: Vec<&str> = pvd
+        .split("file=\"")
+        .skip(1)
+        .map(|s| s.split('"').next().unwrap())
+        .collect();
     assert_eq!(files.len(), 11, "snapshots every 1 us over 10 us: {pvd}");
     for f in files {
         assert!(d.join(f).is_file(), "{f} listed but missing");
     }
-    assert!(!std::fs::read_dir(&d).unwrap().any(|e| e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
+    assert!(!std::fs::read_dir(&d)
+        .unwrap()
+        .any(|e| e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
 }

@@ -1,1 +1,105 @@
-fn main() {}
+//! Criterion benchmarks of one explicit step at about 1e4, 1e5 and 1e6
+//! particles (2D, dilation 2, default quadrature) on 1 and 2 threads, and a
+//! STREAM-like triad for the machine's memory bandwidth. Results and the
+//! bandwidth floor are discussed in `docs/performance.md`.
+
+use cpm::solver::{State, Stepper};
+use cpm::{build, Case};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use rayon::prelude::*;
+use std::time::Duration;
+
+/// A square plate of side 1 m with `n` particles along a side, expanding radially.
+fn plate(n: usize) -> Case {
+    let text = format!(
+        r#"
+name = "bench"
+[geometry]
+shape = "rectangle"
+width = 1.0
+height = 1.0
+[discretization]
+spacing = {}
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.3
+[initial_velocity]
+kind = "radial"
+strain_rate = 1e3
+center = [0.5, 0.5]
+[time]
+end = 1e-3
+"#,
+        1.0 / (n - 1) as f64
+    );
+    Case::from_text("bench.toml", &text, &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    for side in [100usize, 317, 1000] {
+        let case = plate(side);
+        let model = build(&case).unwrap_or_else(|e| panic!("{e}"));
+        let n = model.particles.len();
+        // Half the simple estimate of the critical step: stable, and no
+        // eigenvalue search needed here.
+        let dt = 0.5 * model.spacing / model.material.dilatational_speed();
+        group.throughput(Throughput::Elements(n as u64));
+        for threads in [1usize, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            let mut state = State::initial(&model);
+            let mut stepper = Stepper::new(&model, dt);
+            pool.install(|| stepper.initialize(&mut state));
+            group.bench_with_input(BenchmarkId::new(format!("{threads}-thread"), n), &n, |b, _| {
+                b.iter(|| pool.install(|| stepper.step(&mut state)))
+            });
+        }
+    }
+    group.finish();
+}
+
+/// `a = b + s c` over arrays far larger than the caches (3 x 128 MiB).
+fn triad(c: &mut Criterion) {
+    let n = 1 << 24;
+    let mut a = vec![0.0f64; n];
+    let b = vec![1.0f64; n];
+    let cc = vec![2.0f64; n];
+    let mut group = c.benchmark_group("triad");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    // Bytes the program asks for: two reads and one write of 8 bytes
+    // (write-allocate traffic not counted, as in STREAM).
+    group.throughput(Throughput::Bytes(24 * n as u64));
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        group.bench_function(BenchmarkId::new(format!("{threads}-thread"), n), |bench| {
+            bench.iter(|| {
+                pool.install(|| {
+                    a.par_chunks_mut(1 << 16).enumerate().for_each(|(k, chunk)| {
+                        let off = k << 16;
+                        for (i, x) in chunk.iter_mut().enumerate() {
+                            *x = b[off + i] + 3.0 * cc[off + i];
+                        }
+                    })
+                })
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step, triad);
+criterion_main!(benches);

@@ -175,7 +175,7 @@ pub fn evaluate<const D: usize>(
     scale: f64,
     row: &mut MlsRow<D>,
 ) -> Result<(), MlsError> {
-    assert!(D + 1 <= MAX_BASIS, "MLS basis supports D <= 3");
+    assert!(D < MAX_BASIS, "MLS basis supports D <= 3");
     let n = D + 1;
     row.clear();
     let mut sorted: Vec<u32> = candidates.to_vec();
@@ -201,11 +201,7 @@ pub fn evaluate<const D: usize>(
             continue;
         }
         // d/dX of w(|X - X_I|/h) = dw/ds * (X - X_I)/(r h)
-        let g = if r > 0.0 {
-            d * (-dw / (r * h))
-        } else {
-            SVector::zeros()
-        };
+        let g = if r > 0.0 { d * (-dw / (r * h)) } else { SVector::zeros() };
         let mut p = [0.0; MAX_BASIS];
         p[0] = 1.0;
         for k in 0..D {

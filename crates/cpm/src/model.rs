@@ -137,7 +137,14 @@ fn region_contains(region: &Region, p: &P2) -> bool {
 pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     let disc = &case.discretization;
     let shape = &case.geometry.shape;
-    let cloud = discretize(shape, disc.spacing, disc.lattice, disc.quadrature, disc.jitter, case.seed);
+    let cloud = discretize(
+        shape,
+        disc.spacing,
+        disc.lattice,
+        disc.quadrature,
+        disc.jitter,
+        case.seed,
+    );
     let spacing = cloud.spacing;
     let h = disc.dilation * spacing;
 
@@ -152,14 +159,28 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     qorder.sort_by_key(|&i| (morton_key(&cloud.points[i], &origin, h), i));
     let qpos: Vec<P2> = qorder.iter().map(|&i| cloud.points[i]).collect();
     let qw: Vec<f64> = qorder.iter().map(|&i| cloud.weights[i]).collect();
-    let qcells: Vec<Cell> = if cloud.cells.is_empty() { Vec::new() } else { qorder.iter().map(|&i| cloud.cells[i]).collect() };
+    let qcells: Vec<Cell> = if cloud.cells.is_empty() {
+        Vec::new()
+    } else {
+        qorder.iter().map(|&i| cloud.cells[i]).collect()
+    };
     let contour = |q: usize| qcells[q].contour(shape);
 
     let support = vec![h; position.len()];
-    let quadrature = Quadrature::build(qpos, qw, &position, &support, spacing, (!qcells.is_empty()).then_some(&contour as ContourFn<'_, 2>))?;
+    let quadrature = Quadrature::build(
+        qpos,
+        qw,
+        &position,
+        &support,
+        spacing,
+        (!qcells.is_empty()).then_some(&contour as ContourFn<'_, 2>),
+    )?;
     let volume = quadrature.lumped_volumes(position.len());
     if let Some(i) = volume.iter().position(|&v| v <= 0.0 || !v.is_finite()) {
-        return Err(BuildError::NonPositiveMass { position: [position[i].x, position[i].y], volume: volume[i] });
+        return Err(BuildError::NonPositiveMass {
+            position: [position[i].x, position[i].y],
+            volume: volume[i],
+        });
     }
     let material = Elastic::new(&case.material, 2);
     let mass: Vec<f64> = volume.iter().map(|v| v * material.density).collect();
@@ -170,7 +191,11 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
             InitialVelocity::None => P2::zeros(),
             InitialVelocity::Uniform(v) => P2::new(v[0], v[1]),
             InitialVelocity::Radial { strain_rate, center } => (x - P2::new(center[0], center[1])) * *strain_rate,
-            InitialVelocity::Linear { strain_rate, axis, center } => {
+            InitialVelocity::Linear {
+                strain_rate,
+                axis,
+                center,
+            } => {
                 let mut v = P2::zeros();
                 v[*axis] = strain_rate * (x[*axis] - center[*axis]);
                 v
@@ -200,13 +225,22 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
                     })
                     .collect();
                 if selected.is_empty() {
-                    return Err(BuildError::EmptyRegion { boundary: b.index, region: region_text, what: "particle" });
+                    return Err(BuildError::EmptyRegion {
+                        boundary: b.index,
+                        region: region_text,
+                        what: "particle",
+                    });
                 }
                 for i in selected {
                     for (k, c) in comps.iter().enumerate() {
                         if let Some(v) = c {
                             prescribed.retain(|p| !(p.particle == i && p.component as usize == k));
-                            prescribed.push(Prescribed { particle: i, component: k as u8, velocity: *v, time_function: tf });
+                            prescribed.push(Prescribed {
+                                particle: i,
+                                component: k as u8,
+                                velocity: *v,
+                                time_function: tf,
+                            });
                         }
                     }
                 }
@@ -235,10 +269,12 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
                                 BoundaryKind::Velocity(_) => unreachable!(),
                             };
                             cells.query(&p, h, &mut cand);
-                            mls::evaluate(&p, &cand, &position, &support, spacing, &mut row).map_err(|source| BuildError::BoundaryPoint {
-                                boundary: b.index,
-                                position: [p.x, p.y],
-                                source,
+                            mls::evaluate(&p, &cand, &position, &support, spacing, &mut row).map_err(|source| {
+                                BuildError::BoundaryPoint {
+                                    boundary: b.index,
+                                    position: [p.x, p.y],
+                                    source,
+                                }
                             })?;
                             let w = 0.5 * dl;
                             for (j, &i) in row.neighbours.iter().enumerate() {
@@ -248,9 +284,17 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
                     }
                 }
                 if acc.is_empty() {
-                    return Err(BuildError::EmptyRegion { boundary: b.index, region: region_text, what: "boundary" });
+                    return Err(BuildError::EmptyRegion {
+                        boundary: b.index,
+                        region: region_text,
+                        what: "boundary",
+                    });
                 }
-                loads.extend(acc.into_iter().map(|(particle, force)| NodalLoad { particle, force, time_function: tf }));
+                loads.extend(acc.into_iter().map(|(particle, force)| NodalLoad {
+                    particle,
+                    force,
+                    time_function: tf,
+                }));
             }
         }
     }
@@ -259,7 +303,13 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     Ok(Model {
         name: case.name.clone(),
         seed: case.seed,
-        particles: Particles { position, volume, mass, support, id },
+        particles: Particles {
+            position,
+            volume,
+            mass,
+            support,
+            id,
+        },
         quadrature,
         material,
         time_functions,

@@ -108,7 +108,10 @@ fn point_row<const D: usize>(
         }
         g += (xb - x) * nw.transpose();
     }
-    let ginv_t = g.try_inverse().ok_or(MlsError::Singular { pivot_ratio: 0.0 })?.transpose();
+    let ginv_t = g
+        .try_inverse()
+        .ok_or(MlsError::Singular { pivot_ratio: 0.0 })?
+        .transpose();
     let mut out = MlsRow::default();
     for (i, v) in acc {
         let (value, weight) = match row.neighbours.binary_search(&i) {
@@ -146,11 +149,18 @@ impl<const D: usize> Quadrature<D> {
             .enumerate()
             .map_init(Vec::new, |cand, (q, x)| {
                 point_row(x, contour.map(|c| c(q)), &cells, hmax, particles, support, scale, cand).map_err(|source| {
-                    QuadratureError { point: q, position: format!("{:?}", x.as_slice()), source }
+                    QuadratureError {
+                        point: q,
+                        position: format!("{:?}", x.as_slice()),
+                        source,
+                    }
                 })
             })
             .collect();
-        let mut rows = Rows { offsets: vec![0], ..Default::default() };
+        let mut rows = Rows {
+            offsets: vec![0],
+            ..Default::default()
+        };
         let mut values = Vec::new();
         let mut kernel = Vec::new();
         for r in evaluated {
@@ -188,7 +198,14 @@ impl<const D: usize> Quadrature<D> {
                 fill[i] += 1;
             }
         }
-        Ok(Quadrature { position, weight, rows, values, by_particle, kernel_by_particle })
+        Ok(Quadrature {
+            position,
+            weight,
+            rows,
+            values,
+            by_particle,
+            kernel_by_particle,
+        })
     }
 
     /// Number of points.

@@ -65,7 +65,11 @@ pub fn plan(case: &Case, model: &Model<2>, threads: usize) -> Plan {
     let nnz = model.quadrature.rows.index.len();
     // Per entry: index 4 + grad 16, twice (two layouts), + N and kernel 16.
     let memory_bytes = nnz * (2 * 20 + 16) + n * (8 * 16 + 4 * 8) + nq * (8 * 2 + 8 * 2 + 32 + 8);
-    let snapshots = if case.output.interval > 0.0 { (case.time.end / case.output.interval).floor() as usize + 2 } else { 1 };
+    let snapshots = if case.output.interval > 0.0 {
+        (case.time.end / case.output.interval).floor() as usize + 2
+    } else {
+        1
+    };
     Plan {
         particles: n,
         quadrature_points: nq,
@@ -139,22 +143,45 @@ struct Snapshots<'a> {
 impl Snapshots<'_> {
     fn write(&mut self, model: &Model<2>, s: &State<2>) -> Result<(), OutputError> {
         let file = format!("particles_{:06}.vtu", self.entries.len());
-        let points: Vec<[f64; 3]> = model.particles.position.iter().zip(&s.u).map(|(x, u)| [x.x + u.x, x.y + u.y, 0.0]).collect();
+        let points: Vec<[f64; 3]> = model
+            .particles
+            .position
+            .iter()
+            .zip(&s.u)
+            .map(|(x, u)| [x.x + u.x, x.y + u.y, 0.0])
+            .collect();
         let arrays = particle_arrays(model, s, self.fields);
         write_atomic(&self.dir.join(&file), &vtu_bytes(&points, &arrays))?;
-        self.entries.push(PvdEntry { time: s.time, part: 0, file });
+        self.entries.push(PvdEntry {
+            time: s.time,
+            part: 0,
+            file,
+        });
         write_pvd(&self.dir.join("particles.pvd"), &self.entries)
     }
 }
 
 /// Runs a case on a built model into `out`, calling `progress` now and then.
-pub fn run(case: &Case, model: &Model<2>, plan: &Plan, out: &Path, progress: &mut dyn FnMut(&Progress)) -> Result<Summary, RunError> {
-    std::fs::create_dir_all(out).map_err(|source| OutputError { path: out.to_path_buf(), source })?;
+pub fn run(
+    case: &Case,
+    model: &Model<2>,
+    plan: &Plan,
+    out: &Path,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, RunError> {
+    std::fs::create_dir_all(out).map_err(|source| OutputError {
+        path: out.to_path_buf(),
+        source,
+    })?;
     let mut state = State::initial(model);
     let mut stepper = Stepper::new(model, plan.dt);
     stepper.initialize(&mut state);
     let mut history = History::create(&out.join("history.csv"))?;
-    let mut snaps = Snapshots { dir: out, entries: Vec::new(), fields: &case.output.fields };
+    let mut snaps = Snapshots {
+        dir: out,
+        entries: Vec::new(),
+        fields: &case.output.fields,
+    };
 
     let end = case.time.end;
     let hist_every = case.output.history_interval;
@@ -217,7 +244,13 @@ pub fn run(case: &Case, model: &Model<2>, plan: &Plan, out: &Path, progress: &mu
         if last_report.elapsed().as_millis() >= 100 {
             last_report = Instant::now();
             let wall = started.elapsed().as_secs_f64();
-            progress(&Progress { time: state.time, end, step: state.step, steps: plan.steps, particle_steps_per_second: state.step as f64 * n as f64 / wall.max(1e-9) });
+            progress(&Progress {
+                time: state.time,
+                end,
+                step: state.step,
+                steps: plan.steps,
+                particle_steps_per_second: state.step as f64 * n as f64 / wall.max(1e-9),
+            });
         }
     }
     let wall = started.elapsed().as_secs_f64();
@@ -239,7 +272,10 @@ pub fn run(case: &Case, model: &Model<2>, plan: &Plan, out: &Path, progress: &mu
         energy,
         momentum: [p.x, p.y],
     };
-    let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError { path: out.join("summary.json"), source: std::io::Error::other(e) })?;
+    let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError {
+        path: out.join("summary.json"),
+        source: std::io::Error::other(e),
+    })?;
     write_atomic(&out.join("summary.json"), &json)?;
     Ok(summary)
 }

@@ -8,7 +8,7 @@
 /// Stream of the lattice jitter.
 pub const STREAM_JITTER: u64 = 0x6a69_7474_6572; // "jitter"
 /// Stream of the power-iteration start vector.
-pub const STREAM_POWER_ITERATION: u64 = 0x706f_7765_72; // "power"
+pub const STREAM_POWER_ITERATION: u64 = 0x0070_6f77_6572; // "power"
 
 #[inline]
 fn splitmix64(mut z: u64) -> u64 {

@@ -35,7 +35,12 @@ fn cloud(seed: u64) -> Cloud {
             pts.push(origin + Vector2::new(x, y));
         }
     }
-    Cloud { pts, origin, spacing, size: (n - 1) as f64 * spacing }
+    Cloud {
+        pts,
+        origin,
+        spacing,
+        size: (n - 1) as f64 * spacing,
+    }
 }
 
 /// Worst relative errors of the four identities at `x`.
@@ -84,7 +89,12 @@ fn check(label: &str, points: &[Vector2<f64>], dilations: &[f64]) {
         "B1 {label}: |sum N - 1| = {:.1e}, |sum N (X_I - X)|/h = {:.1e}, |sum grad N| h = {:.1e}, |sum grad N (x) (X_I - X) - I| = {:.1e}",
         worst[0], worst[1], worst[2], worst[3]
     );
-    let names = ["partition of unity", "linear reproduction", "sum of gradients", "gradient of linear field"];
+    let names = [
+        "partition of unity",
+        "linear reproduction",
+        "sum of gradients",
+        "gradient of linear field",
+    ];
     for k in 0..4 {
         assert!(worst[k] < TOL, "{label}: {} off by {:e}", names[k], worst[k]);
     }

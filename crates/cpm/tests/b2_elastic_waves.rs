@@ -64,7 +64,9 @@ end = {}
     let mut stepper = Stepper::new(&model, plan.dt);
     stepper.initialize(&mut state);
     // Centreline particles sorted by x.
-    let mut line: Vec<usize> = (0..model.particles.len()).filter(|&i| (model.particles.position[i].y - 0.002).abs() < 1e-9).collect();
+    let mut line: Vec<usize> = (0..model.particles.len())
+        .filter(|&i| (model.particles.position[i].y - 0.002).abs() < 1e-9)
+        .collect();
     line.sort_by(|&a, &b| model.particles.position[a].x.total_cmp(&model.particles.position[b].x));
     let xs: Vec<f64> = line.iter().map(|&i| model.particles.position[i].x).collect();
     let mut samples = Vec::new();
@@ -77,7 +79,10 @@ end = {}
     }
     let speed = (samples[1].1 - samples[0].1) / (samples[1].0 - samples[0].0);
     let err = (speed - C).abs() / C;
-    println!("B2 front speed {speed:.2} m/s vs c = {C} m/s: relative error {err:.2e} (dt = {:.3e} s)", plan.dt);
+    println!(
+        "B2 front speed {speed:.2} m/s vs c = {C} m/s: relative error {err:.2e} (dt = {:.3e} s)",
+        plan.dt
+    );
     assert!(err < 0.01, "front speed {speed} m/s is {:.2} % off c", 100.0 * err);
 }
 
@@ -138,7 +143,13 @@ fn breathing_ring_conserves_energy_and_momentum() {
 /// boundary); the rest are solved for static equilibrium by conjugate
 /// gradients on the stiffness operator. Returns the worst relative strain
 /// error over all quadrature points.
-fn patch_test(geometry: &str, lattice: &str, jitter: f64, quadrature: &str, distance_to_boundary: fn(&Vector2<f64>) -> f64) -> f64 {
+fn patch_test(
+    geometry: &str,
+    lattice: &str,
+    jitter: f64,
+    quadrature: &str,
+    distance_to_boundary: fn(&Vector2<f64>) -> f64,
+) -> f64 {
     let text = format!(
         r#"
 name = "patch"
@@ -174,7 +185,9 @@ end = 1e-3
     };
     let exact: Vec<Vector2<f64>> = pos.iter().map(|p| g * p).collect();
     // Free part: K_ff u_f = -K_fp u_p.
-    let mut u: Vec<Vector2<f64>> = (0..n).map(|i| if fixed[i] { exact[i] } else { Vector2::zeros() }).collect();
+    let mut u: Vec<Vector2<f64>> = (0..n)
+        .map(|i| if fixed[i] { exact[i] } else { Vector2::zeros() })
+        .collect();
     let mask = |v: &mut Vec<Vector2<f64>>| {
         for i in 0..n {
             if fixed[i] {
@@ -261,6 +274,9 @@ fn patch_test_figures_for_point_rules() {
     ] {
         let err = patch_test(SQUARE, lattice, jitter, rule, to_square_edge);
         println!("B2 patch test, {lattice} lattice, jitter {jitter}, {rule}: max relative strain error {err:.2e}");
-        assert!(err < 0.5, "{lattice}/{rule}: strain error {err:e} is not even roughly uniform");
+        assert!(
+            err < 0.5,
+            "{lattice}/{rule}: strain error {err:e} is not even roughly uniform"
+        );
     }
 }

@@ -53,11 +53,17 @@ fn fingerprint(s: &State<2>) -> Vec<u64> {
 }
 
 fn run_with(threads: usize) -> (Vec<u64>, u64, Vec<u64>) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
     pool.install(|| {
         let case = Case::from_text("determinism.toml", CASE, &[]).unwrap_or_else(|e| panic!("{e}"));
         let model = build(&case).unwrap_or_else(|e| panic!("{e}"));
-        assert!(model.particles.len() > 4000, "the model must be large enough to split across threads");
+        assert!(
+            model.particles.len() > 4000,
+            "the model must be large enough to split across threads"
+        );
         let p = plan(&case, &model, threads);
         let mut state = State::initial(&model);
         let mut stepper = Stepper::new(&model, p.dt);

@@ -99,10 +99,6 @@ impl fmt::Display for CaseErrors {
                 writeln!(f, "  = help: {help}")?;
             }
         }
-        write!(
-            f,
-            "{n} error{} in the case",
-            if n == 1 { "" } else { "s" }
-        )
+        write!(f, "{n} error{} in the case", if n == 1 { "" } else { "s" })
     }
 }

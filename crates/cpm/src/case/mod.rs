@@ -207,7 +207,15 @@ pub struct Time {
 }
 
 /// Fields that can be written to the particle snapshots.
-pub const FIELDS: &[&str] = &["displacement", "velocity", "stress", "strain", "strain_energy_density", "volume", "mass"];
+pub const FIELDS: &[&str] = &[
+    "displacement",
+    "velocity",
+    "stress",
+    "strain",
+    "strain_energy_density",
+    "volume",
+    "mass",
+];
 
 /// Default CFL factor (validated by the energy benchmark, BENCHMARKS.md B2).
 pub const DEFAULT_CFL: f64 = 0.8;
@@ -240,7 +248,10 @@ impl Case {
         }
         let mut diagnostics = r.diagnostics;
         diagnostics.sort_by_key(|d| (d.span.source, d.span.start));
-        Err(CaseErrors { sources: input.sources, diagnostics })
+        Err(CaseErrors {
+            sources: input.sources,
+            diagnostics,
+        })
     }
 
     /// The built-in default case.
@@ -267,15 +278,24 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
     if let Some(d) = dimension {
         if d != 2 {
             let span = top.get("dimension").map_or(top.span, |n| n.span);
-            r.error("dimension", span, format!("expected 2 (3D is not available yet), found {d}"), None);
+            r.error(
+                "dimension",
+                span,
+                format!("expected 2 (3D is not available yet), found {d}"),
+                None,
+            );
         }
     }
     let seed = top.unsigned(r, "seed", Some(0), "a non-negative integer");
-    let geometry = top.required_table(r, "geometry", "the body's shape").and_then(|t| read_geometry(r, t));
+    let geometry = top
+        .required_table(r, "geometry", "the body's shape")
+        .and_then(|t| read_geometry(r, t));
     let discretization = top
         .required_table(r, "discretization", "particle spacing and lattice")
         .and_then(|t| read_discretization(r, t, geometry.as_ref()));
-    let material = top.required_table(r, "material", "density and elastic constants").and_then(|t| read_material(r, t));
+    let material = top
+        .required_table(r, "material", "density and elastic constants")
+        .and_then(|t| read_material(r, t));
     let initial_velocity = match top.table(r, "initial_velocity") {
         Some(t) => read_initial_velocity(r, t),
         None => Some(InitialVelocity::None),
@@ -286,7 +306,9 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
             boundaries.push(b);
         }
     }
-    let time = top.required_table(r, "time", "end time and time step").and_then(|t| read_time(r, t));
+    let time = top
+        .required_table(r, "time", "end time and time step")
+        .and_then(|t| read_time(r, t));
     let output = match top.table(r, "output") {
         Some(t) => read_output(r, t, time.as_ref()),
         None => time.map(|t| Output {
@@ -317,7 +339,15 @@ fn p2(a: [f64; 2]) -> P2 {
 
 fn read_polygon(r: &mut Reader, path: &str, n: &tree::Node, what: &str) -> Option<Vec<P2>> {
     let Kind::Array(items) = &n.kind else {
-        r.error(path, n.span, format!("expected an array of [x, y] points ({what}), found {}", n.kind.type_name()), None);
+        r.error(
+            path,
+            n.span,
+            format!(
+                "expected an array of [x, y] points ({what}), found {}",
+                n.kind.type_name()
+            ),
+            None,
+        );
         return None;
     };
     let mut pts = Vec::new();
@@ -332,7 +362,12 @@ fn read_polygon(r: &mut Reader, path: &str, n: &tree::Node, what: &str) -> Optio
         return None;
     }
     if pts.len() < 3 {
-        r.error(path, n.span, format!("expected at least 3 vertices ({what}), found {}", pts.len()), None);
+        r.error(
+            path,
+            n.span,
+            format!("expected at least 3 vertices ({what}), found {}", pts.len()),
+            None,
+        );
         return None;
     }
     if shape_area_is_zero(&pts) {
@@ -340,7 +375,12 @@ fn read_polygon(r: &mut Reader, path: &str, n: &tree::Node, what: &str) -> Optio
         return None;
     }
     if crate::geometry::shape::self_intersects(&pts) {
-        r.error(path, n.span, format!("the polygon ({what}) intersects itself"), Some("list the vertices in order around the boundary".into()));
+        r.error(
+            path,
+            n.span,
+            format!("the polygon ({what}) intersects itself"),
+            Some("list the vertices in order around the boundary".into()),
+        );
         return None;
     }
     Some(pts)
@@ -364,7 +404,11 @@ fn read_geometry(r: &mut Reader, mut t: Table<'_>) -> Option<Geometry> {
             let width = t.number(r, "width", None, "m", positive);
             let height = t.number(r, "height", None, "m", positive);
             let origin = t.point::<2>(r, "origin", Some([0.0, 0.0]), "lower-left corner, m");
-            Some(Shape::Rectangle { origin: p2(origin?), width: width?, height: height? })
+            Some(Shape::Rectangle {
+                origin: p2(origin?),
+                width: width?,
+                height: height?,
+            })
         }
         Some(1) => {
             let inner = t.number(r, "inner_radius", None, "m", positive);
@@ -373,23 +417,40 @@ fn read_geometry(r: &mut Reader, mut t: Table<'_>) -> Option<Geometry> {
             if let (Some(a), Some(b)) = (inner, outer) {
                 if a >= b {
                     let span = t.get("outer_radius").map_or(t.span, |n| n.span);
-                    r.error(&t.key_path("outer_radius"), span, format!("expected outer_radius > inner_radius = {a}, found {b}"), None);
+                    r.error(
+                        &t.key_path("outer_radius"),
+                        span,
+                        format!("expected outer_radius > inner_radius = {a}, found {b}"),
+                        None,
+                    );
                     return None;
                 }
             }
-            Some(Shape::Annulus { center: p2(center?), inner_radius: inner?, outer_radius: outer? })
+            Some(Shape::Annulus {
+                center: p2(center?),
+                inner_radius: inner?,
+                outer_radius: outer?,
+            })
         }
         Some(2) => {
             let radius = t.number(r, "radius", None, "m", positive);
             let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
-            Some(Shape::Disc { center: p2(center?), radius: radius? })
+            Some(Shape::Disc {
+                center: p2(center?),
+                radius: radius?,
+            })
         }
         Some(3) => {
             let path = t.key_path("vertices");
             let vertices = match t.get("vertices") {
                 Some(n) => read_polygon(r, &path, n, "outer boundary"),
                 None => {
-                    r.error(&path, t.span, "missing key `vertices` in [geometry]: expected an array of [x, y] points", None);
+                    r.error(
+                        &path,
+                        t.span,
+                        "missing key `vertices` in [geometry]: expected an array of [x, y] points",
+                        None,
+                    );
                     None
                 }
             };
@@ -404,7 +465,12 @@ fn read_geometry(r: &mut Reader, mut t: Table<'_>) -> Option<Geometry> {
                                 Some(pts) => {
                                     if let Some(outer) = &vertices {
                                         if !pts.iter().all(|p| crate::geometry::shape::polygon_contains(outer, p)) {
-                                            r.error(&format!("{hp}.{i}"), h.span, "the hole is not inside the outer boundary", None);
+                                            r.error(
+                                                &format!("{hp}.{i}"),
+                                                h.span,
+                                                "the hole is not inside the outer boundary",
+                                                None,
+                                            );
                                             holes_ok = false;
                                         }
                                     }
@@ -415,7 +481,12 @@ fn read_geometry(r: &mut Reader, mut t: Table<'_>) -> Option<Geometry> {
                         }
                     }
                     other => {
-                        r.error(&hp, n.span, format!("expected an array of polygons, found {}", other.type_name()), None);
+                        r.error(
+                            &hp,
+                            n.span,
+                            format!("expected an array of polygons, found {}", other.type_name()),
+                            None,
+                        );
                         holes_ok = false;
                     }
                 }
@@ -443,7 +514,12 @@ fn read_geometry(r: &mut Reader, mut t: Table<'_>) -> Option<Geometry> {
         if let Some(s) = &shape {
             let inside = (0..=16).any(|k| s.contains(&(a + (b - a) * (k as f64 / 16.0)), 0.0));
             if !inside {
-                r.error(&path, span, format!("the notch from {from:?} to {to:?} lies entirely outside the body"), None);
+                r.error(
+                    &path,
+                    span,
+                    format!("the notch from {from:?} to {to:?} lies entirely outside the body"),
+                    None,
+                );
             }
         }
         notches.push(Notch { from: a, to: b });
@@ -461,7 +537,9 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
             Err("a number in [1.2, 6] (a linear MLS basis needs a support of more than one spacing)")
         }
     });
-    let lattice = t.choice(r, "lattice", &["square", "hexagonal", "polar"], Some(0)).map(|i| [Lattice::Square, Lattice::Hexagonal, Lattice::Polar][i]);
+    let lattice = t
+        .choice(r, "lattice", &["square", "hexagonal", "polar"], Some(0))
+        .map(|i| [Lattice::Square, Lattice::Hexagonal, Lattice::Polar][i]);
     let jitter = t.number(r, "jitter", Some(0.0), "fraction of the spacing", |x| {
         if (0.0..0.5).contains(&x) {
             Ok(())
@@ -470,11 +548,27 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
         }
     });
     let quadrature = t
-        .choice(r, "quadrature", &["cell_centre", "centre_point", "gauss2", "gauss3"], Some(0))
-        .map(|i| [QuadratureRule::CellCentre, QuadratureRule::CentrePoint, QuadratureRule::Gauss2, QuadratureRule::Gauss3][i]);
+        .choice(
+            r,
+            "quadrature",
+            &["cell_centre", "centre_point", "gauss2", "gauss3"],
+            Some(0),
+        )
+        .map(|i| {
+            [
+                QuadratureRule::CellCentre,
+                QuadratureRule::CentrePoint,
+                QuadratureRule::Gauss2,
+                QuadratureRule::Gauss3,
+            ][i]
+        });
     if let (Some(s), Some(g)) = (spacing, geometry) {
         let ext = g.shape.smallest_extent();
-        let need = if matches!(g.shape, Shape::Annulus { .. }) { 1.0 } else { 2.0 };
+        let need = if matches!(g.shape, Shape::Annulus { .. }) {
+            1.0
+        } else {
+            2.0
+        };
         if s * need > ext * (1.0 + 1e-9) {
             let span = t.get("spacing").map_or(t.span, |n| n.span);
             r.error(
@@ -488,11 +582,22 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
     if let (Some(Lattice::Polar), Some(g)) = (lattice, geometry) {
         if !matches!(g.shape, Shape::Annulus { .. } | Shape::Disc { .. }) {
             let span = t.get("lattice").map_or(t.span, |n| n.span);
-            r.error(&t.key_path("lattice"), span, "the polar lattice needs shape = \"annulus\" or \"disc\"", Some("use \"square\" or \"hexagonal\"".into()));
+            r.error(
+                &t.key_path("lattice"),
+                span,
+                "the polar lattice needs shape = \"annulus\" or \"disc\"",
+                Some("use \"square\" or \"hexagonal\"".into()),
+            );
         }
     }
     t.finish(r);
-    Some(Discretization { spacing: spacing?, dilation: dilation?, lattice: lattice?, jitter: jitter?, quadrature: quadrature? })
+    Some(Discretization {
+        spacing: spacing?,
+        dilation: dilation?,
+        lattice: lattice?,
+        jitter: jitter?,
+        quadrature: quadrature?,
+    })
 }
 
 fn read_material(r: &mut Reader, mut t: Table<'_>) -> Option<Material> {
@@ -505,9 +610,16 @@ fn read_material(r: &mut Reader, mut t: Table<'_>) -> Option<Material> {
             Err("a number in [0, 0.5)")
         }
     });
-    let plane = t.choice(r, "plane", &["strain", "stress"], Some(0)).map(|i| [Plane::Strain, Plane::Stress][i]);
+    let plane = t
+        .choice(r, "plane", &["strain", "stress"], Some(0))
+        .map(|i| [Plane::Strain, Plane::Stress][i]);
     t.finish(r);
-    Some(Material { density: density?, youngs_modulus: e?, poisson_ratio: nu?, plane: plane? })
+    Some(Material {
+        density: density?,
+        youngs_modulus: e?,
+        poisson_ratio: nu?,
+        plane: plane?,
+    })
 }
 
 fn read_initial_velocity(r: &mut Reader, mut t: Table<'_>) -> Option<InitialVelocity> {
@@ -518,13 +630,20 @@ fn read_initial_velocity(r: &mut Reader, mut t: Table<'_>) -> Option<InitialVelo
         2 => {
             let rate = t.number(r, "strain_rate", None, "1/s", finite);
             let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
-            Some(InitialVelocity::Radial { strain_rate: rate?, center: center? })
+            Some(InitialVelocity::Radial {
+                strain_rate: rate?,
+                center: center?,
+            })
         }
         _ => {
             let rate = t.number(r, "strain_rate", None, "1/s", finite);
             let axis = t.choice(r, "axis", &["x", "y"], None);
             let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
-            Some(InitialVelocity::Linear { strain_rate: rate?, axis: axis?, center: center? })
+            Some(InitialVelocity::Linear {
+                strain_rate: rate?,
+                axis: axis?,
+                center: center?,
+            })
         }
     };
     t.finish(r);
@@ -535,7 +654,19 @@ fn read_region(r: &mut Reader, path: &str, n: &tree::Node, geometry: Option<&Geo
     let mut t = Table::open(r, path, n)?;
     let present: Vec<&str> = ["edge", "box", "circle"].into_iter().filter(|k| t.has(k)).collect();
     if present.len() != 1 {
-        r.error(path, n.span, format!("expected exactly one of `edge`, `box`, `circle`, found {}", if present.is_empty() { "none".to_string() } else { present.join(" and ") }), None);
+        r.error(
+            path,
+            n.span,
+            format!(
+                "expected exactly one of `edge`, `box`, `circle`, found {}",
+                if present.is_empty() {
+                    "none".to_string()
+                } else {
+                    present.join(" and ")
+                }
+            ),
+            None,
+        );
         for k in ["edge", "box", "circle"] {
             t.get(k);
         }
@@ -548,10 +679,14 @@ fn read_region(r: &mut Reader, path: &str, n: &tree::Node, geometry: Option<&Geo
             let tag = idx.and_then(|i| EdgeTag::from_name(["left", "right", "top", "bottom", "inner", "outer"][i]));
             if let (Some(tag), Some(g)) = (tag, geometry) {
                 let ok = match &g.shape {
-                    Shape::Rectangle { .. } => matches!(tag, EdgeTag::Left | EdgeTag::Right | EdgeTag::Top | EdgeTag::Bottom),
+                    Shape::Rectangle { .. } => {
+                        matches!(tag, EdgeTag::Left | EdgeTag::Right | EdgeTag::Top | EdgeTag::Bottom)
+                    }
                     Shape::Annulus { .. } => matches!(tag, EdgeTag::Inner | EdgeTag::Outer),
                     Shape::Disc { .. } => tag == EdgeTag::Outer,
-                    Shape::Polygon { holes, .. } => tag == EdgeTag::Outer || (tag == EdgeTag::Inner && !holes.is_empty()),
+                    Shape::Polygon { holes, .. } => {
+                        tag == EdgeTag::Outer || (tag == EdgeTag::Inner && !holes.is_empty())
+                    }
                 };
                 if !ok {
                     let span = t.get("edge").map_or(n.span, |x| x.span);
@@ -586,7 +721,10 @@ fn read_region(r: &mut Reader, path: &str, n: &tree::Node, geometry: Option<&Geo
             let center = c.point::<2>(r, "center", None, "m");
             let radius = c.number(r, "radius", None, "m", positive);
             c.finish(r);
-            Some(Region::Circle { center: center?, radius: radius? })
+            Some(Region::Circle {
+                center: center?,
+                radius: radius?,
+            })
         }
     };
     t.finish(r);
@@ -600,12 +738,18 @@ fn read_time_function(r: &mut Reader, mut t: Table<'_>) -> Option<TimeFunction> 
         1 => {
             let start = t.number(r, "start", Some(0.0), "s", non_negative);
             let duration = t.number(r, "duration", Some(f64::INFINITY), "s", positive);
-            Some(TimeFunction::Step { start: start?, duration: duration? })
+            Some(TimeFunction::Step {
+                start: start?,
+                duration: duration?,
+            })
         }
         _ => {
             let start = t.number(r, "start", Some(0.0), "s", non_negative);
             let duration = t.number(r, "duration", None, "s", positive);
-            Some(TimeFunction::Ramp { start: start?, duration: duration? })
+            Some(TimeFunction::Ramp {
+                start: start?,
+                duration: duration?,
+            })
         }
     };
     t.finish(r);
@@ -618,13 +762,33 @@ fn read_boundary(r: &mut Reader, mut t: Table<'_>, index: usize, geometry: Optio
     let region = match t.get("region") {
         Some(n) => read_region(r, &format!("{path}.region"), n, geometry),
         None => {
-            r.error(&format!("{path}.region"), t.span, "missing key `region`: expected { edge = ... } or { box = ... } or { circle = ... }", None);
+            r.error(
+                &format!("{path}.region"),
+                t.span,
+                "missing key `region`: expected { edge = ... } or { box = ... } or { circle = ... }",
+                None,
+            );
             None
         }
     };
-    let present: Vec<&str> = ["velocity", "traction", "pressure"].into_iter().filter(|k| t.has(k)).collect();
+    let present: Vec<&str> = ["velocity", "traction", "pressure"]
+        .into_iter()
+        .filter(|k| t.has(k))
+        .collect();
     let kind = if present.len() != 1 {
-        r.error(&path, t.span, format!("expected exactly one of `velocity`, `traction`, `pressure`, found {}", if present.is_empty() { "none".to_string() } else { present.join(" and ") }), None);
+        r.error(
+            &path,
+            t.span,
+            format!(
+                "expected exactly one of `velocity`, `traction`, `pressure`, found {}",
+                if present.is_empty() {
+                    "none".to_string()
+                } else {
+                    present.join(" and ")
+                }
+            ),
+            None,
+        );
         for k in ["velocity", "traction", "pressure"] {
             t.get(k);
         }
@@ -633,18 +797,20 @@ fn read_boundary(r: &mut Reader, mut t: Table<'_>, index: usize, geometry: Optio
         match present[0] {
             "velocity" => {
                 let vp = format!("{path}.velocity");
-                t.get("velocity").and_then(|n| Table::open(r, &vp, n)).and_then(|mut v| {
-                    let x = v.opt_number(r, "x", "m/s", finite);
-                    let y = v.opt_number(r, "y", "m/s", finite);
-                    let any = v.has("x") || v.has("y");
-                    let span = v.span;
-                    v.finish(r);
-                    if !any {
-                        r.error(&vp, span, "expected at least one of `x`, `y`", None);
-                        return None;
-                    }
-                    Some(BoundaryKind::Velocity([x, y]))
-                })
+                t.get("velocity")
+                    .and_then(|n| Table::open(r, &vp, n))
+                    .and_then(|mut v| {
+                        let x = v.opt_number(r, "x", "m/s", finite);
+                        let y = v.opt_number(r, "y", "m/s", finite);
+                        let any = v.has("x") || v.has("y");
+                        let span = v.span;
+                        v.finish(r);
+                        if !any {
+                            r.error(&vp, span, "expected at least one of `x`, `y`", None);
+                            return None;
+                        }
+                        Some(BoundaryKind::Velocity([x, y]))
+                    })
             }
             "traction" => t.point::<2>(r, "traction", None, "Pa").map(BoundaryKind::Traction),
             _ => t.number(r, "pressure", None, "Pa", finite).map(BoundaryKind::Pressure),
@@ -655,7 +821,12 @@ fn read_boundary(r: &mut Reader, mut t: Table<'_>, index: usize, geometry: Optio
         None => Some(TimeFunction::Constant),
     };
     t.finish(r);
-    Some(Boundary { region: region?, kind: kind?, time_function: tf?, index })
+    Some(Boundary {
+        region: region?,
+        kind: kind?,
+        time_function: tf?,
+        index,
+    })
 }
 
 fn read_time(r: &mut Reader, mut t: Table<'_>) -> Option<Time> {
@@ -683,7 +854,13 @@ fn read_time(r: &mut Reader, mut t: Table<'_>) -> Option<Time> {
 }
 
 fn read_output(r: &mut Reader, mut t: Table<'_>, time: Option<&Time>) -> Option<Output> {
-    let interval = t.number(r, "interval", Some(0.0), "s between snapshots, 0 for the final state only", non_negative);
+    let interval = t.number(
+        r,
+        "interval",
+        Some(0.0),
+        "s between snapshots, 0 for the final state only",
+        non_negative,
+    );
     let default_hist = time.map(|t| t.end / 2000.0);
     let history_interval = match default_hist {
         Some(d) => t.number(r, "history_interval", Some(d), "s between history rows", positive),
@@ -710,9 +887,16 @@ fn read_output(r: &mut Reader, mut t: Table<'_>, time: Option<&Time>) -> Option<
             ok.then(|| list.into_iter().map(|(f, _)| f).collect())
         }
     };
-    let directory = t.string(r, "directory", Some(""), "a directory path").filter(|s| !s.is_empty());
+    let directory = t
+        .string(r, "directory", Some(""), "a directory path")
+        .filter(|s| !s.is_empty());
     t.finish(r);
-    Some(Output { interval: interval?, history_interval: history_interval?, fields: fields?, directory })
+    Some(Output {
+        interval: interval?,
+        history_interval: history_interval?,
+        fields: fields?,
+        directory,
+    })
 }
 
 #[cfg(test)]
@@ -741,7 +925,9 @@ mod tests {
 
     #[test]
     fn several_errors_are_all_reported() {
-        let text = DEFAULT_CASE.replace("density = ", "density = -").replace("poisson_ratio = ", "poisson_ratio = 0.7 + 0 * ");
+        let text = DEFAULT_CASE
+            .replace("density = ", "density = -")
+            .replace("poisson_ratio = ", "poisson_ratio = 0.7 + 0 * ");
         let text = text.replace("poisson_ratio = 0.7 + 0 * ", "poisson_ratio = 0.7 #");
         let msg = errors(&text);
         assert!(msg.contains("`material.density`"), "{msg}");
@@ -755,9 +941,13 @@ mod tests {
         assert_eq!(c.material.density, 1234.0);
         let c = Case::default_case(&["material.plane=stress".into()]).unwrap();
         assert_eq!(c.material.plane, Plane::Stress);
-        let e = Case::default_case(&["material.density=-1".into()]).unwrap_err().to_string();
+        let e = Case::default_case(&["material.density=-1".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("--set:1:18"), "{e}");
-        let e = Case::default_case(&["material.densty=1".into()]).unwrap_err().to_string();
+        let e = Case::default_case(&["material.densty=1".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("did you mean `density`?"), "{e}");
     }
 }

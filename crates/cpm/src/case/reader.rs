@@ -87,7 +87,12 @@ impl<'a> Table<'a> {
                 used: vec![false; entries.len()],
             }),
             other => {
-                r.error(path, node.span, format!("expected a table, found {}", other.type_name()), None);
+                r.error(
+                    path,
+                    node.span,
+                    format!("expected a table, found {}", other.type_name()),
+                    None,
+                );
                 None
             }
         }
@@ -158,13 +163,23 @@ impl<'a> Table<'a> {
             return None;
         };
         if !x.is_finite() {
-            r.error(&self.key_path(key), n.span, format!("expected a finite number ({what}), found {x}"), None);
+            r.error(
+                &self.key_path(key),
+                n.span,
+                format!("expected a finite number ({what}), found {x}"),
+                None,
+            );
             return None;
         }
         match check(x) {
             Ok(()) => Some(x),
             Err(expected) => {
-                r.error(&self.key_path(key), n.span, format!("expected {expected} ({what}), found {x}"), None);
+                r.error(
+                    &self.key_path(key),
+                    n.span,
+                    format!("expected {expected} ({what}), found {x}"),
+                    None,
+                );
                 None
             }
         }
@@ -181,7 +196,12 @@ impl<'a> Table<'a> {
         match n.kind {
             Kind::Int(i) if i >= 0 => Some(i as u64),
             Kind::Int(i) => {
-                r.error(&self.key_path(key), n.span, format!("expected an integer >= 0 ({what}), found {i}"), None);
+                r.error(
+                    &self.key_path(key),
+                    n.span,
+                    format!("expected an integer >= 0 ({what}), found {i}"),
+                    None,
+                );
                 None
             }
             _ => {
@@ -195,7 +215,9 @@ impl<'a> Table<'a> {
     pub fn boolean(&mut self, r: &mut Reader, key: &str, default: bool) -> bool {
         match self.get(key) {
             None => default,
-            Some(Node { kind: Kind::Bool(b), .. }) => *b,
+            Some(Node {
+                kind: Kind::Bool(b), ..
+            }) => *b,
             Some(n) => {
                 self.type_error(r, key, n, "true or false");
                 default
@@ -222,7 +244,11 @@ impl<'a> Table<'a> {
 
     /// One of `choices` (strings); returns its index.
     pub fn choice(&mut self, r: &mut Reader, key: &str, choices: &[&str], default: Option<usize>) -> Option<usize> {
-        let expected = choices.iter().map(|c| format!("\"{c}\"")).collect::<Vec<_>>().join(" | ");
+        let expected = choices
+            .iter()
+            .map(|c| format!("\"{c}\""))
+            .collect::<Vec<_>>()
+            .join(" | ");
         let n = match self.get(key) {
             None => {
                 if default.is_none() {
@@ -249,7 +275,13 @@ impl<'a> Table<'a> {
     }
 
     /// A point: an array of `D` numbers.
-    pub fn point<const D: usize>(&mut self, r: &mut Reader, key: &str, default: Option<[f64; D]>, what: &str) -> Option<[f64; D]> {
+    pub fn point<const D: usize>(
+        &mut self,
+        r: &mut Reader,
+        key: &str,
+        default: Option<[f64; D]>,
+        what: &str,
+    ) -> Option<[f64; D]> {
         let Some(n) = self.get(key) else {
             if default.is_none() {
                 self.missing(r, key, &format!("[x, y] ({what})"));
@@ -270,8 +302,17 @@ impl<'a> Table<'a> {
     pub fn required_table(&mut self, r: &mut Reader, key: &str, what: &str) -> Option<Table<'a>> {
         if !self.has(key) {
             self.asked.push(key.to_string());
-            let where_ = if self.path.is_empty() { String::new() } else { format!(" in [{}]", self.path) };
-            r.error(&self.key_path(key), self.span, format!("missing table [{}]{where_}: {what}", self.key_path(key)), None);
+            let where_ = if self.path.is_empty() {
+                String::new()
+            } else {
+                format!(" in [{}]", self.path)
+            };
+            r.error(
+                &self.key_path(key),
+                self.span,
+                format!("missing table [{}]{where_}: {what}", self.key_path(key)),
+                None,
+            );
             return None;
         }
         self.table(r, key)
@@ -319,7 +360,11 @@ impl<'a> Table<'a> {
             if *used {
                 continue;
             }
-            let where_ = if self.path.is_empty() { "at the top level".to_string() } else { format!("in [{}]", self.path) };
+            let where_ = if self.path.is_empty() {
+                "at the top level".to_string()
+            } else {
+                format!("in [{}]", self.path)
+            };
             let mut known: Vec<&str> = self.asked.iter().map(String::as_str).collect();
             known.sort_unstable();
             known.dedup();
@@ -328,7 +373,12 @@ impl<'a> Table<'a> {
                 None if !known.is_empty() => Some(format!("expected one of: {}", known.join(", "))),
                 None => None,
             };
-            r.error(&join(&self.path, &e.key), e.key_span, format!("unknown key `{}` {where_}", e.key), help);
+            r.error(
+                &join(&self.path, &e.key),
+                e.key_span,
+                format!("unknown key `{}` {where_}", e.key),
+                help,
+            );
         }
     }
 }

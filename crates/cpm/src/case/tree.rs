@@ -212,10 +212,7 @@ fn parse_override_value(value: &str, span: Span) -> Result<Node, Diagnostic> {
             return Ok(n);
         }
     }
-    let bare = !value.is_empty()
-        && value
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || "_-+./".contains(c));
+    let bare = !value.is_empty() && value.chars().all(|c| c.is_ascii_alphanumeric() || "_-+./".contains(c));
     if bare {
         return Ok(Node {
             kind: Kind::Str(value.to_string()),

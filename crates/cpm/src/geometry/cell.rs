@@ -189,7 +189,16 @@ impl Cell {
                                 (P2::new(x0, y0), P2::new(x0, y1)),
                                 (P2::new(x1, y0), P2::new(x1, y1)),
                             ] {
-                                crossings(a, b, &Curve::Segment { a: p, b: q, body_left: true }, &mut ts);
+                                crossings(
+                                    a,
+                                    b,
+                                    &Curve::Segment {
+                                        a: p,
+                                        b: q,
+                                        body_left: true,
+                                    },
+                                    &mut ts,
+                                );
                             }
                             ts.sort_by(f64::total_cmp);
                             for w in ts.windows(2) {
@@ -207,7 +216,11 @@ impl Cell {
                                     let base = (off / radius).acos();
                                     for th in [base, -base] {
                                         // acos gives the angle from the axis of the coordinate.
-                                        let ang = if horizontal { std::f64::consts::FRAC_PI_2 - th } else { th };
+                                        let ang = if horizontal {
+                                            std::f64::consts::FRAC_PI_2 - th
+                                        } else {
+                                            th
+                                        };
                                         ths.push(ang.rem_euclid(2.0 * std::f64::consts::PI));
                                     }
                                 }
@@ -225,14 +238,36 @@ impl Cell {
                     }
                 }
             }
-            Cell::Sector { center, ra, rb, th0, th1, inner_step, outer_step } => {
+            Cell::Sector {
+                center,
+                ra,
+                rb,
+                th0,
+                th1,
+                inner_step,
+                outer_step,
+            } => {
                 push_arc(center, rb, th0, th1, outer_step, 1.0, &mut out);
                 if ra > 0.0 {
                     push_arc(center, ra, th0, th1, inner_step, -1.0, &mut out);
                 }
                 let (u0, u1) = (P2::new(th0.cos(), th0.sin()), P2::new(th1.cos(), th1.sin()));
-                push_segment(center + u0 * ra, center + u0 * rb, P2::new(u0.y, -u0.x), 0.0, 1.0, &mut out);
-                push_segment(center + u1 * ra, center + u1 * rb, P2::new(-u1.y, u1.x), 0.0, 1.0, &mut out);
+                push_segment(
+                    center + u0 * ra,
+                    center + u0 * rb,
+                    P2::new(u0.y, -u0.x),
+                    0.0,
+                    1.0,
+                    &mut out,
+                );
+                push_segment(
+                    center + u1 * ra,
+                    center + u1 * rb,
+                    P2::new(-u1.y, u1.x),
+                    0.0,
+                    1.0,
+                    &mut out,
+                );
             }
         }
         out
@@ -250,16 +285,31 @@ mod tests {
         let c = cell.contour(shape);
         let enclosed: f64 = c.iter().map(|(x, nw)| 0.5 * x.dot(nw)).sum();
         let closure: P2 = c.iter().map(|(_, nw)| *nw).sum();
-        assert!((enclosed - area).abs() < 1e-9 * area.max(1e-300), "{cell:?}: contour area {enclosed} vs {area}");
+        assert!(
+            (enclosed - area).abs() < 1e-9 * area.max(1e-300),
+            "{cell:?}: contour area {enclosed} vs {area}"
+        );
         assert!(closure.norm() < 1e-8 * size, "{cell:?}: open contour {closure:?}");
     }
 
     #[test]
     fn cut_cells_contours_enclose_their_inside_area() {
-        let disc = Shape::Disc { center: P2::new(0.03, -0.01), radius: 1.0 };
-        let ring = Shape::Annulus { center: P2::zeros(), inner_radius: 0.4, outer_radius: 1.0 };
+        let disc = Shape::Disc {
+            center: P2::new(0.03, -0.01),
+            radius: 1.0,
+        };
+        let ring = Shape::Annulus {
+            center: P2::zeros(),
+            inner_radius: 0.4,
+            outer_radius: 1.0,
+        };
         let poly = Shape::Polygon {
-            vertices: vec![P2::new(0.0, 0.0), P2::new(1.0, 0.1), P2::new(0.8, 0.9), P2::new(0.1, 0.7)],
+            vertices: vec![
+                P2::new(0.0, 0.0),
+                P2::new(1.0, 0.1),
+                P2::new(0.8, 0.9),
+                P2::new(0.1, 0.7),
+            ],
             holes: vec![],
         };
         let h = 0.13;
@@ -270,7 +320,18 @@ mod tests {
                     let (x1, y1) = (x0 + h, y0 + h);
                     let a = shape.box_area(x0, x1, y0, y1);
                     if a > 1e-10 * h * h && a < h * h * (1.0 - 1e-12) {
-                        check(Cell::Rect { x0, x1, y0, y1, full: false }, shape, a, h);
+                        check(
+                            Cell::Rect {
+                                x0,
+                                x1,
+                                y0,
+                                y1,
+                                full: false,
+                            },
+                            shape,
+                            a,
+                            h,
+                        );
                     }
                 }
             }

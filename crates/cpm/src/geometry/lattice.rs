@@ -69,7 +69,14 @@ pub struct Cloud {
 ///
 /// `jitter` moves each particle by up to `jitter * spacing / 2` per
 /// component (seeded); a moved particle that would leave the body stays put.
-pub fn discretize(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule, jitter: f64, seed: u64) -> Cloud {
+pub fn discretize(
+    shape: &Shape,
+    spacing: f64,
+    lattice: Lattice,
+    rule: QuadratureRule,
+    jitter: f64,
+    seed: u64,
+) -> Cloud {
     let mut cloud = match lattice {
         Lattice::Polar => polar(shape, spacing, rule),
         Lattice::Square | Lattice::Hexagonal => rows(shape, spacing, lattice, rule),
@@ -93,7 +100,11 @@ pub fn discretize(shape: &Shape, spacing: f64, lattice: Lattice, rule: Quadratur
 fn rows(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule) -> Cloud {
     let (lo, hi) = shape.bbox();
     let ext = hi - lo;
-    let row_factor = if lattice == Lattice::Hexagonal { 3f64.sqrt() / 2.0 } else { 1.0 };
+    let row_factor = if lattice == Lattice::Hexagonal {
+        3f64.sqrt() / 2.0
+    } else {
+        1.0
+    };
     // A rectangle is fitted exactly (spacing adjusted so both sides are
     // whole multiples); other shapes keep the spacing on their bounding box.
     let (nx, ny, sx, sy) = if matches!(shape, Shape::Rectangle { .. }) {
@@ -131,7 +142,13 @@ fn rows(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule) -> 
             cell_points(shape, rule, x0, x1, y0, y1, &mut points, &mut weights, &mut cells);
         }
     }
-    Cloud { particles, points, weights, cells, spacing: sx.max(sy / row_factor) }
+    Cloud {
+        particles,
+        points,
+        weights,
+        cells,
+        spacing: sx.max(sy / row_factor),
+    }
 }
 
 /// Quadrature points of one rectangular cell: Gauss points of the full cell
@@ -154,7 +171,13 @@ fn cell_points(
         return;
     }
     if rule == QuadratureRule::CellCentre {
-        cells.push(Cell::Rect { x0, x1, y0, y1, full: area >= full * (1.0 - 1e-12) });
+        cells.push(Cell::Rect {
+            x0,
+            x1,
+            y0,
+            y1,
+            full: area >= full * (1.0 - 1e-12),
+        });
     }
     let g = rule.gauss();
     let (cx, cy, hx, hy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (x1 - x0), 0.5 * (y1 - y0));
@@ -198,7 +221,10 @@ fn inside_centroid(shape: &Shape, x0: f64, x1: f64, y0: f64, y1: f64) -> P2 {
         let mut count = 0usize;
         for i in 0..n {
             for j in 0..n {
-                let p = P2::new(x0 + (i as f64 + 0.5) / n as f64 * (x1 - x0), y0 + (j as f64 + 0.5) / n as f64 * (y1 - y0));
+                let p = P2::new(
+                    x0 + (i as f64 + 0.5) / n as f64 * (x1 - x0),
+                    y0 + (j as f64 + 0.5) / n as f64 * (y1 - y0),
+                );
                 if shape.contains(&p, 0.0) {
                     sum += p;
                     count += 1;
@@ -216,7 +242,11 @@ fn inside_centroid(shape: &Shape, x0: f64, x1: f64, y0: f64, y1: f64) -> P2 {
 /// background cells are annular sectors (exact areas).
 fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule) -> Cloud {
     let (center, r_in, r_out) = match shape {
-        Shape::Annulus { center, inner_radius, outer_radius } => (*center, *inner_radius, *outer_radius),
+        Shape::Annulus {
+            center,
+            inner_radius,
+            outer_radius,
+        } => (*center, *inner_radius, *outer_radius),
         Shape::Disc { center, radius } => (*center, 0.0, *radius),
         _ => unreachable!("validated: polar lattice only for annulus and disc"),
     };
@@ -250,17 +280,30 @@ fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule) -> Cloud {
         let m = sectors(i);
         let dth = 2.0 * PI / m as f64;
         let inner_step = if i > 0 { 2.0 * PI / sectors(i - 1) as f64 } else { 0.0 };
-        let outer_step = if i + 1 < nr { 2.0 * PI / sectors(i + 1) as f64 } else { 0.0 };
+        let outer_step = if i + 1 < nr {
+            2.0 * PI / sectors(i + 1) as f64
+        } else {
+            0.0
+        };
         for k in 0..m {
             let th0 = k as f64 * dth;
             let th1 = (k + 1) as f64 * dth;
             if matches!(rule, QuadratureRule::CellCentre | QuadratureRule::CentrePoint) {
-                let rc = (2.0 / 3.0) * (rb.powi(3) - ra.powi(3)) / (rb * rb - ra * ra) * (0.5 * dth).sin() / (0.5 * dth);
+                let rc =
+                    (2.0 / 3.0) * (rb.powi(3) - ra.powi(3)) / (rb * rb - ra * ra) * (0.5 * dth).sin() / (0.5 * dth);
                 let th = th0 + 0.5 * dth;
                 points.push(center + P2::new(th.cos(), th.sin()) * rc);
                 weights.push(0.5 * dth * (rb * rb - ra * ra));
                 if rule == QuadratureRule::CellCentre {
-                    cells.push(Cell::Sector { center, ra, rb, th0, th1, inner_step, outer_step });
+                    cells.push(Cell::Sector {
+                        center,
+                        ra,
+                        rb,
+                        th0,
+                        th1,
+                        inner_step,
+                        outer_step,
+                    });
                 }
                 continue;
             }
@@ -274,7 +317,13 @@ fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule) -> Cloud {
             }
         }
     }
-    Cloud { particles, points, weights, cells, spacing }
+    Cloud {
+        particles,
+        points,
+        weights,
+        cells,
+        spacing,
+    }
 }
 
 #[cfg(test)]
@@ -285,23 +334,47 @@ mod tests {
         let c = discretize(&shape, 0.1, lattice, rule, 0.0, 1);
         let total: f64 = c.weights.iter().sum();
         let area = shape.area();
-        assert!((total - area).abs() <= 1e-12 * area, "{lattice:?} {rule:?}: {total} vs {area}");
+        assert!(
+            (total - area).abs() <= 1e-12 * area,
+            "{lattice:?} {rule:?}: {total} vs {area}"
+        );
         assert!(c.particles.iter().all(|p| shape.contains(p, 1e-9)));
     }
 
     #[test]
     fn quadrature_weights_sum_to_the_body_area() {
         let shapes = [
-            Shape::Rectangle { origin: P2::new(-0.3, 0.2), width: 1.03, height: 0.51 },
-            Shape::Disc { center: P2::new(0.1, 0.0), radius: 0.57 },
-            Shape::Annulus { center: P2::zeros(), inner_radius: 0.31, outer_radius: 0.6 },
+            Shape::Rectangle {
+                origin: P2::new(-0.3, 0.2),
+                width: 1.03,
+                height: 0.51,
+            },
+            Shape::Disc {
+                center: P2::new(0.1, 0.0),
+                radius: 0.57,
+            },
+            Shape::Annulus {
+                center: P2::zeros(),
+                inner_radius: 0.31,
+                outer_radius: 0.6,
+            },
             Shape::Polygon {
-                vertices: vec![P2::new(0.0, 0.0), P2::new(1.0, 0.0), P2::new(1.2, 0.8), P2::new(0.3, 0.5)],
+                vertices: vec![
+                    P2::new(0.0, 0.0),
+                    P2::new(1.0, 0.0),
+                    P2::new(1.2, 0.8),
+                    P2::new(0.3, 0.5),
+                ],
                 holes: vec![vec![P2::new(0.4, 0.2), P2::new(0.6, 0.2), P2::new(0.6, 0.35)]],
             },
         ];
         for s in &shapes {
-            for rule in [QuadratureRule::CellCentre, QuadratureRule::CentrePoint, QuadratureRule::Gauss2, QuadratureRule::Gauss3] {
+            for rule in [
+                QuadratureRule::CellCentre,
+                QuadratureRule::CentrePoint,
+                QuadratureRule::Gauss2,
+                QuadratureRule::Gauss3,
+            ] {
                 check_total(s.clone(), Lattice::Square, rule);
                 check_total(s.clone(), Lattice::Hexagonal, rule);
                 if matches!(s, Shape::Disc { .. } | Shape::Annulus { .. }) {

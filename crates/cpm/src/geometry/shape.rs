@@ -138,7 +138,11 @@ impl Curve {
 pub fn segment_distance(p: &P2, a: &P2, b: &P2) -> f64 {
     let d = b - a;
     let l2 = d.norm_squared();
-    let t = if l2 > 0.0 { ((p - a).dot(&d) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (p - (a + d * t)).norm()
 }
 
@@ -281,7 +285,11 @@ impl Shape {
         use std::f64::consts::PI;
         match self {
             Shape::Rectangle { width, height, .. } => width * height,
-            Shape::Annulus { inner_radius, outer_radius, .. } => PI * (outer_radius.powi(2) - inner_radius.powi(2)),
+            Shape::Annulus {
+                inner_radius,
+                outer_radius,
+                ..
+            } => PI * (outer_radius.powi(2) - inner_radius.powi(2)),
             Shape::Disc { radius, .. } => PI * radius * radius,
             Shape::Polygon { vertices, holes } => {
                 signed_area(vertices).abs() - holes.iter().map(|h| signed_area(h).abs()).sum::<f64>()
@@ -293,9 +301,12 @@ impl Shape {
     pub fn bbox(&self) -> (P2, P2) {
         match self {
             Shape::Rectangle { origin, width, height } => (*origin, origin + P2::new(*width, *height)),
-            Shape::Annulus { center, outer_radius: r, .. } | Shape::Disc { center, radius: r, .. } => {
-                (center - P2::repeat(*r), center + P2::repeat(*r))
+            Shape::Annulus {
+                center,
+                outer_radius: r,
+                ..
             }
+            | Shape::Disc { center, radius: r, .. } => (center - P2::repeat(*r), center + P2::repeat(*r)),
             Shape::Polygon { vertices, .. } => {
                 let mut lo = P2::repeat(f64::INFINITY);
                 let mut hi = P2::repeat(f64::NEG_INFINITY);
@@ -313,9 +324,16 @@ impl Shape {
     pub fn contains(&self, p: &P2, tol: f64) -> bool {
         match self {
             Shape::Rectangle { origin, width, height } => {
-                p.x >= origin.x - tol && p.x <= origin.x + width + tol && p.y >= origin.y - tol && p.y <= origin.y + height + tol
+                p.x >= origin.x - tol
+                    && p.x <= origin.x + width + tol
+                    && p.y >= origin.y - tol
+                    && p.y <= origin.y + height + tol
             }
-            Shape::Annulus { center, inner_radius, outer_radius } => {
+            Shape::Annulus {
+                center,
+                inner_radius,
+                outer_radius,
+            } => {
                 let r = (p - center).norm();
                 r >= inner_radius - tol && r <= outer_radius + tol
             }
@@ -329,7 +347,9 @@ impl Shape {
 
     fn polygon_inside(&self, p: &P2) -> bool {
         match self {
-            Shape::Polygon { vertices, holes } => polygon_contains(vertices, p) && !holes.iter().any(|h| polygon_contains(h, p)),
+            Shape::Polygon { vertices, holes } => {
+                polygon_contains(vertices, p) && !holes.iter().any(|h| polygon_contains(h, p))
+            }
             _ => false,
         }
     }
@@ -342,10 +362,13 @@ impl Shape {
                 let h = (y1.min(origin.y + height) - y0.max(origin.y)).max(0.0);
                 w * h
             }
-            Shape::Annulus { center, inner_radius, outer_radius } => {
-                (disc_box_area(center, *outer_radius, x0, x1, y0, y1) - disc_box_area(center, *inner_radius, x0, x1, y0, y1))
-                    .max(0.0)
-            }
+            Shape::Annulus {
+                center,
+                inner_radius,
+                outer_radius,
+            } => (disc_box_area(center, *outer_radius, x0, x1, y0, y1)
+                - disc_box_area(center, *inner_radius, x0, x1, y0, y1))
+            .max(0.0),
             Shape::Disc { center, radius } => disc_box_area(center, *radius, x0, x1, y0, y1),
             Shape::Polygon { vertices, holes } => (polygon_box_area(vertices, x0, x1, y0, y1)
                 - holes.iter().map(|h| polygon_box_area(h, x0, x1, y0, y1)).sum::<f64>())
@@ -367,12 +390,37 @@ impl Shape {
                     (seg(d, a), EdgeTag::Left),
                 ]
             }
-            Shape::Annulus { center, inner_radius, outer_radius } => vec![
-                (Curve::Circle { center: *center, radius: *outer_radius, hole: false }, EdgeTag::Outer),
-                (Curve::Circle { center: *center, radius: *inner_radius, hole: true }, EdgeTag::Inner),
+            Shape::Annulus {
+                center,
+                inner_radius,
+                outer_radius,
+            } => vec![
+                (
+                    Curve::Circle {
+                        center: *center,
+                        radius: *outer_radius,
+                        hole: false,
+                    },
+                    EdgeTag::Outer,
+                ),
+                (
+                    Curve::Circle {
+                        center: *center,
+                        radius: *inner_radius,
+                        hole: true,
+                    },
+                    EdgeTag::Inner,
+                ),
             ],
             Shape::Disc { center, radius } => {
-                vec![(Curve::Circle { center: *center, radius: *radius, hole: false }, EdgeTag::Outer)]
+                vec![(
+                    Curve::Circle {
+                        center: *center,
+                        radius: *radius,
+                        hole: false,
+                    },
+                    EdgeTag::Outer,
+                )]
             }
             Shape::Polygon { vertices, holes } => {
                 let mut out = Vec::new();
@@ -381,7 +429,14 @@ impl Shape {
                     // Outer ring: body on the left when CCW. Hole: body outside, on the right when CCW.
                     let body_left = if tag == EdgeTag::Outer { ccw } else { !ccw };
                     for i in 0..v.len() {
-                        out.push((Curve::Segment { a: v[i], b: v[(i + 1) % v.len()], body_left }, tag));
+                        out.push((
+                            Curve::Segment {
+                                a: v[i],
+                                b: v[(i + 1) % v.len()],
+                                body_left,
+                            },
+                            tag,
+                        ));
                     }
                 };
                 ring(vertices, EdgeTag::Outer, &mut out);
@@ -399,7 +454,11 @@ impl Shape {
     pub fn smallest_extent(&self) -> f64 {
         match self {
             Shape::Rectangle { width, height, .. } => width.min(*height),
-            Shape::Annulus { inner_radius, outer_radius, .. } => outer_radius - inner_radius,
+            Shape::Annulus {
+                inner_radius,
+                outer_radius,
+                ..
+            } => outer_radius - inner_radius,
             Shape::Disc { radius, .. } => 2.0 * radius,
             Shape::Polygon { .. } => {
                 let (lo, hi) = self.bbox();
@@ -443,7 +502,10 @@ mod tests {
     #[test]
     fn polygon_with_hole_box_area_is_exact() {
         let sq = |a: f64, b: f64| vec![P2::new(a, a), P2::new(b, a), P2::new(b, b), P2::new(a, b)];
-        let s = Shape::Polygon { vertices: sq(0.0, 2.0), holes: vec![sq(0.5, 1.5)] };
+        let s = Shape::Polygon {
+            vertices: sq(0.0, 2.0),
+            holes: vec![sq(0.5, 1.5)],
+        };
         assert!((s.box_area(-1.0, 3.0, -1.0, 3.0) - 3.0).abs() < 1e-14);
         assert!((s.box_area(0.0, 1.0, 0.0, 1.0) - 0.75).abs() < 1e-14);
         assert!(!s.contains(&P2::new(1.0, 1.0), 0.0));
@@ -452,9 +514,19 @@ mod tests {
 
     #[test]
     fn self_intersection_is_detected() {
-        let bow = vec![P2::new(0.0, 0.0), P2::new(1.0, 1.0), P2::new(1.0, 0.0), P2::new(0.0, 1.0)];
+        let bow = vec![
+            P2::new(0.0, 0.0),
+            P2::new(1.0, 1.0),
+            P2::new(1.0, 0.0),
+            P2::new(0.0, 1.0),
+        ];
         assert!(self_intersects(&bow));
-        let sq = vec![P2::new(0.0, 0.0), P2::new(1.0, 0.0), P2::new(1.0, 1.0), P2::new(0.0, 1.0)];
+        let sq = vec![
+            P2::new(0.0, 0.0),
+            P2::new(1.0, 0.0),
+            P2::new(1.0, 1.0),
+            P2::new(0.0, 1.0),
+        ];
         assert!(!self_intersects(&sq));
     }
 }

@@ -31,7 +31,13 @@ impl Elastic {
         } else {
             lambda3
         };
-        Elastic { lambda, mu, density: m.density, youngs_modulus: e, poisson_ratio: nu }
+        Elastic {
+            lambda,
+            mu,
+            density: m.density,
+            youngs_modulus: e,
+            poisson_ratio: nu,
+        }
     }
 
     /// Stress from strain: `lambda tr(E) I + 2 mu E` (2nd Piola-Kirchhoff

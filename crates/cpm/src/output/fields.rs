@@ -73,7 +73,11 @@ pub fn particle_arrays<'a>(model: &Model<2>, s: &State<2>, fields: &'a [String])
             _ => continue,
         };
         let components = values.len() / model.particles.len().max(1);
-        out.push(Array { name: name.as_str(), components, values });
+        out.push(Array {
+            name: name.as_str(),
+            components,
+            values,
+        });
     }
     out
 }

@@ -29,21 +29,40 @@ pub struct History {
 impl History {
     /// Creates (truncates) the file and writes the header.
     pub fn create(path: &Path) -> Result<Self, OutputError> {
-        let err = |source| OutputError { path: path.to_path_buf(), source };
+        let err = |source| OutputError {
+            path: path.to_path_buf(),
+            source,
+        };
         let mut file = std::fs::File::create(path).map_err(err)?;
-        file.write_all(format!("{}\n", COLUMNS.join(",")).as_bytes()).map_err(err)?;
-        Ok(History { path: path.to_path_buf(), file })
+        file.write_all(format!("{}\n", COLUMNS.join(",")).as_bytes())
+            .map_err(err)?;
+        Ok(History {
+            path: path.to_path_buf(),
+            file,
+        })
     }
 
     /// Appends one row in a single write.
     pub fn row(&mut self, time: f64, step: u64, e: &Energy, momentum: [f64; 2]) -> Result<(), OutputError> {
         let line = format!(
             "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.9e},{:.9e},{}\n",
-            time, e.kinetic, e.strain, e.external_work, e.dissipated, e.total, e.balance_error, momentum[0], momentum[1], step
+            time,
+            e.kinetic,
+            e.strain,
+            e.external_work,
+            e.dissipated,
+            e.total,
+            e.balance_error,
+            momentum[0],
+            momentum[1],
+            step
         );
         self.file
             .write_all(line.as_bytes())
             .and_then(|_| self.file.flush())
-            .map_err(|source| OutputError { path: self.path.clone(), source })
+            .map_err(|source| OutputError {
+                path: self.path.clone(),
+                source,
+            })
     }
 }

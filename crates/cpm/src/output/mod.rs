@@ -23,7 +23,10 @@ pub struct OutputError {
 /// Writes `bytes` to `path` atomically (temporary file in the same
 /// directory, flushed, then renamed over `path`).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let err = |source| OutputError { path: path.to_path_buf(), source };
+    let err = |source| OutputError {
+        path: path.to_path_buf(),
+        source,
+    };
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);

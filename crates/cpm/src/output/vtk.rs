@@ -32,7 +32,9 @@ pub fn vtu_bytes(points: &[[f64; 3]], arrays: &[Array<'_>]) -> Vec<u8> {
     let i64s = |v: &mut dyn Iterator<Item = i64>| -> Vec<u8> { v.flat_map(i64::to_le_bytes).collect() };
 
     header.push_str("<?xml version=\"1.0\"?>\n");
-    header.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n");
+    header.push_str(
+        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n",
+    );
     header.push_str("<UnstructuredGrid>\n");
     let _ = writeln!(header, "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
     header.push_str("<PointData>\n");
@@ -47,14 +49,26 @@ pub fn vtu_bytes(points: &[[f64; 3]], arrays: &[Array<'_>]) -> Vec<u8> {
     }
     header.push_str("</PointData>\n<Points>\n");
     let at = push(f64s(&mut points.iter().flatten().copied()), &mut blobs);
-    let _ = writeln!(header, "<DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{at}\"/>");
+    let _ = writeln!(
+        header,
+        "<DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{at}\"/>"
+    );
     header.push_str("</Points>\n<Cells>\n");
     let at = push(i64s(&mut (0..n as i64)), &mut blobs);
-    let _ = writeln!(header, "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"{at}\"/>");
+    let _ = writeln!(
+        header,
+        "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"{at}\"/>"
+    );
     let at = push(i64s(&mut (1..=n as i64)), &mut blobs);
-    let _ = writeln!(header, "<DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"{at}\"/>");
+    let _ = writeln!(
+        header,
+        "<DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"{at}\"/>"
+    );
     let at = push(vec![1u8; n], &mut blobs); // VTK_VERTEX
-    let _ = writeln!(header, "<DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"{at}\"/>");
+    let _ = writeln!(
+        header,
+        "<DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"{at}\"/>"
+    );
     header.push_str("</Cells>\n</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_");
     let mut bytes = header.into_bytes();
     for b in blobs {
@@ -80,7 +94,11 @@ pub struct PvdEntry {
 pub fn write_pvd(path: &Path, entries: &[PvdEntry]) -> Result<(), OutputError> {
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n");
     for e in entries {
-        let _ = writeln!(s, "<DataSet timestep=\"{:e}\" group=\"\" part=\"{}\" file=\"{}\"/>", e.time, e.part, e.file);
+        let _ = writeln!(
+            s,
+            "<DataSet timestep=\"{:e}\" group=\"\" part=\"{}\" file=\"{}\"/>",
+            e.time, e.part, e.file
+        );
     }
     s.push_str("</Collection>\n</VTKFile>\n");
     write_atomic(path, s.as_bytes())

@@ -58,7 +58,13 @@ pub fn green_lagrange<const D: usize>(h: &SMatrix<f64, D, D>) -> SMatrix<f64, D,
 }
 
 /// Pass 2: stress at every quadrature point.
-pub fn stress_pass<const D: usize>(model: &Model<D>, u: &[SVector<f64, D>], damage: &[f64], pk1: &mut [SMatrix<f64, D, D>], kin: Kinematics) {
+pub fn stress_pass<const D: usize>(
+    model: &Model<D>,
+    u: &[SVector<f64, D>],
+    damage: &[f64],
+    pk1: &mut [SMatrix<f64, D, D>],
+    kin: Kinematics,
+) {
     let mat = model.material;
     pk1.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(q, p)| {
         let h = displacement_gradient(model, u, q);
@@ -96,7 +102,13 @@ pub struct Stepper<'m, const D: usize> {
 impl<'m, const D: usize> Stepper<'m, D> {
     /// A stepper for `model` with step `dt`.
     pub fn new(model: &'m Model<D>, dt: f64) -> Self {
-        Stepper { model, dt, work: Workspace { pk1: vec![SMatrix::zeros(); model.quadrature.len()] } }
+        Stepper {
+            model,
+            dt,
+            work: Workspace {
+                pk1: vec![SMatrix::zeros(); model.quadrature.len()],
+            },
+        }
     }
 
     /// The model.
@@ -126,7 +138,11 @@ impl<'m, const D: usize> Stepper<'m, D> {
         let model = self.model;
         stress_pass(model, &s.u, &s.damage, &mut self.work.pk1, Kinematics::Finite);
         let pk1 = &self.work.pk1;
-        s.force.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(i, f)| *f = -internal_force(model, pk1, i));
+        s.force
+            .par_iter_mut()
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(i, f)| *f = -internal_force(model, pk1, i));
         for l in &model.loads {
             s.force[l.particle as usize] += l.force * model.time_functions[l.time_function].at(s.time);
         }

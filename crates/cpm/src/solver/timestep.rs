@@ -31,7 +31,9 @@ pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol
     let damage = vec![0.0; model.quadrature.len()];
     let mut pk1 = vec![SMatrix::<f64, D, D>::zeros(); model.quadrature.len()];
     let mut x: Vec<SVector<f64, D>> = (0..n)
-        .map(|i| SVector::from_fn(|k, _| uniform(model.seed, STREAM_POWER_ITERATION, model.particles.id[i], k as u64) - 0.5))
+        .map(|i| {
+            SVector::from_fn(|k, _| uniform(model.seed, STREAM_POWER_ITERATION, model.particles.id[i], k as u64) - 0.5)
+        })
         .collect();
     let mut kx = vec![SVector::<f64, D>::zeros(); n];
     let mut lambda = 0.0;
@@ -40,7 +42,9 @@ pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol
     for it in 0..max_iter {
         iterations = it + 1;
         stress_pass(model, &x, &damage, &mut pk1, Kinematics::Linear);
-        kx.par_iter_mut().enumerate().for_each(|(i, f)| *f = internal_force(model, &pk1, i));
+        kx.par_iter_mut()
+            .enumerate()
+            .for_each(|(i, f)| *f = internal_force(model, &pk1, i));
         let xkx = deterministic_sum(n, |i| x[i].dot(&kx[i]));
         let xmx = deterministic_sum(n, |i| mass[i] * x[i].norm_squared());
         let new = xkx / xmx;
@@ -49,7 +53,7 @@ pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol
         // x <- M^-1 K x, normalised in the mass norm.
         let y: Vec<SVector<f64, D>> = (0..n).map(|i| kx[i] / mass[i]).collect();
         let norm = deterministic_sum(n, |i| mass[i] * y[i].norm_squared()).sqrt();
-        if !(norm > 0.0) {
+        if norm.is_nan() || norm <= 0.0 {
             break;
         }
         x = y.into_iter().map(|v| v / norm).collect();

@@ -1,0 +1,76 @@
+#!/usr/bin/env python3
+"""Opens a run's particles.pvd and its VTU snapshots with VTK's own readers
+and checks them against the run's summary.json.
+
+Usage: check_vtk.py RUN_DIR
+
+Checks, for the built-in default case (the breathing ring):
+- the PVD collection (XML) lists the snapshots and VTK's XML reader reads each one;
+- every snapshot has `particles` points (summary.json);
+- at t = 0 the displacement is zero and the velocity is the initial radial
+  field v = strain_rate * X (to 1e-12 relative);
+- the `mass` field sums to density * ring area (to 1e-12 relative).
+"""
+import json
+import math
+import os
+import sys
+
+from vtkmodules.util.numpy_support import vtk_to_numpy
+import xml.etree.ElementTree as ET
+
+from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+
+
+def fail(msg):
+    print(f"check_vtk: FAIL: {msg}")
+    sys.exit(1)
+
+
+def main():
+    run = sys.argv[1]
+    summary = json.load(open(os.path.join(run, "summary.json")))
+    n = summary["particles"]
+
+    # The PVD reader is ParaView's (not in the vtk wheel): the collection is
+    # plain XML, so it is parsed here and VTK reads every file it lists.
+    entries = ET.parse(os.path.join(run, "particles.pvd")).getroot().find("Collection")
+    files = [(float(d.get("timestep")), d.get("file")) for d in entries]
+    if len(files) < 2:
+        fail("fewer than two snapshots")
+    first = None
+    for t, f in files:
+        r = vtkXMLUnstructuredGridReader()
+        r.SetFileName(os.path.join(run, f))
+        r.Update()
+        grid = r.GetOutput()
+        if grid.GetNumberOfPoints() != n:
+            fail(f"{f}: {grid.GetNumberOfPoints()} points, summary says {n}")
+        if first is None:
+            first = grid
+    pd = first.GetPointData()
+    pts = vtk_to_numpy(first.GetPoints().GetData())
+    u = vtk_to_numpy(pd.GetArray("displacement"))
+    v = vtk_to_numpy(pd.GetArray("velocity"))
+    m = vtk_to_numpy(pd.GetArray("mass"))
+    if abs(u).max() != 0.0:
+        fail(f"displacement at t = 0 is not zero: {abs(u).max()}")
+    rate = 1e4
+    err = abs(v[:, :2] - rate * pts[:, :2]).max() / (rate * abs(pts).max())
+    if err > 1e-12:
+        fail(f"initial velocity differs from the radial field by {err:.2e}")
+    area = math.pi * (8.458e-3**2 - 7.458e-3**2)
+    merr = abs(m.sum() - 2750.0 * area) / (2750.0 * area)
+    if merr > 1e-12:
+        fail(f"mass sums to {m.sum()}, expected {2750.0 * area} (relative {merr:.2e})")
+    for name in ["stress", "strain", "strain_energy_density", "volume"]:
+        if pd.GetArray(name) is None:
+            fail(f"field {name} missing")
+    print(
+        f"check_vtk: ok: {len(files)} snapshots of {n} points read by VTK; "
+        f"initial velocity error {err:.1e}, mass error {merr:.1e}"
+    )
+
+
+if __name__ == "__main__":
+    main()
