@@ -14,7 +14,7 @@ use std::time::Instant;
 
 /// Particle-steps per second per thread assumed by the time estimate (a
 /// conservative figure from `docs/performance.md`).
-pub const ASSUMED_RATE_PER_THREAD: f64 = 5e6;
+pub const ASSUMED_RATE_PER_THREAD: f64 = 7e6;
 
 /// An energy balance error above this stops the run as a blow-up: the
 /// books are off by more than half the energy in play.
