@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod case;
+pub mod crack;
 pub mod geometry;
 pub mod kernel;
 pub mod material;

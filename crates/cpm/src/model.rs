@@ -1,7 +1,9 @@
 //! The Model: what the body is (particles, quadrature, material, loads),
 //! built once from a case and immutable during the run.
 
-use crate::case::{BoundaryKind, Case, InitialVelocity, Region, TimeFunction};
+use crate::case::{BoundaryKind, Case, Criterion, Damage, InitialVelocity, Region, TimeFunction};
+use crate::crack::cohesive::Law;
+use crate::geometry::Shape;
 use crate::geometry::{cell::Cell, discretize, Notch, P2};
 use crate::material::Elastic;
 use crate::mls::{self, MlsRow};
@@ -87,6 +89,28 @@ pub struct Model<const D: usize> {
     pub area: f64,
     /// Initial particle velocities (m/s).
     pub initial_velocity: Vec<SVector<f64, D>>,
+    /// The body's shape (2D).
+    pub shape: Shape,
+    /// Cell list of the particles (cell = largest support radius), for
+    /// searches during the run.
+    pub cells: CellList<D>,
+    /// The fracture model, if the case has one.
+    pub fracture: Option<FractureModel>,
+}
+
+/// The fracture model of a run.
+#[derive(Debug, Clone)]
+pub struct FractureModel {
+    /// Cohesive law.
+    pub law: Law,
+    /// Initiation criterion (none: only notches).
+    pub criterion: Option<Criterion>,
+    /// Bulk damage.
+    pub damage: Damage,
+    /// Strength per particle (Pa): the Rankine threshold.
+    pub strength: Vec<f64>,
+    /// Fragments with fewer particles are debris.
+    pub min_particles: usize,
 }
 
 /// Why a model could not be built from a valid case.
@@ -300,6 +324,27 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     }
     prescribed.sort_by_key(|p| (p.particle, p.component));
 
+    let fracture = case.fracture.as_ref().map(|f| {
+        let mut strength = vec![f.cohesive.strength; position.len()];
+        if let Some(init) = &f.initiation {
+            for w in &init.weak_lines {
+                let (a, b) = (P2::new(w.from[0], w.from[1]), P2::new(w.to[0], w.to[1]));
+                for (i, p) in position.iter().enumerate() {
+                    if crate::geometry::shape::segment_distance(p, &a, &b) <= 0.5 * spacing * (1.0 + 1e-9) {
+                        strength[i] = strength[i].min(f.cohesive.strength * w.factor);
+                    }
+                }
+            }
+        }
+        FractureModel {
+            law: Law::new(&f.cohesive),
+            criterion: f.initiation.as_ref().map(|i| i.criterion),
+            damage: f.damage,
+            strength,
+            min_particles: f.fragments.min_particles,
+        }
+    });
+
     Ok(Model {
         name: case.name.clone(),
         seed: case.seed,
@@ -319,5 +364,8 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
         spacing,
         area: shape.area(),
         initial_velocity,
+        shape: shape.clone(),
+        cells,
+        fracture,
     })
 }

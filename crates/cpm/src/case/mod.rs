@@ -37,6 +37,98 @@ pub struct Case {
     pub time: Time,
     /// What is written and when.
     pub output: Output,
+    /// Fracture: damage, initiation, cohesive cracks, fragments (present
+    /// when the case has a `[cohesive]` table).
+    pub fracture: Option<Fracture>,
+}
+
+/// `[damage]`: bulk scalar damage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Damage {
+    /// Elastic bulk.
+    None,
+    /// Mazars-type exponential softening (MODEL.md 4.1).
+    Mazars {
+        /// Residual parameter.
+        a: f64,
+        /// Exponent.
+        b: f64,
+        /// Damage threshold strain.
+        eps0: f64,
+    },
+}
+
+/// Crack initiation criterion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Criterion {
+    /// Loss of material stability: `min_n det Q(n) <= 0` on the non-local strain.
+    Stability,
+    /// Non-local maximum principal stress reaches the particle's strength.
+    Rankine,
+}
+
+/// A line along which the strength is scaled (to place a crack).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WeakLine {
+    /// One end (m).
+    pub from: [f64; 2],
+    /// Other end (m).
+    pub to: [f64; 2],
+    /// Strength factor for particles within half a spacing of the line.
+    pub factor: f64,
+}
+
+/// `[initiation]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Initiation {
+    /// Criterion.
+    pub criterion: Criterion,
+    /// Lines of scaled strength.
+    pub weak_lines: Vec<WeakLine>,
+}
+
+/// Cohesive softening law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CohesiveLaw {
+    /// Linear (Camacho-Ortiz).
+    Linear,
+    /// Exponential.
+    Exponential,
+}
+
+/// `[cohesive]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cohesive {
+    /// Softening law.
+    pub law: CohesiveLaw,
+    /// Cohesive strength sigma_c (Pa); also the Rankine strength.
+    pub strength: f64,
+    /// Fracture energy G_f (J/m^2).
+    pub fracture_energy: f64,
+    /// Weight of the tangential opening in the effective opening.
+    pub beta: f64,
+    /// Normal penalty on closing cracks (Pa/m).
+    pub contact_penalty: f64,
+}
+
+/// `[fragments]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fragments {
+    /// Pieces with fewer particles count as debris.
+    pub min_particles: usize,
+}
+
+/// The fracture model of a case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fracture {
+    /// Bulk damage.
+    pub damage: Damage,
+    /// Crack initiation (none: only notches are cracks).
+    pub initiation: Option<Initiation>,
+    /// Cohesive law.
+    pub cohesive: Cohesive,
+    /// Fragment identification.
+    pub fragments: Fragments,
 }
 
 /// `[geometry]`.
@@ -318,6 +410,7 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
             directory: None,
         }),
     };
+    let fracture = read_fracture(r, &mut top);
     top.finish(r);
     Some(Case {
         name: name?,
@@ -330,7 +423,87 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
         boundaries,
         time: time?,
         output: output?,
+        fracture: fracture?,
     })
+}
+
+/// Reads `[damage]`, `[initiation]`, `[cohesive]`, `[fragments]`; `Some(None)`
+/// when the case has no fracture, `None` on errors.
+fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>> {
+    let before = r.diagnostics.len();
+    let damage = match top.table(r, "damage") {
+        None => Some(Damage::None),
+        Some(mut t) => {
+            let d = match t.choice(r, "model", &["none", "mazars"], None) {
+                Some(0) => Some(Damage::None),
+                Some(_) => {
+                    let a = t.number(r, "A", None, "Mazars residual parameter, in [0, 1]", |x| {
+                        if (0.0..=1.0).contains(&x) { Ok(()) } else { Err("a number in [0, 1]") }
+                    });
+                    let b = t.number(r, "B", None, "Mazars exponent", positive);
+                    let eps0 = t.number(r, "eps0", None, "damage threshold strain", positive);
+                    Some(Damage::Mazars { a: a?, b: b?, eps0: eps0? })
+                }
+                None => None,
+            };
+            t.finish(r);
+            d
+        }
+    };
+    let initiation = match top.table(r, "initiation") {
+        None => Some(None),
+        Some(mut t) => {
+            let criterion = t.choice(r, "criterion", &["stability", "rankine"], None).map(|i| [Criterion::Stability, Criterion::Rankine][i]);
+            let mut weak_lines = Vec::new();
+            for mut w in t.tables(r, "weak_lines") {
+                let from = w.point::<2>(r, "from", None, "m");
+                let to = w.point::<2>(r, "to", None, "m");
+                let factor = w.number(r, "factor", None, "strength factor in (0, 1]", |x| {
+                    if x > 0.0 && x <= 1.0 { Ok(()) } else { Err("a number in (0, 1]") }
+                });
+                w.finish(r);
+                if let (Some(from), Some(to), Some(factor)) = (from, to, factor) {
+                    weak_lines.push(WeakLine { from, to, factor });
+                }
+            }
+            t.finish(r);
+            criterion.map(|criterion| Some(Initiation { criterion, weak_lines }))
+        }
+    };
+    let fragments = match top.table(r, "fragments") {
+        None => Some(Fragments { min_particles: 2 }),
+        Some(mut t) => {
+            let m = t.unsigned(r, "min_particles", Some(2), "particles").map(|m| Fragments { min_particles: m.max(1) as usize });
+            t.finish(r);
+            m
+        }
+    };
+    let cohesive = match top.table(r, "cohesive") {
+        None => {
+            let needs = ["damage", "initiation"].into_iter().find(|k| top.has(k));
+            if let Some(k) = needs {
+                let span = top.get(k).map_or(top.span, |n| n.span);
+                r.error(k, span, format!("[{k}] needs a [cohesive] table (strength and fracture energy of the cracks)"), None);
+            }
+            return if r.diagnostics.len() > before { None } else { Some(None) };
+        }
+        Some(mut t) => {
+            let law = t.choice(r, "law", &["linear", "exponential"], Some(0)).map(|i| [CohesiveLaw::Linear, CohesiveLaw::Exponential][i]);
+            let strength = t.number(r, "strength", None, "cohesive strength sigma_c, Pa", positive);
+            let fracture_energy = t.number(r, "fracture_energy", None, "G_f, J/m^2", positive);
+            let beta = t.number(r, "beta", Some(1.0), "tangential weight", non_negative);
+            let contact_penalty = t.number(r, "contact_penalty", Some(0.0), "Pa/m, 0 for a default", non_negative);
+            t.finish(r);
+            Some(Cohesive {
+                law: law?,
+                strength: strength?,
+                fracture_energy: fracture_energy?,
+                beta: beta?,
+                contact_penalty: contact_penalty?,
+            })
+        }
+    };
+    Some(Some(Fracture { damage: damage?, initiation: initiation?, cohesive: cohesive?, fragments: fragments? }))
 }
 
 fn p2(a: [f64; 2]) -> P2 {

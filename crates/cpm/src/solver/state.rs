@@ -1,5 +1,6 @@
 //! The State: where the body is now. It is what a checkpoint saves.
 
+use crate::crack::Cracks;
 use crate::model::Model;
 use nalgebra::SVector;
 
@@ -41,6 +42,8 @@ pub struct State<const D: usize> {
     pub dissipated: f64,
     /// Kinetic + strain energy at t = 0 (J per m).
     pub initial_energy: f64,
+    /// Cracks, their enriched degrees of freedom and cohesive points.
+    pub cracks: Cracks<D>,
 }
 
 impl<const D: usize> State<D> {
@@ -59,6 +62,7 @@ impl<const D: usize> State<D> {
             external_work: 0.0,
             dissipated: 0.0,
             initial_energy: 0.0,
+            cracks: Cracks::new(n),
         }
     }
 }

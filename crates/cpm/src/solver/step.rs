@@ -11,6 +11,9 @@
 
 use super::state::{Energy, State};
 use super::{deterministic_sum, deterministic_vector_sum};
+use crate::crack::enrichment::Enrichment;
+use crate::crack::initiation::{apply_rules, candidates};
+use crate::crack::{insert, seed_notches};
 use crate::model::Model;
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
@@ -57,26 +60,44 @@ pub fn green_lagrange<const D: usize>(h: &SMatrix<f64, D, D>) -> SMatrix<f64, D,
     (h + h.transpose() + h.transpose() * h) * 0.5
 }
 
-/// Pass 2: stress at every quadrature point.
+/// The enriched degrees of freedom and their rows, for the strain gather.
+pub type Enriched<'a, const D: usize> = Option<(&'a Enrichment<D>, &'a [SVector<f64, D>])>;
+
+/// Pass 2: stress at every quadrature point (and the Cauchy stress when
+/// `cauchy` is given, for the crack check).
 pub fn stress_pass<const D: usize>(
     model: &Model<D>,
     u: &[SVector<f64, D>],
+    enriched: Enriched<'_, D>,
     damage: &[f64],
     pk1: &mut [SMatrix<f64, D, D>],
+    cauchy: Option<&mut [SMatrix<f64, D, D>]>,
     kin: Kinematics,
 ) {
     let mat = model.material;
-    pk1.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(q, p)| {
-        let h = displacement_gradient(model, u, q);
+    let stress = |q: usize| {
+        let mut h = displacement_gradient(model, u, q);
+        if let Some((e, ue)) = enriched {
+            h += e.gradient(ue, q);
+        }
         let keep = 1.0 - damage[q];
-        *p = match kin {
+        match kin {
             Kinematics::Finite => {
+                let f = SMatrix::<f64, D, D>::identity() + h;
                 let s = mat.stress(&green_lagrange(&h)) * keep;
-                (SMatrix::<f64, D, D>::identity() + h) * s
+                (f * s, f)
             }
-            Kinematics::Linear => mat.stress(&((h + h.transpose()) * 0.5)) * keep,
-        };
-    });
+            Kinematics::Linear => (mat.stress(&((h + h.transpose()) * 0.5)) * keep, SMatrix::identity()),
+        }
+    };
+    match cauchy {
+        None => pk1.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(q, p)| *p = stress(q).0),
+        Some(c) => pk1.par_iter_mut().zip(c.par_iter_mut()).with_min_len(MIN_LEN).enumerate().for_each(|(q, (p, s))| {
+            let (pq, f) = stress(q);
+            *p = pq;
+            *s = pq * f.transpose() / determinant(&f);
+        }),
+    }
 }
 
 /// Internal force of particle `i`, `sum_q P_q V_q grad N_I(X_q)`.
@@ -97,17 +118,51 @@ pub struct Stepper<'m, const D: usize> {
     /// Time step (s).
     pub dt: f64,
     work: Workspace<D>,
+    /// Cauchy stress per point (only with a crack criterion).
+    cauchy: Vec<SMatrix<f64, D, D>>,
+    /// Enrichment rows of the current cracks.
+    enrichment: Enrichment<D>,
+}
+
+/// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
+pub fn determinant<const D: usize>(m: &SMatrix<f64, D, D>) -> f64 {
+    let mut a = *m;
+    let mut det = 1.0;
+    for k in 0..D {
+        let mut p = k;
+        for i in k + 1..D {
+            if a[(i, k)].abs() > a[(p, k)].abs() {
+                p = i;
+            }
+        }
+        if a[(p, k)] == 0.0 {
+            return 0.0;
+        }
+        if p != k {
+            a.swap_rows(p, k);
+            det = -det;
+        }
+        det *= a[(k, k)];
+        for i in k + 1..D {
+            let f = a[(i, k)] / a[(k, k)];
+            for j in k..D {
+                a[(i, j)] -= f * a[(k, j)];
+            }
+        }
+    }
+    det
 }
 
 impl<'m, const D: usize> Stepper<'m, D> {
     /// A stepper for `model` with step `dt`.
     pub fn new(model: &'m Model<D>, dt: f64) -> Self {
+        let checks = model.fracture.as_ref().is_some_and(|f| f.criterion.is_some());
         Stepper {
             model,
             dt,
-            work: Workspace {
-                pk1: vec![SMatrix::zeros(); model.quadrature.len()],
-            },
+            work: Workspace { pk1: vec![SMatrix::zeros(); model.quadrature.len()] },
+            cauchy: if checks { vec![SMatrix::zeros(); model.quadrature.len()] } else { Vec::new() },
+            enrichment: Enrichment::default(),
         }
     }
 
@@ -116,35 +171,106 @@ impl<'m, const D: usize> Stepper<'m, D> {
         self.model
     }
 
+    /// The enrichment rows in use.
+    pub fn enrichment(&self) -> &Enrichment<D> {
+        &self.enrichment
+    }
+
     fn prescribed_velocity(&self, k: usize, t: f64) -> f64 {
         let p = &self.model.prescribed[k];
         p.velocity * self.model.time_functions[p.time_function].at(t)
     }
 
-    /// Completes a fresh [`State::initial`]: applies prescribed velocities at
-    /// t = 0, computes the forces at t = 0 and records the initial energy.
+    /// Completes a fresh [`State::initial`]: cracks the notches, applies
+    /// prescribed velocities at t = 0, computes the forces at t = 0 and
+    /// records the initial energy.
     pub fn initialize(&mut self, s: &mut State<D>) {
+        if s.step == 0 && s.cracks.list.is_empty() && self.model.fracture.is_some() {
+            seed_notches(self.model, &mut s.cracks);
+        }
+        self.enrichment = Enrichment::build(self.model, &s.cracks);
         for k in 0..self.model.prescribed.len() {
             let p = self.model.prescribed[k];
             s.v[p.particle as usize][p.component as usize] = self.prescribed_velocity(k, s.time);
         }
-        self.compute_forces(s);
+        self.compute_forces(s, false);
         let e = self.energy(s);
         s.initial_energy = e.kinetic + e.strain;
     }
 
-    /// `force = f_ext(t) - f_int(u)` without touching velocities.
-    fn compute_forces(&mut self, s: &mut State<D>) {
+    /// Pass 2 on the state's displacements.
+    fn stresses(&mut self, s: &State<D>) {
+        let enriched = (!s.cracks.list.is_empty()).then_some((&self.enrichment, s.cracks.u.as_slice()));
+        let cauchy = (!self.cauchy.is_empty()).then_some(self.cauchy.as_mut_slice());
+        stress_pass(self.model, &s.u, enriched, &s.damage, &mut self.work.pk1, cauchy, Kinematics::Finite);
+    }
+
+    /// Internal, cohesive and external forces at the state's time into
+    /// `force` (and the enriched forces); with `kick`, also the second half
+    /// kick `v += dt/2 f/m`. Cohesive histories advance only when `kick`.
+    fn compute_forces(&mut self, s: &mut State<D>, kick: bool) {
         let model = self.model;
-        stress_pass(model, &s.u, &s.damage, &mut self.work.pk1, Kinematics::Finite);
+        self.stresses(s);
+        let mass = &model.particles.mass;
+        let half = if kick { 0.5 * self.dt } else { 0.0 };
         let pk1 = &self.work.pk1;
         s.force
             .par_iter_mut()
+            .zip(s.v.par_iter_mut())
+            .zip(mass.par_iter())
             .with_min_len(MIN_LEN)
             .enumerate()
-            .for_each(|(i, f)| *f = -internal_force(model, pk1, i));
+            .for_each(|(i, ((f, v), &m))| {
+                *f = -internal_force(model, pk1, i);
+                *v += *f * (half / m);
+            });
         for l in &model.loads {
-            s.force[l.particle as usize] += l.force * model.time_functions[l.time_function].at(s.time);
+            let i = l.particle as usize;
+            let f = l.force * model.time_functions[l.time_function].at(s.time);
+            s.force[i] += f;
+            s.v[i] += f * (half / mass[i]);
+        }
+        if s.cracks.list.is_empty() {
+            return;
+        }
+        // Enriched internal forces: -sum_q P_q psi V_q grad N_I.
+        let e = &self.enrichment;
+        let c = &mut s.cracks;
+        c.force.par_iter_mut().enumerate().for_each(|(k, f)| {
+            let mut acc = SVector::<f64, D>::zeros();
+            for j in e.crack_offsets[k] as usize..e.crack_offsets[k + 1] as usize {
+                acc += pk1[e.crack_point[j] as usize] * e.crack_grad[j];
+            }
+            *f = -acc;
+        });
+        // Cohesive tractions on the enriched degrees of freedom.
+        if let Some(fr) = &model.fracture {
+            let mut work = 0.0;
+            for p in 0..c.points.len() {
+                let jump = e.jump(&c.u, p);
+                let pt = c.points[p];
+                let n = c.list[pt.crack as usize].normal;
+                let mut dmax = pt.delta_max;
+                let t = fr.law.traction(&jump, &n, &mut dmax);
+                for j in e.jump_offsets[p] as usize..e.jump_offsets[p + 1] as usize {
+                    c.force[e.jump_crack[j] as usize] -= t * (pt.weight * e.jump_coef[j]);
+                }
+                if kick {
+                    work += pt.weight * 0.5 * (t + pt.traction).dot(&(jump - pt.jump));
+                    let q = &mut c.points[p];
+                    q.delta_max = dmax;
+                    q.jump = jump;
+                    q.traction = t;
+                }
+            }
+            c.cohesive_work += work;
+        }
+        if kick {
+            for k in 0..c.list.len() {
+                let m = mass[c.list[k].particle as usize];
+                let f = c.force[k];
+                c.v[k] += f * (half / m);
+            }
         }
     }
 
@@ -167,6 +293,13 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 *v += f * (half / m);
                 *u += *v * dt;
             });
+        for k in 0..s.cracks.list.len() {
+            let m = mass[s.cracks.list[k].particle as usize];
+            let f = s.cracks.force[k];
+            s.cracks.v[k] += f * (half / m);
+            let v = s.cracks.v[k];
+            s.cracks.u[k] += v * dt;
+        }
         // Prescribed velocities at t + dt/2; the reaction of the first half
         // kick enters the external work (trapezoidal rule on dt v_half . g).
         let mut work = 0.0;
@@ -186,27 +319,9 @@ impl<'m, const D: usize> Stepper<'m, D> {
             work += dt * factor * l.force.dot(&s.v[l.particle as usize]);
         }
 
-        // Pass 2: stress.
-        stress_pass(model, &s.u, &s.damage, &mut self.work.pk1, Kinematics::Finite);
-
-        // Pass 3: internal force + second half kick.
-        let pk1 = &self.work.pk1;
-        s.force
-            .par_iter_mut()
-            .zip(s.v.par_iter_mut())
-            .zip(mass.par_iter())
-            .with_min_len(MIN_LEN)
-            .enumerate()
-            .for_each(|(i, ((f, v), &m))| {
-                *f = -internal_force(model, pk1, i);
-                *v += *f * (half / m);
-            });
-        for l in &model.loads {
-            let i = l.particle as usize;
-            let f = l.force * tfs[l.time_function].at(t1);
-            s.force[i] += f;
-            s.v[i] += f * (half / mass[i]);
-        }
+        // Passes 2 and 3 at the new time.
+        s.time = t1;
+        self.compute_forces(s, true);
         for k in 0..model.prescribed.len() {
             let p = model.prescribed[k];
             let (i, c) = (p.particle as usize, p.component as usize);
@@ -217,30 +332,55 @@ impl<'m, const D: usize> Stepper<'m, D> {
             work += half * v_half * reaction;
         }
         s.external_work += work;
-        s.time = t1;
         s.step += 1;
+
+        // Crack check on the new stresses.
+        if let Some(fr) = &model.fracture {
+            if let Some(criterion) = fr.criterion {
+                let found = candidates(model, criterion, &fr.strength, &self.cauchy, &s.cracks);
+                if !found.is_empty() {
+                    let accepted = apply_rules(model, &s.cracks, found);
+                    if !accepted.is_empty() {
+                        for (i, n, kind) in accepted {
+                            insert(model, &mut s.cracks, i, n, s.time, kind, false);
+                        }
+                        self.enrichment = Enrichment::build(model, &s.cracks);
+                    }
+                }
+            }
+        }
     }
 
     /// Energies of the state (an extra pass over the quadrature points).
+    /// The strain energy includes the recoverable part of the cohesive
+    /// tractions; `dissipated` is the rest of the cohesive work.
     pub fn energy(&self, s: &State<D>) -> Energy {
         let model = self.model;
         let mass = &model.particles.mass;
-        let kinetic = deterministic_sum(mass.len(), |i| 0.5 * mass[i] * s.v[i].norm_squared());
+        let c = &s.cracks;
+        let kinetic = deterministic_sum(mass.len(), |i| 0.5 * mass[i] * s.v[i].norm_squared())
+            + (0..c.list.len()).map(|k| 0.5 * mass[c.list[k].particle as usize] * c.v[k].norm_squared()).sum::<f64>();
         let q = &model.quadrature;
-        let strain = deterministic_sum(q.len(), |k| {
-            let e = green_lagrange(&displacement_gradient(model, &s.u, k));
+        let enriched = !c.list.is_empty();
+        let bulk = deterministic_sum(q.len(), |k| {
+            let mut h = displacement_gradient(model, &s.u, k);
+            if enriched {
+                h += self.enrichment.gradient(&c.u, k);
+            }
+            let e = green_lagrange(&h);
             q.weight[k] * (1.0 - s.damage[k]) * model.material.energy_density(&e)
         });
-        let total = kinetic + strain + s.dissipated;
-        let scale = [kinetic, strain, s.initial_energy, s.external_work.abs(), s.dissipated]
-            .into_iter()
-            .fold(0.0, f64::max);
+        let recoverable = c.recoverable();
+        let strain = bulk + recoverable;
+        let dissipated = s.dissipated + c.cohesive_work - recoverable;
+        let total = kinetic + strain + dissipated;
+        let scale = [kinetic, strain, s.initial_energy, s.external_work.abs(), dissipated].into_iter().fold(0.0, f64::max);
         let imbalance = (total - s.initial_energy - s.external_work).abs();
         Energy {
             kinetic,
             strain,
             external_work: s.external_work,
-            dissipated: s.dissipated,
+            dissipated,
             total,
             balance_error: if scale > 0.0 { imbalance / scale } else { 0.0 },
         }

@@ -1,0 +1,156 @@
+//! Crack initiation and the cracking rules (MODEL.md 4.2, 4.4).
+
+use super::{CrackKind, Cracks, NONE};
+use crate::case::Criterion;
+use crate::model::Model;
+use nalgebra::{SMatrix, SVector};
+use rayon::prelude::*;
+
+/// Kernel-weighted non-local average of a point field at particle `i`
+/// (MODEL.md eq. 14).
+pub fn nonlocal<const D: usize>(model: &Model<D>, field: &[SMatrix<f64, D, D>], i: usize) -> SMatrix<f64, D, D> {
+    let t = &model.quadrature.by_particle;
+    let w = &model.quadrature.kernel_by_particle;
+    let mut acc = SMatrix::<f64, D, D>::zeros();
+    let mut wsum = 0.0;
+    for k in t.range(i) {
+        acc += field[t.index[k] as usize] * w[k];
+        wsum += w[k];
+    }
+    acc / wsum
+}
+
+/// Largest eigenvalue of a symmetric tensor and its unit eigenvector
+/// (cyclic Jacobi rotations: exact in one rotation for D = 2).
+pub fn principal<const D: usize>(s: &SMatrix<f64, D, D>) -> (f64, SVector<f64, D>) {
+    let mut a = (s + s.transpose()) * 0.5;
+    let mut v = SMatrix::<f64, D, D>::identity();
+    for _sweep in 0..12 {
+        let mut off = 0.0;
+        for p in 0..D {
+            for q in p + 1..D {
+                off += a[(p, q)] * a[(p, q)];
+            }
+        }
+        if off <= 1e-30 * (a.norm_squared() + 1e-300) {
+            break;
+        }
+        for p in 0..D {
+            for q in p + 1..D {
+                if a[(p, q)] == 0.0 {
+                    continue;
+                }
+                let theta = 0.5 * (2.0 * a[(p, q)]).atan2(a[(q, q)] - a[(p, p)]);
+                let (sn, c) = theta.sin_cos();
+                let mut r = SMatrix::<f64, D, D>::identity();
+                r[(p, p)] = c;
+                r[(q, q)] = c;
+                r[(p, q)] = sn;
+                r[(q, p)] = -sn;
+                a = r.transpose() * a * r;
+                v *= r;
+            }
+        }
+    }
+    let mut k = 0;
+    for i in 1..D {
+        if a[(i, i)] > a[(k, k)] {
+            k = i;
+        }
+    }
+    (a[(k, k)], v.column(k).into_owned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::principal;
+    use nalgebra::{Matrix2, Matrix3};
+
+    #[test]
+    fn principal_value_and_direction() {
+        let th: f64 = 0.3;
+        let (c, s) = (th.cos(), th.sin());
+        let r = Matrix2::new(c, -s, s, c);
+        let m = r * Matrix2::new(5.0, 0.0, 0.0, -2.0) * r.transpose();
+        let (l, n) = principal(&m);
+        assert!((l - 5.0).abs() < 1e-12);
+        assert!((n.dot(&r.column(0)).abs() - 1.0).abs() < 1e-12);
+        let m3 = Matrix3::new(2.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 4.0);
+        let (l3, n3) = principal(&m3);
+        assert!(((m3 * n3) - n3 * l3).norm() < 1e-10);
+        // The largest root of det(M - l I) = -l^3 + 9 l^2 - 24 l + 18.
+        let p = |l: f64| -l * l * l + 9.0 * l * l - 24.0 * l + 18.0;
+        assert!(p(l3).abs() < 1e-9 && l3 > 4.0, "{l3}");
+    }
+}
+
+/// Particles whose criterion is met, with the crack normal, in particle order.
+pub fn candidates<const D: usize>(
+    model: &Model<D>,
+    criterion: Criterion,
+    strength: &[f64],
+    cauchy: &[SMatrix<f64, D, D>],
+    cracks: &Cracks<D>,
+) -> Vec<(usize, SVector<f64, D>)> {
+    match criterion {
+        Criterion::Rankine | Criterion::Stability => (0..model.particles.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .filter_map(|i| {
+                if cracks.of_particle[i] != NONE {
+                    return None;
+                }
+                let (s1, n) = principal(&nonlocal(model, cauchy, i));
+                (s1 >= strength[i]).then_some((i, n))
+            })
+            .collect(),
+    }
+}
+
+/// Applies the cracking rules to the candidates, in order, and returns the
+/// accepted ones with their kind. A candidate is refused when it lies on
+/// the line of a cracked neighbour with a near-parallel normal (closer than
+/// half a spacing): that crack already crosses its support. It propagates
+/// a crack when a cracked particle is within its support, else nucleates.
+pub fn apply_rules<const D: usize>(
+    model: &Model<D>,
+    cracks: &Cracks<D>,
+    candidates: Vec<(usize, SVector<f64, D>)>,
+) -> Vec<(usize, SVector<f64, D>, CrackKind)> {
+    let mut accepted: Vec<(usize, SVector<f64, D>, CrackKind)> = Vec::new();
+    let mut near = Vec::new();
+    let tol = 0.5 * model.spacing;
+    for (i, n) in candidates {
+        let x = model.particles.position[i];
+        let h = model.particles.support[i];
+        model.cells.query(&x, h, &mut near);
+        let mut neighbour_cracked = false;
+        let mut covered = false;
+        for &j in &near {
+            let j = j as usize;
+            if j == i || (model.particles.position[j] - x).norm() >= h {
+                continue;
+            }
+            let c = cracks.of_particle[j];
+            let new_here = accepted.iter().find(|a| a.0 == j);
+            let line = if c != NONE {
+                let k = &cracks.list[c as usize];
+                Some((k.point, k.normal))
+            } else {
+                new_here.map(|a| (model.particles.position[a.0], a.1))
+            };
+            if let Some((p, m)) = line {
+                neighbour_cracked = true;
+                if m.dot(&n).abs() > super::PARALLEL_COS && (x - p).dot(&m).abs() < tol {
+                    covered = true;
+                    break;
+                }
+            }
+        }
+        if !covered {
+            let kind = if neighbour_cracked { CrackKind::Propagation } else { CrackKind::Nucleation };
+            accepted.push((i, n, kind));
+        }
+    }
+    accepted
+}

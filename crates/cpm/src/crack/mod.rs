@@ -1,0 +1,241 @@
+//! Cracks of the cracking particles method (MODEL.md 3, 4.3, 4.4).
+//!
+//! A cracked particle owns one straight segment through it with a frozen
+//! normal; its enriched degree of freedom `u~_I` enters the displacement
+//! as `N_I(X) psi_I(X) u~_I`, `psi_I = sign((X - X_I) . n_I)`, across its
+//! whole support. Cohesive tractions act on the union of the segments,
+//! integrated once: each new segment adds only the part of its line that
+//! collinear earlier segments do not cover, so a straight crack dissipates
+//! `G_f x length` however many particles it crosses.
+
+pub mod cohesive;
+pub mod enrichment;
+pub mod initiation;
+
+use crate::model::Model;
+use nalgebra::SVector;
+
+/// "No crack" in [`Cracks::of_particle`].
+pub const NONE: u32 = u32::MAX;
+
+/// Two normals count as parallel above this |cos| (20 degrees).
+pub const PARALLEL_COS: f64 = 0.94;
+
+/// How a crack came to be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum CrackKind {
+    /// From a notch of the case, traction-free from t = 0.
+    Notch,
+    /// A new crack away from existing ones.
+    Nucleation,
+    /// A particle next to the tip of an existing crack.
+    Propagation,
+}
+
+/// One cracked particle's segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crack<const D: usize> {
+    /// The particle.
+    pub particle: u32,
+    /// A point on the crack line (the particle's reference position).
+    pub point: SVector<f64, D>,
+    /// Unit normal (frozen).
+    pub normal: SVector<f64, D>,
+    /// Time of cracking (s).
+    pub time: f64,
+    /// Nucleation, propagation or notch.
+    pub kind: CrackKind,
+}
+
+impl<const D: usize> Crack<D> {
+    /// The sign enrichment at `x`.
+    #[inline]
+    pub fn psi(&self, x: &SVector<f64, D>) -> f64 {
+        if (x - self.point).dot(&self.normal) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+
+    /// Whether `other` lies on this crack's line: near-parallel normal and
+    /// closer than `tol` to the line.
+    pub fn collinear(&self, x: &SVector<f64, D>, normal: &SVector<f64, D>, tol: f64) -> bool {
+        self.normal.dot(normal).abs() > PARALLEL_COS && (x - self.point).dot(&self.normal).abs() < tol
+    }
+}
+
+/// A cohesive integration point on a crack.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CohesivePoint<const D: usize> {
+    /// Owning crack (index into [`Cracks::list`]).
+    pub crack: u32,
+    /// Reference position (m).
+    pub position: SVector<f64, D>,
+    /// Length it integrates (m).
+    pub weight: f64,
+    /// Largest effective opening so far (m).
+    pub delta_max: f64,
+    /// Displacement jump at the last step (m).
+    pub jump: SVector<f64, D>,
+    /// Traction at the last step (Pa).
+    pub traction: SVector<f64, D>,
+}
+
+/// The crack part of the State.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Cracks<const D: usize> {
+    /// Cracks in order of appearance.
+    pub list: Vec<Crack<D>>,
+    /// Crack of each particle, or [`NONE`].
+    pub of_particle: Vec<u32>,
+    /// Enriched displacement `u~` per crack (m).
+    pub u: Vec<SVector<f64, D>>,
+    /// Enriched velocity per crack (m/s).
+    pub v: Vec<SVector<f64, D>>,
+    /// Net enriched force per crack (N per m in 2D).
+    pub force: Vec<SVector<f64, D>>,
+    /// Cohesive points.
+    pub points: Vec<CohesivePoint<D>>,
+    /// Work done on the cohesive tractions so far (J per m).
+    pub cohesive_work: f64,
+}
+
+impl<const D: usize> Cracks<D> {
+    /// No cracks in a body of `n` particles.
+    pub fn new(n: usize) -> Self {
+        Cracks { of_particle: vec![NONE; n], ..Default::default() }
+    }
+
+    /// Energy stored in the cohesive tractions, recoverable on unloading (J per m).
+    pub fn recoverable(&self) -> f64 {
+        self.points.iter().map(|p| 0.5 * p.weight * p.traction.dot(&p.jump)).sum()
+    }
+
+    /// Cohesive points whose opening reached `delta_open`.
+    pub fn fully_open(&self, delta_open: f64) -> usize {
+        self.points.iter().filter(|p| p.delta_max >= delta_open).count()
+    }
+}
+
+/// Parameter intervals `[a, b]` of `[-half, half]` not covered by `covered`.
+fn uncovered(half: f64, mut covered: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    covered.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut out = Vec::new();
+    let mut at = -half;
+    for (a, b) in covered {
+        if a > at {
+            out.push((at, a.min(half)));
+        }
+        at = at.max(b);
+        if at >= half {
+            break;
+        }
+    }
+    if at < half {
+        out.push((at, half));
+    }
+    out.into_iter().filter(|(a, b)| b > a).collect()
+}
+
+/// Adds a crack at `particle` with unit `normal` at `time`, and its
+/// cohesive points unless `traction_free`.
+pub fn insert<const D: usize>(
+    model: &Model<D>,
+    cracks: &mut Cracks<D>,
+    particle: usize,
+    normal: SVector<f64, D>,
+    time: f64,
+    kind: CrackKind,
+    traction_free: bool,
+) {
+    assert!(D == 2, "crack segments are implemented in 2D");
+    let x = model.particles.position[particle];
+    let h = model.particles.support[particle];
+    let id = cracks.list.len() as u32;
+    if !traction_free {
+        let mut tangent = SVector::<f64, D>::zeros();
+        tangent[0] = -normal[1];
+        tangent[1] = normal[0];
+        // Parts of the line [-h, h] that collinear cracks already integrate.
+        let tol = 0.5 * model.spacing;
+        let covered: Vec<(f64, f64)> = cracks
+            .list
+            .iter()
+            .filter(|c| c.collinear(&x, &normal, tol))
+            .map(|c| {
+                let s = (c.point - x).dot(&tangent);
+                let hc = model.particles.support[c.particle as usize];
+                (s - hc, s + hc)
+            })
+            .collect();
+        for (a, b) in uncovered(h, covered) {
+            let pieces = ((b - a) / model.spacing).ceil().max(1.0) as usize;
+            let len = (b - a) / pieces as f64;
+            for k in 0..pieces {
+                for g in [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8] {
+                    let s = a + len * (k as f64 + 0.5 + 0.5 * g);
+                    let p = x + tangent * s;
+                    if model.shape.contains(&crate::geometry::P2::new(p[0], p[1]), 0.0) {
+                        cracks.points.push(CohesivePoint {
+                            crack: id,
+                            position: p,
+                            weight: 0.5 * len,
+                            delta_max: 0.0,
+                            jump: SVector::zeros(),
+                            traction: SVector::zeros(),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    cracks.list.push(Crack { particle: particle as u32, point: x, normal, time, kind });
+    cracks.of_particle[particle] = id;
+    cracks.u.push(SVector::zeros());
+    cracks.v.push(SVector::zeros());
+    cracks.force.push(SVector::zeros());
+}
+
+/// Enriches the particles along the case's notches (traction-free): every
+/// particle whose support the notch cuts (closer than its support radius to
+/// the notch line, projection on the notch), with the notch's line as its
+/// crack line, so the faces separate completely (as a Heaviside enrichment).
+pub fn seed_notches<const D: usize>(model: &Model<D>, cracks: &mut Cracks<D>) {
+    let lift = |p: crate::geometry::P2| SVector::<f64, D>::from_fn(|k, _| if k < 2 { p[k] } else { 0.0 });
+    for notch in &model.notches {
+        let d = notch.to - notch.from;
+        let len = d.norm();
+        let t = lift(d / len);
+        let mut n = SVector::<f64, D>::zeros();
+        n[0] = -t[1];
+        n[1] = t[0];
+        let from = lift(notch.from);
+        for i in 0..model.particles.len() {
+            if cracks.of_particle[i] != NONE {
+                continue;
+            }
+            let r = model.particles.position[i] - from;
+            let along = r.dot(&t);
+            if along >= 0.0 && along <= len && r.dot(&n).abs() < model.particles.support[i] {
+                insert(model, cracks, i, n, 0.0, CrackKind::Notch, true);
+                // The crack line is the notch's, not through the particle.
+                let c = cracks.list.len() - 1;
+                cracks.list[c].point = from;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::uncovered;
+
+    #[test]
+    fn uncovered_parts_of_a_segment() {
+        assert_eq!(uncovered(1.0, vec![]), vec![(-1.0, 1.0)]);
+        assert_eq!(uncovered(1.0, vec![(-3.0, 0.0)]), vec![(0.0, 1.0)]);
+        assert_eq!(uncovered(1.0, vec![(-0.5, 0.0), (0.5, 2.0)]), vec![(-1.0, -0.5), (0.0, 0.5)]);
+        assert!(uncovered(1.0, vec![(-2.0, 2.0)]).is_empty());
+    }
+}
