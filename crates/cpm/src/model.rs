@@ -337,7 +337,9 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
             }
         }
         FractureModel {
-            law: Law::new(&f.cohesive),
+            // Default contact penalty: a tenth of the bulk's E / spacing,
+            // so that closing cracks do not limit the time step.
+            law: Law::new(&f.cohesive, 0.1 * case.material.youngs_modulus / spacing),
             criterion: f.initiation.as_ref().map(|i| i.criterion),
             damage: f.damage,
             strength,

@@ -5,7 +5,7 @@ use crate::case::{Case, TimeStep};
 use crate::model::Model;
 use crate::output::fields::particle_arrays;
 use crate::output::history::History;
-use crate::output::summary::{Summary, SCHEMA_VERSION};
+use crate::output::summary::{CrackSummary, Summary, SCHEMA_VERSION};
 use crate::output::vtk::{vtu_bytes, write_pvd, PvdEntry};
 use crate::output::{write_atomic, OutputError};
 use crate::solver::{critical_time_step, CriticalStep, State, Stepper};
@@ -271,6 +271,7 @@ pub fn run(
         particle_steps_per_second: state.step as f64 * n as f64 / wall.max(1e-9),
         energy,
         momentum: [p.x, p.y],
+        cracks: model.fracture.as_ref().map(|f| CrackSummary::of(&state.cracks, &f.law)),
     };
     let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError {
         path: out.join("summary.json"),

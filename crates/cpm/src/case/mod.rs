@@ -438,11 +438,19 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                 Some(0) => Some(Damage::None),
                 Some(_) => {
                     let a = t.number(r, "A", None, "Mazars residual parameter, in [0, 1]", |x| {
-                        if (0.0..=1.0).contains(&x) { Ok(()) } else { Err("a number in [0, 1]") }
+                        if (0.0..=1.0).contains(&x) {
+                            Ok(())
+                        } else {
+                            Err("a number in [0, 1]")
+                        }
                     });
                     let b = t.number(r, "B", None, "Mazars exponent", positive);
                     let eps0 = t.number(r, "eps0", None, "damage threshold strain", positive);
-                    Some(Damage::Mazars { a: a?, b: b?, eps0: eps0? })
+                    Some(Damage::Mazars {
+                        a: a?,
+                        b: b?,
+                        eps0: eps0?,
+                    })
                 }
                 None => None,
             };
@@ -453,13 +461,19 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
     let initiation = match top.table(r, "initiation") {
         None => Some(None),
         Some(mut t) => {
-            let criterion = t.choice(r, "criterion", &["stability", "rankine"], None).map(|i| [Criterion::Stability, Criterion::Rankine][i]);
+            let criterion = t
+                .choice(r, "criterion", &["stability", "rankine"], None)
+                .map(|i| [Criterion::Stability, Criterion::Rankine][i]);
             let mut weak_lines = Vec::new();
             for mut w in t.tables(r, "weak_lines") {
                 let from = w.point::<2>(r, "from", None, "m");
                 let to = w.point::<2>(r, "to", None, "m");
                 let factor = w.number(r, "factor", None, "strength factor in (0, 1]", |x| {
-                    if x > 0.0 && x <= 1.0 { Ok(()) } else { Err("a number in (0, 1]") }
+                    if x > 0.0 && x <= 1.0 {
+                        Ok(())
+                    } else {
+                        Err("a number in (0, 1]")
+                    }
                 });
                 w.finish(r);
                 if let (Some(from), Some(to), Some(factor)) = (from, to, factor) {
@@ -473,7 +487,9 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
     let fragments = match top.table(r, "fragments") {
         None => Some(Fragments { min_particles: 2 }),
         Some(mut t) => {
-            let m = t.unsigned(r, "min_particles", Some(2), "particles").map(|m| Fragments { min_particles: m.max(1) as usize });
+            let m = t.unsigned(r, "min_particles", Some(2), "particles").map(|m| Fragments {
+                min_particles: m.max(1) as usize,
+            });
             t.finish(r);
             m
         }
@@ -483,12 +499,19 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
             let needs = ["damage", "initiation"].into_iter().find(|k| top.has(k));
             if let Some(k) = needs {
                 let span = top.get(k).map_or(top.span, |n| n.span);
-                r.error(k, span, format!("[{k}] needs a [cohesive] table (strength and fracture energy of the cracks)"), None);
+                r.error(
+                    k,
+                    span,
+                    format!("[{k}] needs a [cohesive] table (strength and fracture energy of the cracks)"),
+                    None,
+                );
             }
             return if r.diagnostics.len() > before { None } else { Some(None) };
         }
         Some(mut t) => {
-            let law = t.choice(r, "law", &["linear", "exponential"], Some(0)).map(|i| [CohesiveLaw::Linear, CohesiveLaw::Exponential][i]);
+            let law = t
+                .choice(r, "law", &["linear", "exponential"], Some(0))
+                .map(|i| [CohesiveLaw::Linear, CohesiveLaw::Exponential][i]);
             let strength = t.number(r, "strength", None, "cohesive strength sigma_c, Pa", positive);
             let fracture_energy = t.number(r, "fracture_energy", None, "G_f, J/m^2", positive);
             let beta = t.number(r, "beta", Some(1.0), "tangential weight", non_negative);
@@ -503,7 +526,12 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
             })
         }
     };
-    Some(Some(Fracture { damage: damage?, initiation: initiation?, cohesive: cohesive?, fragments: fragments? }))
+    Some(Some(Fracture {
+        damage: damage?,
+        initiation: initiation?,
+        cohesive: cohesive?,
+        fragments: fragments?,
+    }))
 }
 
 fn p2(a: [f64; 2]) -> P2 {

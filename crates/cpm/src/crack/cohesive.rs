@@ -9,60 +9,84 @@ use nalgebra::SVector;
 /// fully open (`delta_open = (G_f / sigma_c) ln 1000`).
 pub const EXPONENTIAL_OPEN_FRACTION: f64 = 1e-3;
 
-/// A cohesive law with its derived constants.
+/// A cohesive law with its derived constants. The strength of a segment
+/// is that of the particle that cracked (its initiation threshold, so the
+/// law starts where the bulk left off); `params.strength` is the nominal one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Law {
     /// Case parameters.
     pub params: Cohesive,
-    /// Opening at which the segment is fully open (m).
+    /// Opening at which a segment of nominal strength is fully open (m).
     pub delta_open: f64,
     /// Normal contact penalty (Pa/m).
     pub penalty: f64,
 }
 
 impl Law {
-    /// The law of a case; a zero `contact_penalty` takes `10 sigma_c / delta_c`.
-    pub fn new(p: &Cohesive) -> Self {
-        let delta_c = 2.0 * p.fracture_energy / p.strength;
-        let delta_open = match p.law {
-            CohesiveLaw::Linear => delta_c,
-            CohesiveLaw::Exponential => p.fracture_energy / p.strength * (1.0 / EXPONENTIAL_OPEN_FRACTION).ln(),
+    /// The law of a case; a zero `contact_penalty` takes `default_penalty`.
+    pub fn new(p: &Cohesive, default_penalty: f64) -> Self {
+        let penalty = if p.contact_penalty > 0.0 {
+            p.contact_penalty
+        } else {
+            default_penalty
         };
-        let penalty = if p.contact_penalty > 0.0 { p.contact_penalty } else { 10.0 * p.strength / delta_c };
-        Law { params: *p, delta_open, penalty }
+        let mut law = Law {
+            params: *p,
+            delta_open: 0.0,
+            penalty,
+        };
+        law.delta_open = law.opening(p.strength);
+        law
     }
 
-    /// Effective traction on the softening envelope at `delta` (Pa).
-    pub fn envelope(&self, delta: f64) -> f64 {
-        let p = &self.params;
-        match p.law {
-            CohesiveLaw::Linear => (p.strength * (1.0 - delta / self.delta_open)).max(0.0),
+    /// Opening at which a segment of strength `sigma` is fully open (m).
+    pub fn opening(&self, sigma: f64) -> f64 {
+        let g = self.params.fracture_energy;
+        match self.params.law {
+            CohesiveLaw::Linear => 2.0 * g / sigma,
+            CohesiveLaw::Exponential => g / sigma * (1.0 / EXPONENTIAL_OPEN_FRACTION).ln(),
+        }
+    }
+
+    /// Effective traction on the softening envelope at `delta` for a
+    /// segment of strength `sigma` (Pa).
+    pub fn envelope(&self, sigma: f64, delta: f64) -> f64 {
+        let open = self.opening(sigma);
+        match self.params.law {
+            CohesiveLaw::Linear => (sigma * (1.0 - delta / open)).max(0.0),
             CohesiveLaw::Exponential => {
-                if delta >= self.delta_open {
+                if delta >= open {
                     0.0
                 } else {
-                    p.strength * (-p.strength * delta / p.fracture_energy).exp()
+                    sigma * (-sigma * delta / self.params.fracture_energy).exp()
                 }
             }
         }
     }
 
     /// Traction vector for the jump `jump` across a segment of unit normal
-    /// `n`, updating the history `delta_max`. Returns the traction the
-    /// faces carry (it resists opening).
-    pub fn traction<const D: usize>(&self, jump: &SVector<f64, D>, n: &SVector<f64, D>, delta_max: &mut f64) -> SVector<f64, D> {
+    /// `n` and strength `sigma`, updating the history `delta_max`. Returns
+    /// the traction the faces carry (it resists opening).
+    pub fn traction<const D: usize>(
+        &self,
+        sigma: f64,
+        jump: &SVector<f64, D>,
+        n: &SVector<f64, D>,
+        delta_max: &mut f64,
+    ) -> SVector<f64, D> {
+        let open = self.opening(sigma);
         let beta = self.params.beta;
         let jn = jump.dot(n);
         let jt = jump - n * jn;
         let open_n = jn.max(0.0);
         let delta = (beta * beta * jt.norm_squared() + open_n * open_n).sqrt();
         let mut t = SVector::<f64, D>::zeros();
-        if delta > 0.0 && *delta_max < self.delta_open {
+        if delta > 0.0 && *delta_max < open {
             let teff = if delta >= *delta_max {
                 *delta_max = delta;
-                self.envelope(delta)
+                self.envelope(sigma, delta)
             } else {
-                self.envelope(*delta_max) * delta / *delta_max
+                self.envelope(sigma, *delta_max) * delta / *delta_max
             };
             t = (jt * (beta * beta) + n * open_n) * (teff / delta);
         } else if delta > *delta_max {
@@ -81,7 +105,16 @@ mod tests {
     use nalgebra::Vector2;
 
     fn law(kind: CohesiveLaw) -> Law {
-        Law::new(&Cohesive { law: kind, strength: 3e6, fracture_energy: 100.0, beta: 1.0, contact_penalty: 0.0 })
+        Law::new(
+            &Cohesive {
+                law: kind,
+                strength: 3e6,
+                fracture_energy: 100.0,
+                beta: 1.0,
+                contact_penalty: 0.0,
+            },
+            1e15,
+        )
     }
 
     /// Work of the traction over a monotonic opening to full separation is G_f.
@@ -94,7 +127,7 @@ mod tests {
             let (mut work, mut dmax, mut t_old, mut j_old) = (0.0, 0.0, Vector2::zeros(), Vector2::zeros());
             for k in 1..=steps {
                 let j = n * (l.delta_open * k as f64 / steps as f64);
-                let t = l.traction(&j, &n, &mut dmax);
+                let t = l.traction(3e6, &j, &n, &mut dmax);
                 work += 0.5 * (t + t_old).dot(&(j - j_old));
                 t_old = t;
                 j_old = j;
@@ -112,10 +145,13 @@ mod tests {
         let l = law(CohesiveLaw::Linear);
         let n = Vector2::new(1.0, 0.0);
         let mut dmax = 0.0;
-        let t1 = l.traction(&(n * (0.5 * l.delta_open)), &n, &mut dmax);
-        let t2 = l.traction(&(n * (0.25 * l.delta_open)), &n, &mut dmax);
-        assert!((t2.x - 0.5 * t1.x).abs() < 1e-9 * t1.x, "unloading is linear to the origin");
-        let t3 = l.traction(&(n * (-1e-6)), &n, &mut dmax);
+        let t1 = l.traction(3e6, &(n * (0.5 * l.delta_open)), &n, &mut dmax);
+        let t2 = l.traction(3e6, &(n * (0.25 * l.delta_open)), &n, &mut dmax);
+        assert!(
+            (t2.x - 0.5 * t1.x).abs() < 1e-9 * t1.x,
+            "unloading is linear to the origin"
+        );
+        let t3 = l.traction(3e6, &(n * (-1e-6)), &n, &mut dmax);
         assert!(t3.x < 0.0, "closing is resisted");
     }
 }

@@ -42,7 +42,10 @@ impl<const D: usize> Enrichment<D> {
     /// Builds the rows for the current cracks.
     pub fn build(model: &Model<D>, cracks: &Cracks<D>) -> Self {
         let nc = cracks.list.len();
-        let mut e = Enrichment { cracks: nc, ..Default::default() };
+        let mut e = Enrichment {
+            cracks: nc,
+            ..Default::default()
+        };
         if nc == 0 {
             return e;
         }
@@ -88,7 +91,16 @@ impl<const D: usize> Enrichment<D> {
         for p in &cracks.points {
             let n = cracks.list[p.crack as usize].normal;
             model.cells.query(&p.position, hmax, &mut cand);
-            if mls::evaluate(&p.position, &cand, &model.particles.position, &model.particles.support, model.spacing, &mut row).is_ok() {
+            if mls::evaluate(
+                &p.position,
+                &cand,
+                &model.particles.position,
+                &model.particles.support,
+                model.spacing,
+                &mut row,
+            )
+            .is_ok()
+            {
                 for (k, &j) in row.neighbours.iter().enumerate() {
                     let c = cracks.of_particle[j as usize];
                     if c == NONE {

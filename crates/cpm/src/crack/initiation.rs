@@ -84,14 +84,18 @@ mod tests {
     }
 }
 
-/// Particles whose criterion is met, with the crack normal, in particle order.
+/// A particle whose criterion is met: index, crack normal, and the
+/// traction on the crack plane (Pa) for the cohesive law's start.
+pub type Candidate<const D: usize> = (usize, SVector<f64, D>, SVector<f64, D>);
+
+/// Particles whose criterion is met, in particle order.
 pub fn candidates<const D: usize>(
     model: &Model<D>,
     criterion: Criterion,
     strength: &[f64],
     cauchy: &[SMatrix<f64, D, D>],
     cracks: &Cracks<D>,
-) -> Vec<(usize, SVector<f64, D>)> {
+) -> Vec<Candidate<D>> {
     match criterion {
         Criterion::Rankine | Criterion::Stability => (0..model.particles.len())
             .into_par_iter()
@@ -100,8 +104,9 @@ pub fn candidates<const D: usize>(
                 if cracks.of_particle[i] != NONE {
                     return None;
                 }
-                let (s1, n) = principal(&nonlocal(model, cauchy, i));
-                (s1 >= strength[i]).then_some((i, n))
+                let sigma = nonlocal(model, cauchy, i);
+                let (s1, n) = principal(&sigma);
+                (s1 >= strength[i]).then(|| (i, n, sigma * n))
             })
             .collect(),
     }
@@ -115,12 +120,13 @@ pub fn candidates<const D: usize>(
 pub fn apply_rules<const D: usize>(
     model: &Model<D>,
     cracks: &Cracks<D>,
-    candidates: Vec<(usize, SVector<f64, D>)>,
-) -> Vec<(usize, SVector<f64, D>, CrackKind)> {
-    let mut accepted: Vec<(usize, SVector<f64, D>, CrackKind)> = Vec::new();
+    candidates: Vec<Candidate<D>>,
+) -> Vec<(Candidate<D>, CrackKind)> {
+    let mut accepted: Vec<(Candidate<D>, CrackKind)> = Vec::new();
     let mut near = Vec::new();
     let tol = 0.5 * model.spacing;
-    for (i, n) in candidates {
+    for cand in candidates {
+        let (i, n) = (cand.0, cand.1);
         let x = model.particles.position[i];
         let h = model.particles.support[i];
         model.cells.query(&x, h, &mut near);
@@ -132,12 +138,12 @@ pub fn apply_rules<const D: usize>(
                 continue;
             }
             let c = cracks.of_particle[j];
-            let new_here = accepted.iter().find(|a| a.0 == j);
+            let new_here = accepted.iter().find(|a| a.0 .0 == j);
             let line = if c != NONE {
                 let k = &cracks.list[c as usize];
                 Some((k.point, k.normal))
             } else {
-                new_here.map(|a| (model.particles.position[a.0], a.1))
+                new_here.map(|a| (model.particles.position[a.0 .0], a.0 .1))
             };
             if let Some((p, m)) = line {
                 neighbour_cracked = true;
@@ -148,8 +154,12 @@ pub fn apply_rules<const D: usize>(
             }
         }
         if !covered {
-            let kind = if neighbour_cracked { CrackKind::Propagation } else { CrackKind::Nucleation };
-            accepted.push((i, n, kind));
+            let kind = if neighbour_cracked {
+                CrackKind::Propagation
+            } else {
+                CrackKind::Nucleation
+            };
+            accepted.push((cand, kind));
         }
     }
     accepted

@@ -1,12 +1,16 @@
 //! Cracks of the cracking particles method (MODEL.md 3, 4.3, 4.4).
 //!
 //! A cracked particle owns one straight segment through it with a frozen
-//! normal; its enriched degree of freedom `u~_I` enters the displacement
-//! as `N_I(X) psi_I(X) u~_I`, `psi_I = sign((X - X_I) . n_I)`, across its
-//! whole support. Cohesive tractions act on the union of the segments,
-//! integrated once: each new segment adds only the part of its line that
-//! collinear earlier segments do not cover, so a straight crack dissipates
-//! `G_f x length` however many particles it crosses.
+//! normal, spanning its support. Every particle whose support the segment
+//! cuts (its own included) is enriched with the sign of that segment's line,
+//! `N_J(X) psi(X) u~_J`, `psi = sign((X - X_I) . n_I)`: the enriched
+//! particles around a crack then form a partition of unity there, so the
+//! two sides can separate completely (MODEL.md 10, the second cure of
+//! "coupling across an open crack"; measured by B3/B4). A particle holds at
+//! most one enrichment. Cohesive tractions act on the union of the
+//! segments, integrated once: each new segment adds only the part of its
+//! line that collinear earlier segments do not cover, so a straight crack
+//! dissipates `G_f x length` however many particles it crosses.
 
 pub mod cohesive;
 pub mod enrichment;
@@ -30,21 +34,34 @@ pub enum CrackKind {
     Nucleation,
     /// A particle next to the tip of an existing crack.
     Propagation,
+    /// Not cracked itself: enriched because a crack segment cuts its support.
+    Cut,
 }
 
-/// One cracked particle's segment.
+/// One enriched particle and the crack line it is enriched with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Crack<const D: usize> {
     /// The particle.
     pub particle: u32,
-    /// A point on the crack line (the particle's reference position).
+    /// A point on the crack line (the cracked particle's reference position).
     pub point: SVector<f64, D>,
     /// Unit normal (frozen).
     pub normal: SVector<f64, D>,
     /// Time of cracking (s).
     pub time: f64,
-    /// Nucleation, propagation or notch.
+    /// Nucleation, propagation, notch, or cut by another's segment.
     pub kind: CrackKind,
+    /// For a cracked particle: the interval of its line, as parameters
+    /// along its tangent `(-n_y, n_x)` from `point`, where its enrichment
+    /// makes the displacement jump (m).
+    pub extent: [f64; 2],
+}
+
+impl<const D: usize> Crack<D> {
+    /// Whether the particle cracked itself (not [`CrackKind::Cut`]).
+    pub fn is_primary(&self) -> bool {
+        self.kind != CrackKind::Cut
+    }
 }
 
 impl<const D: usize> Crack<D> {
@@ -74,6 +91,8 @@ pub struct CohesivePoint<const D: usize> {
     pub position: SVector<f64, D>,
     /// Length it integrates (m).
     pub weight: f64,
+    /// Cohesive strength (Pa): the strength of the particle that cracked.
+    pub strength: f64,
     /// Largest effective opening so far (m).
     pub delta_max: f64,
     /// Displacement jump at the last step (m).
@@ -104,42 +123,62 @@ pub struct Cracks<const D: usize> {
 impl<const D: usize> Cracks<D> {
     /// No cracks in a body of `n` particles.
     pub fn new(n: usize) -> Self {
-        Cracks { of_particle: vec![NONE; n], ..Default::default() }
+        Cracks {
+            of_particle: vec![NONE; n],
+            ..Default::default()
+        }
     }
 
     /// Energy stored in the cohesive tractions, recoverable on unloading (J per m).
     pub fn recoverable(&self) -> f64 {
-        self.points.iter().map(|p| 0.5 * p.weight * p.traction.dot(&p.jump)).sum()
+        self.points
+            .iter()
+            .map(|p| 0.5 * p.weight * p.traction.dot(&p.jump))
+            .sum()
     }
 
-    /// Cohesive points whose opening reached `delta_open`.
-    pub fn fully_open(&self, delta_open: f64) -> usize {
-        self.points.iter().filter(|p| p.delta_max >= delta_open).count()
+    /// Cohesive points whose opening reached full separation under `law`.
+    pub fn fully_open(&self, law: &cohesive::Law) -> usize {
+        self.points
+            .iter()
+            .filter(|p| p.delta_max >= law.opening(p.strength))
+            .count()
     }
 }
 
-/// Parameter intervals `[a, b]` of `[-half, half]` not covered by `covered`.
-fn uncovered(half: f64, mut covered: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+/// Parameter intervals of `[lo, hi]` not covered by `covered`.
+fn uncovered(lo: f64, hi: f64, mut covered: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     covered.sort_by(|x, y| x.0.total_cmp(&y.0));
     let mut out = Vec::new();
-    let mut at = -half;
+    let mut at = lo;
     for (a, b) in covered {
         if a > at {
-            out.push((at, a.min(half)));
+            out.push((at, a.min(hi)));
         }
         at = at.max(b);
-        if at >= half {
+        if at >= hi {
             break;
         }
     }
-    if at < half {
-        out.push((at, half));
+    if at < hi {
+        out.push((at, hi));
     }
     out.into_iter().filter(|(a, b)| b > a).collect()
 }
 
-/// Adds a crack at `particle` with unit `normal` at `time`, and its
-/// cohesive points unless `traction_free`.
+fn tangent_of<const D: usize>(normal: &SVector<f64, D>) -> SVector<f64, D> {
+    let mut t = SVector::<f64, D>::zeros();
+    t[0] = -normal[1];
+    t[1] = normal[0];
+    t
+}
+
+/// Adds a crack at `particle` with unit `normal` at `time`: enriches the
+/// particle and every particle whose support its segment `[x - h t, x + h t]`
+/// cuts, and places cohesive points (carrying `initial_traction` until the
+/// crack opens; cohesive strength `strength`) on the part of the line where the enrichment makes the
+/// displacement jump (the chords of the enriched supports) that collinear
+/// earlier cracks do not already cover.
 pub fn insert<const D: usize>(
     model: &Model<D>,
     cracks: &mut Cracks<D>,
@@ -147,51 +186,109 @@ pub fn insert<const D: usize>(
     normal: SVector<f64, D>,
     time: f64,
     kind: CrackKind,
-    traction_free: bool,
+    strength: f64,
+    initial_traction: SVector<f64, D>,
 ) {
     assert!(D == 2, "crack segments are implemented in 2D");
+    assert_eq!(cracks.of_particle[particle], NONE, "a particle holds one enrichment");
     let x = model.particles.position[particle];
     let h = model.particles.support[particle];
     let id = cracks.list.len() as u32;
-    if !traction_free {
-        let mut tangent = SVector::<f64, D>::zeros();
-        tangent[0] = -normal[1];
-        tangent[1] = normal[0];
-        // Parts of the line [-h, h] that collinear cracks already integrate.
-        let tol = 0.5 * model.spacing;
-        let covered: Vec<(f64, f64)> = cracks
-            .list
-            .iter()
-            .filter(|c| c.collinear(&x, &normal, tol))
-            .map(|c| {
-                let s = (c.point - x).dot(&tangent);
-                let hc = model.particles.support[c.particle as usize];
-                (s - hc, s + hc)
-            })
-            .collect();
-        for (a, b) in uncovered(h, covered) {
-            let pieces = ((b - a) / model.spacing).ceil().max(1.0) as usize;
-            let len = (b - a) / pieces as f64;
-            for k in 0..pieces {
-                for g in [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8] {
-                    let s = a + len * (k as f64 + 0.5 + 0.5 * g);
-                    let p = x + tangent * s;
-                    if model.shape.contains(&crate::geometry::P2::new(p[0], p[1]), 0.0) {
-                        cracks.points.push(CohesivePoint {
-                            crack: id,
-                            position: p,
-                            weight: 0.5 * len,
-                            delta_max: 0.0,
-                            jump: SVector::zeros(),
-                            traction: SVector::zeros(),
-                        });
-                    }
+    let tangent = tangent_of(&normal);
+    // Enrich the particle and the supports its segment cuts; the jump then
+    // spans the union of their chords on the line.
+    let first = cracks.list.len();
+    enrich(
+        cracks,
+        particle,
+        Crack {
+            particle: particle as u32,
+            point: x,
+            normal,
+            time,
+            kind,
+            extent: [0.0, 0.0],
+        },
+    );
+    let mut near = Vec::new();
+    model.cells.query(&x, 2.0 * h, &mut near);
+    for &j in &near {
+        let j = j as usize;
+        if cracks.of_particle[j] != NONE {
+            continue;
+        }
+        let r = model.particles.position[j] - x;
+        let along = r.dot(&tangent).clamp(-h, h);
+        if (r - tangent * along).norm() < model.particles.support[j] {
+            enrich(
+                cracks,
+                j,
+                Crack {
+                    particle: j as u32,
+                    point: x,
+                    normal,
+                    time,
+                    kind: CrackKind::Cut,
+                    extent: [0.0, 0.0],
+                },
+            );
+        }
+    }
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for c in &cracks.list[first..] {
+        let r = model.particles.position[c.particle as usize] - x;
+        let (s, d, hj) = (
+            r.dot(&tangent),
+            r.dot(&normal).abs(),
+            model.particles.support[c.particle as usize],
+        );
+        if d < hj {
+            let half = (hj * hj - d * d).sqrt();
+            lo = lo.min(s - half);
+            hi = hi.max(s + half);
+        }
+    }
+    cracks.list[first].extent = [lo, hi];
+    // Parts of that chord which collinear earlier cracks already integrate.
+    let tol = 0.5 * model.spacing;
+    let covered: Vec<(f64, f64)> = cracks.list[..first]
+        .iter()
+        .filter(|c| matches!(c.kind, CrackKind::Nucleation | CrackKind::Propagation) && c.collinear(&x, &normal, tol))
+        .map(|c| {
+            let tc = tangent_of(&c.normal);
+            let (a, b) = (
+                (c.point + tc * c.extent[0] - x).dot(&tangent),
+                (c.point + tc * c.extent[1] - x).dot(&tangent),
+            );
+            (a.min(b), a.max(b))
+        })
+        .collect();
+    for (a, b) in uncovered(lo, hi, covered) {
+        let pieces = ((b - a) / model.spacing).ceil().max(1.0) as usize;
+        let len = (b - a) / pieces as f64;
+        for k in 0..pieces {
+            for g in [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8] {
+                let s = a + len * (k as f64 + 0.5 + 0.5 * g);
+                let p = x + tangent * s;
+                if model.shape.contains(&crate::geometry::P2::new(p[0], p[1]), 0.0) {
+                    cracks.points.push(CohesivePoint {
+                        crack: id,
+                        position: p,
+                        weight: 0.5 * len,
+                        strength,
+                        delta_max: 0.0,
+                        jump: SVector::zeros(),
+                        traction: initial_traction,
+                    });
                 }
             }
         }
     }
-    cracks.list.push(Crack { particle: particle as u32, point: x, normal, time, kind });
-    cracks.of_particle[particle] = id;
+}
+
+fn enrich<const D: usize>(cracks: &mut Cracks<D>, particle: usize, c: Crack<D>) {
+    cracks.of_particle[particle] = cracks.list.len() as u32;
+    cracks.list.push(c);
     cracks.u.push(SVector::zeros());
     cracks.v.push(SVector::zeros());
     cracks.force.push(SVector::zeros());
@@ -218,10 +315,18 @@ pub fn seed_notches<const D: usize>(model: &Model<D>, cracks: &mut Cracks<D>) {
             let r = model.particles.position[i] - from;
             let along = r.dot(&t);
             if along >= 0.0 && along <= len && r.dot(&n).abs() < model.particles.support[i] {
-                insert(model, cracks, i, n, 0.0, CrackKind::Notch, true);
-                // The crack line is the notch's, not through the particle.
-                let c = cracks.list.len() - 1;
-                cracks.list[c].point = from;
+                enrich(
+                    cracks,
+                    i,
+                    Crack {
+                        particle: i as u32,
+                        point: from,
+                        normal: n,
+                        time: 0.0,
+                        kind: CrackKind::Notch,
+                        extent: [0.0, 0.0],
+                    },
+                );
             }
         }
     }
@@ -233,9 +338,12 @@ mod tests {
 
     #[test]
     fn uncovered_parts_of_a_segment() {
-        assert_eq!(uncovered(1.0, vec![]), vec![(-1.0, 1.0)]);
-        assert_eq!(uncovered(1.0, vec![(-3.0, 0.0)]), vec![(0.0, 1.0)]);
-        assert_eq!(uncovered(1.0, vec![(-0.5, 0.0), (0.5, 2.0)]), vec![(-1.0, -0.5), (0.0, 0.5)]);
-        assert!(uncovered(1.0, vec![(-2.0, 2.0)]).is_empty());
+        assert_eq!(uncovered(-1.0, 1.0, vec![]), vec![(-1.0, 1.0)]);
+        assert_eq!(uncovered(-1.0, 1.0, vec![(-3.0, 0.0)]), vec![(0.0, 1.0)]);
+        assert_eq!(
+            uncovered(-1.0, 1.0, vec![(-0.5, 0.0), (0.5, 2.0)]),
+            vec![(-1.0, -0.5), (0.0, 0.5)]
+        );
+        assert!(uncovered(-1.0, 1.0, vec![(-2.0, 2.0)]).is_empty());
     }
 }

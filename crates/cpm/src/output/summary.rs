@@ -37,4 +37,36 @@ pub struct Summary {
     pub energy: Energy,
     /// Final linear momentum (kg m/s per m).
     pub momentum: [f64; 2],
+    /// Crack statistics (present with fracture).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cracks: Option<CrackSummary>,
+}
+
+/// Crack statistics of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct CrackSummary {
+    /// Particles with a crack (notches included).
+    pub cracked_particles: usize,
+    /// Cracking events that nucleated a crack.
+    pub nucleations: usize,
+    /// Cracking events that propagated one.
+    pub propagations: usize,
+    /// Cohesive points fully open.
+    pub fully_open_segments: usize,
+    /// Length integrated by the cohesive points (m).
+    pub crack_length: f64,
+}
+
+impl CrackSummary {
+    /// Statistics of a crack state.
+    pub fn of<const D: usize>(c: &crate::crack::Cracks<D>, law: &crate::crack::cohesive::Law) -> Self {
+        use crate::crack::CrackKind;
+        CrackSummary {
+            cracked_particles: c.list.iter().filter(|k| k.is_primary()).count(),
+            nucleations: c.list.iter().filter(|k| k.kind == CrackKind::Nucleation).count(),
+            propagations: c.list.iter().filter(|k| k.kind == CrackKind::Propagation).count(),
+            fully_open_segments: c.fully_open(law),
+            crack_length: c.points.iter().map(|p| p.weight).sum(),
+        }
+    }
 }

@@ -15,6 +15,10 @@ pub struct Energy {
     pub external_work: f64,
     /// Energy dissipated (damage, cohesive cracks).
     pub dissipated: f64,
+    /// Of which by cohesive tractions.
+    pub dissipated_cohesive: f64,
+    /// Of which by bulk damage.
+    pub dissipated_damage: f64,
     /// `kinetic + strain + dissipated`.
     pub total: f64,
     /// `|kinetic + strain + dissipated - kinetic0 - strain0 - external_work| / max(...)`.

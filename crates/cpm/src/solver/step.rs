@@ -91,12 +91,21 @@ pub fn stress_pass<const D: usize>(
         }
     };
     match cauchy {
-        None => pk1.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(q, p)| *p = stress(q).0),
-        Some(c) => pk1.par_iter_mut().zip(c.par_iter_mut()).with_min_len(MIN_LEN).enumerate().for_each(|(q, (p, s))| {
-            let (pq, f) = stress(q);
-            *p = pq;
-            *s = pq * f.transpose() / determinant(&f);
-        }),
+        None => pk1
+            .par_iter_mut()
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(q, p)| *p = stress(q).0),
+        Some(c) => pk1
+            .par_iter_mut()
+            .zip(c.par_iter_mut())
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(q, (p, s))| {
+                let (pq, f) = stress(q);
+                *p = pq;
+                *s = pq * f.transpose() / determinant(&f);
+            }),
     }
 }
 
@@ -160,8 +169,14 @@ impl<'m, const D: usize> Stepper<'m, D> {
         Stepper {
             model,
             dt,
-            work: Workspace { pk1: vec![SMatrix::zeros(); model.quadrature.len()] },
-            cauchy: if checks { vec![SMatrix::zeros(); model.quadrature.len()] } else { Vec::new() },
+            work: Workspace {
+                pk1: vec![SMatrix::zeros(); model.quadrature.len()],
+            },
+            cauchy: if checks {
+                vec![SMatrix::zeros(); model.quadrature.len()]
+            } else {
+                Vec::new()
+            },
             enrichment: Enrichment::default(),
         }
     }
@@ -202,7 +217,15 @@ impl<'m, const D: usize> Stepper<'m, D> {
     fn stresses(&mut self, s: &State<D>) {
         let enriched = (!s.cracks.list.is_empty()).then_some((&self.enrichment, s.cracks.u.as_slice()));
         let cauchy = (!self.cauchy.is_empty()).then_some(self.cauchy.as_mut_slice());
-        stress_pass(self.model, &s.u, enriched, &s.damage, &mut self.work.pk1, cauchy, Kinematics::Finite);
+        stress_pass(
+            self.model,
+            &s.u,
+            enriched,
+            &s.damage,
+            &mut self.work.pk1,
+            cauchy,
+            Kinematics::Finite,
+        );
     }
 
     /// Internal, cohesive and external forces at the state's time into
@@ -251,7 +274,12 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 let pt = c.points[p];
                 let n = c.list[pt.crack as usize].normal;
                 let mut dmax = pt.delta_max;
-                let t = fr.law.traction(&jump, &n, &mut dmax);
+                // Until it opens, a new crack carries the traction it was born with.
+                let t = if pt.delta_max == 0.0 && jump.norm_squared() == 0.0 {
+                    pt.traction
+                } else {
+                    fr.law.traction(pt.strength, &jump, &n, &mut dmax)
+                };
                 for j in e.jump_offsets[p] as usize..e.jump_offsets[p + 1] as usize {
                     c.force[e.jump_crack[j] as usize] -= t * (pt.weight * e.jump_coef[j]);
                 }
@@ -341,8 +369,14 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 if !found.is_empty() {
                     let accepted = apply_rules(model, &s.cracks, found);
                     if !accepted.is_empty() {
-                        for (i, n, kind) in accepted {
-                            insert(model, &mut s.cracks, i, n, s.time, kind, false);
+                        for ((i, n, traction), kind) in accepted {
+                            // An earlier crack of this step may have cut its support.
+                            if s.cracks.of_particle[i] == crate::crack::NONE {
+                                // The law starts from the stress on the plane, at most the strength.
+                                let sc = fr.strength[i];
+                                let t = traction * (sc / traction.norm().max(sc));
+                                insert(model, &mut s.cracks, i, n, s.time, kind, sc, t);
+                            }
                         }
                         self.enrichment = Enrichment::build(model, &s.cracks);
                     }
@@ -359,7 +393,9 @@ impl<'m, const D: usize> Stepper<'m, D> {
         let mass = &model.particles.mass;
         let c = &s.cracks;
         let kinetic = deterministic_sum(mass.len(), |i| 0.5 * mass[i] * s.v[i].norm_squared())
-            + (0..c.list.len()).map(|k| 0.5 * mass[c.list[k].particle as usize] * c.v[k].norm_squared()).sum::<f64>();
+            + (0..c.list.len())
+                .map(|k| 0.5 * mass[c.list[k].particle as usize] * c.v[k].norm_squared())
+                .sum::<f64>();
         let q = &model.quadrature;
         let enriched = !c.list.is_empty();
         let bulk = deterministic_sum(q.len(), |k| {
@@ -372,15 +408,21 @@ impl<'m, const D: usize> Stepper<'m, D> {
         });
         let recoverable = c.recoverable();
         let strain = bulk + recoverable;
-        let dissipated = s.dissipated + c.cohesive_work - recoverable;
+        let dissipated_cohesive = c.cohesive_work - recoverable;
+        let dissipated_damage = s.dissipated;
+        let dissipated = dissipated_damage + dissipated_cohesive;
         let total = kinetic + strain + dissipated;
-        let scale = [kinetic, strain, s.initial_energy, s.external_work.abs(), dissipated].into_iter().fold(0.0, f64::max);
+        let scale = [kinetic, strain, s.initial_energy, s.external_work.abs(), dissipated]
+            .into_iter()
+            .fold(0.0, f64::max);
         let imbalance = (total - s.initial_energy - s.external_work).abs();
         Energy {
             kinetic,
             strain,
             external_work: s.external_work,
             dissipated,
+            dissipated_cohesive,
+            dissipated_damage,
             total,
             balance_error: if scale > 0.0 { imbalance / scale } else { 0.0 },
         }

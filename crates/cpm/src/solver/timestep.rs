@@ -20,6 +20,10 @@ pub struct CriticalStep {
     pub last_change: f64,
     /// The simple estimate `spacing / c_d` for comparison (s).
     pub spacing_over_wave_speed: f64,
+    /// The bulk estimate before the fracture limits (s).
+    pub dt_bulk: f64,
+    /// The limit from the cohesive contact penalty (s; infinite without fracture).
+    pub dt_penalty: f64,
 }
 
 /// Power iteration (Rayleigh quotient in the mass inner product) on the
@@ -61,8 +65,26 @@ pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol
             break;
         }
     }
+    let dt_bulk = 2.0 / lambda.sqrt();
+    // With cracks: an enriched particle whose support lies on one side of
+    // its crack has a standard and an enriched degree of freedom with the
+    // same stiffness and lumped masses m, which doubles the eigenvalue
+    // (dt / sqrt 2); the contact penalty k adds at most about k 4 h / m_I
+    // (Gershgorin over the cohesive points on a support's line).
+    let (dt_critical, dt_penalty) = match &model.fracture {
+        None => (dt_bulk, f64::INFINITY),
+        Some(f) => {
+            let worst = (0..n)
+                .map(|i| 4.0 * model.particles.support[i] / mass[i])
+                .fold(0.0, f64::max);
+            let dt_pen = 2.0 / (f.law.penalty * worst).sqrt();
+            ((dt_bulk / 2f64.sqrt()).min(dt_pen), dt_pen)
+        }
+    };
     CriticalStep {
-        dt_critical: 2.0 / lambda.sqrt(),
+        dt_critical,
+        dt_bulk,
+        dt_penalty,
         lambda_max: lambda,
         iterations,
         last_change: change,
