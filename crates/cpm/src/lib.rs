@@ -16,6 +16,7 @@
 
 pub mod case;
 pub mod crack;
+pub mod fragments;
 pub mod geometry;
 pub mod kernel;
 pub mod material;

@@ -2,11 +2,12 @@
 //! summary). The binary adds the command line and the progress bar.
 
 use crate::case::{Case, TimeStep};
+use crate::fragments::{identify, Fragmentation};
 use crate::model::Model;
 use crate::output::fields::particle_arrays;
 use crate::output::history::History;
 use crate::output::summary::{CrackSummary, Summary, SCHEMA_VERSION};
-use crate::output::vtk::{vtu_bytes, write_pvd, PvdEntry};
+use crate::output::vtk::{vtp_lines_bytes, vtu_bytes, write_pvd, CellArray, PvdEntry};
 use crate::output::{write_atomic, OutputError};
 use crate::solver::{critical_time_step, CriticalStep, State, Stepper};
 use std::path::{Path, PathBuf};
@@ -138,11 +139,59 @@ struct Snapshots<'a> {
     dir: &'a Path,
     entries: Vec<PvdEntry>,
     fields: &'a [String],
+    /// `fragments.csv` so far (rows of every snapshot).
+    fragments_csv: String,
+    /// The last fragmentation written.
+    last: Option<Fragmentation>,
+}
+
+/// Crack pieces as VTP lines with opening, traction and damage (opening
+/// history over the full-separation opening, capped at 1).
+fn crack_lines(model: &Model<2>, s: &State<2>) -> Vec<u8> {
+    let c = &s.cracks;
+    let Some(f) = &model.fracture else {
+        return vtp_lines_bytes(&[], &[]);
+    };
+    let lines: Vec<([f64; 3], [f64; 3])> = c
+        .points
+        .iter()
+        .map(|p| {
+            let [a, b] = p.piece;
+            ([a.x, a.y, 0.0], [b.x, b.y, 0.0])
+        })
+        .collect();
+    let opening: Vec<f64> = c.points.iter().map(|p| p.jump.norm()).collect();
+    let traction: Vec<f64> = c.points.iter().map(|p| p.traction.norm()).collect();
+    let damage: Vec<f64> = c
+        .points
+        .iter()
+        .map(|p| (p.delta_max / f.law.opening(p.strength)).min(1.0))
+        .collect();
+    vtp_lines_bytes(
+        &lines,
+        &[
+            CellArray {
+                name: "opening",
+                values: opening,
+            },
+            CellArray {
+                name: "traction",
+                values: traction,
+            },
+            CellArray {
+                name: "damage",
+                values: damage,
+            },
+        ],
+    )
 }
 
 impl Snapshots<'_> {
     fn write(&mut self, model: &Model<2>, s: &State<2>) -> Result<(), OutputError> {
-        let file = format!("particles_{:06}.vtu", self.entries.len());
+        let file = format!(
+            "particles_{:06}.vtu",
+            self.entries.iter().filter(|e| e.part == 0).count()
+        );
         let points: Vec<[f64; 3]> = model
             .particles
             .position
@@ -150,13 +199,32 @@ impl Snapshots<'_> {
             .zip(&s.u)
             .map(|(x, u)| [x.x + u.x, x.y + u.y, 0.0])
             .collect();
-        let arrays = particle_arrays(model, s, self.fields);
+        let index = self.entries.iter().filter(|e| e.part == 0).count();
+        let frag = model.fracture.as_ref().map(|_| identify(model, s));
+        let arrays = particle_arrays(model, s, self.fields, frag.as_ref().map(|f| f.of_particle.as_slice()));
         write_atomic(&self.dir.join(&file), &vtu_bytes(&points, &arrays))?;
         self.entries.push(PvdEntry {
             time: s.time,
             part: 0,
             file,
         });
+        if let Some(f) = frag {
+            let cracks = format!("cracks_{index:06}.vtp");
+            write_atomic(&self.dir.join(&cracks), &crack_lines(model, s))?;
+            self.entries.push(PvdEntry {
+                time: s.time,
+                part: 1,
+                file: cracks,
+            });
+            if self.fragments_csv.is_empty() {
+                self.fragments_csv = f.csv(s.time);
+            } else {
+                self.fragments_csv
+                    .push_str(f.csv(s.time).split_once('\n').map_or("", |x| x.1));
+            }
+            write_atomic(&self.dir.join("fragments.csv"), self.fragments_csv.as_bytes())?;
+            self.last = Some(f);
+        }
         write_pvd(&self.dir.join("particles.pvd"), &self.entries)
     }
 }
@@ -181,6 +249,8 @@ pub fn run(
         dir: out,
         entries: Vec::new(),
         fields: &case.output.fields,
+        fragments_csv: String::new(),
+        last: None,
     };
 
     let end = case.time.end;
@@ -272,6 +342,10 @@ pub fn run(
         energy,
         momentum: [p.x, p.y],
         cracks: model.fracture.as_ref().map(|f| CrackSummary::of(&state.cracks, &f.law)),
+        fragments: model
+            .fracture
+            .as_ref()
+            .and_then(|f| snaps.last.as_ref().map(|x| x.summary(f.min_particles))),
     };
     let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError {
         path: out.join("summary.json"),

@@ -296,6 +296,8 @@ pub struct Time {
     pub end: f64,
     /// Step choice.
     pub step: TimeStep,
+    /// Whether `cfl` or `dt` was given (else the default applies).
+    pub explicit_step: bool,
 }
 
 /// Fields that can be written to the particle snapshots.
@@ -307,7 +309,15 @@ pub const FIELDS: &[&str] = &[
     "strain_energy_density",
     "volume",
     "mass",
+    "damage",
+    "crack",
+    "fragment",
 ];
+
+/// Default CFL factor with fracture: the explicit extrinsic cohesive law
+/// dissipates G_f to within 5 % only at about half the elastic default
+/// (docs/decisions.md, B3).
+pub const DEFAULT_CFL_FRACTURE: f64 = 0.4;
 
 /// Default CFL factor (validated by the energy benchmark, BENCHMARKS.md B2).
 pub const DEFAULT_CFL: f64 = 0.8;
@@ -412,6 +422,12 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
     };
     let fracture = read_fracture(r, &mut top);
     top.finish(r);
+    let time = time.map(|mut t| {
+        if !t.explicit_step && matches!(fracture, Some(Some(_))) {
+            t.step = TimeStep::Cfl(DEFAULT_CFL_FRACTURE);
+        }
+        t
+    });
     Some(Case {
         name: name?,
         dimension: dimension? as usize,
@@ -1050,8 +1066,13 @@ fn read_time(r: &mut Reader, mut t: Table<'_>) -> Option<Time> {
             })
             .map(TimeStep::Cfl),
     };
+    let explicit_step = t.has("cfl") || t.has("dt");
     t.finish(r);
-    Some(Time { end: end?, step: step? })
+    Some(Time {
+        end: end?,
+        step: step?,
+        explicit_step,
+    })
 }
 
 fn read_output(r: &mut Reader, mut t: Table<'_>, time: Option<&Time>) -> Option<Output> {

@@ -61,26 +61,14 @@ pub fn principal<const D: usize>(s: &SMatrix<f64, D, D>) -> (f64, SVector<f64, D
     (a[(k, k)], v.column(k).into_owned())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::principal;
-    use nalgebra::{Matrix2, Matrix3};
-
-    #[test]
-    fn principal_value_and_direction() {
-        let th: f64 = 0.3;
-        let (c, s) = (th.cos(), th.sin());
-        let r = Matrix2::new(c, -s, s, c);
-        let m = r * Matrix2::new(5.0, 0.0, 0.0, -2.0) * r.transpose();
-        let (l, n) = principal(&m);
-        assert!((l - 5.0).abs() < 1e-12);
-        assert!((n.dot(&r.column(0)).abs() - 1.0).abs() < 1e-12);
-        let m3 = Matrix3::new(2.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 4.0);
-        let (l3, n3) = principal(&m3);
-        assert!(((m3 * n3) - n3 * l3).norm() < 1e-10);
-        // The largest root of det(M - l I) = -l^3 + 9 l^2 - 24 l + 18.
-        let p = |l: f64| -l * l * l + 9.0 * l * l - 24.0 * l + 18.0;
-        assert!(p(l3).abs() < 1e-9 && l3 > 4.0, "{l3}");
+/// A normal with its largest component positive, so that collinear cracks
+/// found independently agree on their sides.
+pub fn canonical<const D: usize>(n: SVector<f64, D>) -> SVector<f64, D> {
+    let k = n.iamax();
+    if n[k] < 0.0 {
+        -n
+    } else {
+        n
     }
 }
 
@@ -106,6 +94,7 @@ pub fn candidates<const D: usize>(
                 }
                 let sigma = nonlocal(model, cauchy, i);
                 let (s1, n) = principal(&sigma);
+                let n = canonical(n);
                 (s1 >= strength[i]).then(|| (i, n, sigma * n))
             })
             .collect(),
@@ -163,4 +152,27 @@ pub fn apply_rules<const D: usize>(
         }
     }
     accepted
+}
+
+#[cfg(test)]
+mod tests {
+    use super::principal;
+    use nalgebra::{Matrix2, Matrix3};
+
+    #[test]
+    fn principal_value_and_direction() {
+        let th: f64 = 0.3;
+        let (c, s) = (th.cos(), th.sin());
+        let r = Matrix2::new(c, -s, s, c);
+        let m = r * Matrix2::new(5.0, 0.0, 0.0, -2.0) * r.transpose();
+        let (l, n) = principal(&m);
+        assert!((l - 5.0).abs() < 1e-12);
+        assert!((n.dot(&r.column(0)).abs() - 1.0).abs() < 1e-12);
+        let m3 = Matrix3::new(2.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 4.0);
+        let (l3, n3) = principal(&m3);
+        assert!(((m3 * n3) - n3 * l3).norm() < 1e-10);
+        // The largest root of det(M - l I) = -l^3 + 9 l^2 - 24 l + 18.
+        let p = |l: f64| -l * l * l + 9.0 * l * l - 24.0 * l + 18.0;
+        assert!(p(l3).abs() < 1e-9 && l3 > 4.0, "{l3}");
+    }
 }

@@ -89,6 +89,8 @@ pub struct CohesivePoint<const D: usize> {
     pub crack: u32,
     /// Reference position (m).
     pub position: SVector<f64, D>,
+    /// The piece of crack line it stands for: its ends (m).
+    pub piece: [SVector<f64, D>; 2],
     /// Length it integrates (m).
     pub weight: f64,
     /// Cohesive strength (Pa): the strength of the particle that cracked.
@@ -263,17 +265,22 @@ pub fn insert<const D: usize>(
             (a.min(b), a.max(b))
         })
         .collect();
-    for (a, b) in uncovered(lo, hi, covered) {
-        let pieces = ((b - a) / model.spacing).ceil().max(1.0) as usize;
-        let len = (b - a) / pieces as f64;
-        for k in 0..pieces {
-            for g in [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8] {
-                let s = a + len * (k as f64 + 0.5 + 0.5 * g);
-                let p = x + tangent * s;
-                if model.shape.contains(&crate::geometry::P2::new(p[0], p[1]), 0.0) {
+    let inside = |u: f64| {
+        let p = x + tangent * u;
+        model.shape.contains(&crate::geometry::P2::new(p[0], p[1]), 0.0)
+    };
+    for (a0, b0) in uncovered(lo, hi, covered) {
+        for (a, b) in inside_intervals(&inside, a0, b0, 0.25 * model.spacing) {
+            let pieces = ((b - a) / model.spacing).ceil().max(1.0) as usize;
+            let len = (b - a) / pieces as f64;
+            for k in 0..pieces {
+                for (half, g) in [(0.0, -0.577_350_269_189_625_8), (0.5, 0.577_350_269_189_625_8)] {
+                    let u = a + len * (k as f64 + 0.5 + 0.5 * g);
+                    let u0 = a + len * (k as f64 + half);
                     cracks.points.push(CohesivePoint {
                         crack: id,
-                        position: p,
+                        position: x + tangent * u,
+                        piece: [x + tangent * u0, x + tangent * (u0 + 0.5 * len)],
                         weight: 0.5 * len,
                         strength,
                         delta_max: 0.0,
@@ -284,6 +291,44 @@ pub fn insert<const D: usize>(
             }
         }
     }
+}
+
+/// The parts of `[a, b]` where `inside` holds, found by sampling at `step`
+/// and bisecting each change to round-off.
+fn inside_intervals(inside: &dyn Fn(f64) -> bool, a: f64, b: f64, step: f64) -> Vec<(f64, f64)> {
+    let n = ((b - a) / step).ceil().max(1.0) as usize;
+    let at = |k: usize| a + (b - a) * (k as f64 / n as f64);
+    let edge = |mut lo: f64, mut hi: f64| {
+        // inside(lo) != inside(hi): bisect to the change.
+        let want = inside(lo);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if inside(mid) == want {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let mut out = Vec::new();
+    let mut start = inside(a).then_some(a);
+    for k in 1..=n {
+        let (u0, u1) = (at(k - 1), at(k));
+        match (inside(u0), inside(u1)) {
+            (false, true) => start = Some(edge(u0, u1)),
+            (true, false) => {
+                if let Some(s0) = start.take() {
+                    out.push((s0, edge(u0, u1)));
+                }
+            }
+            _ => {}
+        }
+    }
+    if let Some(s0) = start {
+        out.push((s0, b));
+    }
+    out.into_iter().filter(|(p, q)| q > p).collect()
 }
 
 fn enrich<const D: usize>(cracks: &mut Cracks<D>, particle: usize, c: Crack<D>) {

@@ -35,8 +35,14 @@ fn vec3(v: &Vector2<f64>) -> [f64; 3] {
     [v.x, v.y, 0.0]
 }
 
-/// The requested snapshot arrays (names from [`crate::case::FIELDS`]).
-pub fn particle_arrays<'a>(model: &Model<2>, s: &State<2>, fields: &'a [String]) -> Vec<Array<'a>> {
+/// The requested snapshot arrays (names from [`crate::case::FIELDS`]);
+/// fracture fields only with a fracture model (`fragment` ids given).
+pub fn particle_arrays<'a>(
+    model: &Model<2>,
+    s: &State<2>,
+    fields: &'a [String],
+    fragment: Option<&[usize]>,
+) -> Vec<Array<'a>> {
     let want = |n: &str| fields.iter().any(|f| f == n);
     let needs_points = ["stress", "strain", "strain_energy_density"].iter().any(|n| want(n));
     let averaged: Vec<(Matrix2<f64>, Matrix2<f64>, f64)> = if needs_points {
@@ -61,8 +67,72 @@ pub fn particle_arrays<'a>(model: &Model<2>, s: &State<2>, fields: &'a [String])
         Vec::new()
     };
     let mut out = Vec::new();
+    let fracture = model.fracture.is_some();
+    let cracks = &s.cracks;
+    let crack_of = |i: usize| {
+        let c = cracks.of_particle[i];
+        (c != crate::crack::NONE).then(|| &cracks.list[c as usize])
+    };
     for name in fields {
         let values: Vec<f64> = match name.as_str() {
+            "damage" if fracture => {
+                let t = &model.quadrature.by_particle;
+                let w = &model.quadrature.kernel_by_particle;
+                (0..model.particles.len())
+                    .map(|i| {
+                        let (mut d, mut ws) = (0.0, 0.0);
+                        for k in t.range(i) {
+                            d += s.damage[t.index[k] as usize] * w[k];
+                            ws += w[k];
+                        }
+                        d / ws
+                    })
+                    .collect()
+            }
+            "crack" if fracture => {
+                // cracked (1 own crack, 0.5 cut by a neighbour's, 0 none), kind, normal
+                let mut kind = Vec::new();
+                let mut normal = Vec::new();
+                let flag: Vec<f64> = (0..model.particles.len())
+                    .map(|i| {
+                        let c = crack_of(i);
+                        kind.push(match c.map(|c| c.kind) {
+                            None => 0.0,
+                            Some(crate::crack::CrackKind::Nucleation) => 1.0,
+                            Some(crate::crack::CrackKind::Propagation) => 2.0,
+                            Some(crate::crack::CrackKind::Notch) => 3.0,
+                            Some(crate::crack::CrackKind::Cut) => 4.0,
+                        });
+                        let n = c.map_or(Vector2::zeros(), |c| c.normal);
+                        normal.extend(vec3(&n));
+                        match c {
+                            None => 0.0,
+                            Some(c) if c.is_primary() => 1.0,
+                            Some(_) => 0.5,
+                        }
+                    })
+                    .collect();
+                out.push(Array {
+                    name: "crack_kind",
+                    components: 1,
+                    values: kind,
+                });
+                out.push(Array {
+                    name: "crack_normal",
+                    components: 3,
+                    values: normal,
+                });
+                out.push(Array {
+                    name: "cracked",
+                    components: 1,
+                    values: flag,
+                });
+                continue;
+            }
+            "fragment" => match fragment {
+                Some(ids) => ids.iter().map(|&k| k as f64).collect(),
+                None => continue,
+            },
             "displacement" => s.u.iter().flat_map(vec3).collect(),
             "velocity" => s.v.iter().flat_map(vec3).collect(),
             "stress" => averaged.iter().flat_map(|x| tensor9(&x.0)).collect(),

@@ -40,6 +40,9 @@ pub struct Summary {
     /// Crack statistics (present with fracture).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cracks: Option<CrackSummary>,
+    /// Fragment statistics of the final state (present with fracture).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fragments: Option<crate::fragments::FragmentSummary>,
 }
 
 /// Crack statistics of a run.

@@ -1,0 +1,268 @@
+//! Fragments (MODEL.md 8): particles `I`, `J` within each other's support
+//! are linked unless the segment `X_I X_J` crosses a fully open crack piece
+//! (or a notch) or both ends are fully damaged; fragments are the connected
+//! components (union-find), measured in the current configuration.
+
+use crate::crack::{CrackKind, Cracks};
+use crate::model::Model;
+use crate::solver::State;
+use nalgebra::SVector;
+
+/// Damage above which a particle's material counts as broken for connectivity.
+pub const BROKEN_DAMAGE: f64 = 0.999;
+
+/// One fragment.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Fragment {
+    /// Fragment id (0-based, by smallest particle index).
+    pub id: usize,
+    /// Particles.
+    pub particles: usize,
+    /// Mass (kg per m in 2D).
+    pub mass: f64,
+    /// Area (m^2).
+    pub area: f64,
+    /// Centroid, current configuration (m).
+    pub centroid: [f64; 2],
+    /// Velocity of the centre of mass (m/s).
+    pub velocity: [f64; 2],
+    /// Kinetic energy (J per m).
+    pub kinetic: f64,
+    /// Equivalent size `sqrt(4 A / pi)` (m).
+    pub size: f64,
+}
+
+/// The fragments of a state, and the fragment id of every particle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fragmentation {
+    /// Fragments in id order.
+    pub fragments: Vec<Fragment>,
+    /// Fragment of each particle.
+    pub of_particle: Vec<usize>,
+}
+
+fn find(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
+}
+
+fn union(parent: &mut [usize], a: usize, b: usize) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    if ra != rb {
+        // The smaller index becomes the root: ids do not depend on visiting order.
+        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        parent[hi] = lo;
+    }
+}
+
+/// Whether the link `pq` is cut by the crack piece `ab`: `p` and `q` lie on
+/// different sides of the piece's line (a point on the line counts on the
+/// side its normal points to, as the enrichment's sign does) and the link
+/// meets the line within the piece (ends included, with a round-off margin).
+fn cuts(p: [f64; 2], q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> bool {
+    let t = [b[0] - a[0], b[1] - a[1]];
+    // Canonical normal (largest component positive) and a round-off band
+    // around the line, so that pieces of one line classify a particle on
+    // it the same way.
+    let mut n = [-t[1], t[0]];
+    let big = if n[0].abs() >= n[1].abs() { n[0] } else { n[1] };
+    if big < 0.0 {
+        n = [-n[0], -n[1]];
+    }
+    let band = 1e-9 * (t[0] * t[0] + t[1] * t[1]);
+    let side = |x: [f64; 2]| (x[0] - a[0]) * n[0] + (x[1] - a[1]) * n[1] >= -band;
+    if side(p) == side(q) {
+        return false;
+    }
+    let (dp, dq) = (
+        (p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1],
+        (q[0] - a[0]) * n[0] + (q[1] - a[1]) * n[1],
+    );
+    let w = if dp == dq { 0.0 } else { dp / (dp - dq) };
+    let x = [p[0] + w * (q[0] - p[0]), p[1] + w * (q[1] - p[1])];
+    let len2 = t[0] * t[0] + t[1] * t[1];
+    let s = ((x[0] - a[0]) * t[0] + (x[1] - a[1]) * t[1]) / len2;
+    (-1e-9..=1.0 + 1e-9).contains(&s)
+}
+
+/// Open crack pieces as 2D segments: fully open cohesive pieces and notches.
+fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f64; 2], [f64; 2])> {
+    let mut out = Vec::new();
+    if let Some(f) = &model.fracture {
+        for p in &cracks.points {
+            if p.delta_max >= f.law.opening(p.strength) {
+                out.push(([p.piece[0][0], p.piece[0][1]], [p.piece[1][0], p.piece[1][1]]));
+            }
+        }
+        if cracks.list.iter().any(|c| c.kind == CrackKind::Notch) {
+            for n in &model.notches {
+                out.push(([n.from.x, n.from.y], [n.to.x, n.to.y]));
+            }
+        }
+    }
+    out
+}
+
+/// Identifies the fragments of a state.
+pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmentation {
+    let n = model.particles.len();
+    let pos = &model.particles.position;
+    let mut parent: Vec<usize> = (0..n).collect();
+    let pieces = open_pieces(model, &state.cracks);
+    // Pieces near each particle, through the cell list of piece midpoints.
+    let mids: Vec<SVector<f64, D>> = pieces
+        .iter()
+        .map(|(a, b)| SVector::from_fn(|k, _| if k < 2 { 0.5 * (a[k] + b[k]) } else { 0.0 }))
+        .collect();
+    let hmax = model.particles.support.iter().cloned().fold(0.0, f64::max);
+    let piece_cells = (!mids.is_empty()).then(|| crate::neighbours::CellList::new(&mids, hmax));
+    let longest = pieces
+        .iter()
+        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    // A particle's material is broken when all its points are fully damaged.
+    let broken: Vec<bool> = (0..n)
+        .map(|i| {
+            let t = &model.quadrature.by_particle;
+            let r = t.range(i);
+            !r.is_empty() && r.clone().all(|k| state.damage[t.index[k] as usize] >= BROKEN_DAMAGE)
+        })
+        .collect();
+    let mut near = Vec::new();
+    let mut near_pieces = Vec::new();
+    for i in 0..n {
+        model.cells.query(&pos[i], hmax, &mut near);
+        if let Some(pc) = &piece_cells {
+            pc.query(&pos[i], hmax + longest, &mut near_pieces);
+        }
+        for &j in &near {
+            let j = j as usize;
+            if j <= i || (pos[j] - pos[i]).norm() >= model.particles.support[i].min(model.particles.support[j]) {
+                continue;
+            }
+            if broken[i] && broken[j] {
+                continue;
+            }
+            let (p, q) = ([pos[i][0], pos[i][1]], [pos[j][0], pos[j][1]]);
+            let cut = near_pieces.iter().any(|&k| {
+                let (a, b) = pieces[k as usize];
+                cuts(p, q, a, b)
+            });
+            if !cut {
+                union(&mut parent, i, j);
+            }
+        }
+    }
+    let mut id_of_root = vec![usize::MAX; n];
+    let mut of_particle = vec![0; n];
+    let mut count = 0;
+    for i in 0..n {
+        let r = find(&mut parent, i);
+        if id_of_root[r] == usize::MAX {
+            id_of_root[r] = count;
+            count += 1;
+        }
+        of_particle[i] = id_of_root[r];
+    }
+    let mut acc = vec![(0usize, 0.0, 0.0, [0.0; 2], [0.0; 2], 0.0); count];
+    let mass = &model.particles.mass;
+    for i in 0..n {
+        let a = &mut acc[of_particle[i]];
+        let m = mass[i];
+        a.0 += 1;
+        a.1 += m;
+        a.2 += model.particles.volume[i];
+        for k in 0..2 {
+            a.3[k] += m * (pos[i][k] + state.u[i][k]);
+            a.4[k] += m * state.v[i][k];
+        }
+        a.5 += 0.5 * m * state.v[i].norm_squared();
+    }
+    let fragments = acc
+        .into_iter()
+        .enumerate()
+        .map(|(id, (np, m, area, c, p, ke))| Fragment {
+            id,
+            particles: np,
+            mass: m,
+            area,
+            centroid: [c[0] / m, c[1] / m],
+            velocity: [p[0] / m, p[1] / m],
+            kinetic: ke,
+            size: (4.0 * area / std::f64::consts::PI).sqrt(),
+        })
+        .collect();
+    Fragmentation { fragments, of_particle }
+}
+
+/// Summary statistics of a fragmentation.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FragmentSummary {
+    /// All pieces.
+    pub count: usize,
+    /// Pieces with at least `min_particles` particles.
+    pub count_min_particles: usize,
+    /// Mean equivalent size of those pieces (m).
+    pub mean_size: f64,
+    /// Median equivalent size of those pieces (m).
+    pub median_size: f64,
+    /// Mass of the largest piece over the total.
+    pub largest_mass_fraction: f64,
+}
+
+impl Fragmentation {
+    /// Statistics, counting pieces of at least `min_particles` for the sizes.
+    pub fn summary(&self, min_particles: usize) -> FragmentSummary {
+        let mut sizes: Vec<f64> = self
+            .fragments
+            .iter()
+            .filter(|f| f.particles >= min_particles)
+            .map(|f| f.size)
+            .collect();
+        sizes.sort_by(f64::total_cmp);
+        let total: f64 = self.fragments.iter().map(|f| f.mass).sum();
+        let largest = self.fragments.iter().map(|f| f.mass).fold(0.0, f64::max);
+        let median = match sizes.len() {
+            0 => 0.0,
+            k if k % 2 == 1 => sizes[k / 2],
+            k => 0.5 * (sizes[k / 2 - 1] + sizes[k / 2]),
+        };
+        FragmentSummary {
+            count: self.fragments.len(),
+            count_min_particles: sizes.len(),
+            mean_size: if sizes.is_empty() {
+                0.0
+            } else {
+                sizes.iter().sum::<f64>() / sizes.len() as f64
+            },
+            median_size: median,
+            largest_mass_fraction: if total > 0.0 { largest / total } else { 0.0 },
+        }
+    }
+
+    /// `fragments.csv` text.
+    pub fn csv(&self, time: f64) -> String {
+        let mut s =
+            String::from("time,id,particles,mass,area,centroid_x,centroid_y,velocity_x,velocity_y,kinetic,size\n");
+        for f in &self.fragments {
+            s.push_str(&format!(
+                "{:.9e},{},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}\n",
+                time,
+                f.id,
+                f.particles,
+                f.mass,
+                f.area,
+                f.centroid[0],
+                f.centroid[1],
+                f.velocity[0],
+                f.velocity[1],
+                f.kinetic,
+                f.size
+            ));
+        }
+        s
+    }
+}
