@@ -44,21 +44,31 @@ end = 10e-6
 /// Everything that defines the state, as bits.
 fn fingerprint(s: &State<2>) -> Vec<u64> {
     let mut bits: Vec<u64> = Vec::new();
-    for v in s.u.iter().chain(&s.v).chain(&s.force) {
+    let c = &s.cracks;
+    for v in s.u.iter().chain(&s.v).chain(&s.force).chain(&c.u).chain(&c.v).chain(&c.force) {
         bits.extend(v.iter().map(|x| x.to_bits()));
     }
+    for k in &c.list {
+        bits.push(k.particle as u64);
+        bits.extend(k.normal.iter().map(|x| x.to_bits()));
+    }
+    for p in &c.points {
+        bits.push(p.delta_max.to_bits());
+        bits.extend(p.jump.iter().map(|x| x.to_bits()));
+    }
+    bits.push(c.cohesive_work.to_bits());
     bits.push(s.external_work.to_bits());
     bits.push(s.initial_energy.to_bits());
     bits
 }
 
-fn run_with(threads: usize) -> (Vec<u64>, u64, Vec<u64>) {
+fn run_with(threads: usize, text: &str, sets: &[String]) -> (Vec<u64>, u64, Vec<u64>) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let case = Case::from_text("determinism.toml", CASE, &[]).unwrap_or_else(|e| panic!("{e}"));
+        let case = Case::from_text("determinism.toml", text, sets).unwrap_or_else(|e| panic!("{e}"));
         let model = build(&case).unwrap_or_else(|e| panic!("{e}"));
         assert!(
             model.particles.len() > 4000,
@@ -88,12 +98,24 @@ fn run_with(threads: usize) -> (Vec<u64>, u64, Vec<u64>) {
 
 #[test]
 fn one_and_two_threads_give_identical_bits() {
-    let (a, dt_a, build_a) = run_with(1);
-    let (b, dt_b, build_b) = run_with(2);
+    let (a, dt_a, build_a) = run_with(1, CASE, &[]);
+    let (b, dt_b, build_b) = run_with(2, CASE, &[]);
     assert_eq!(build_a, build_b, "the build differs between thread counts");
     assert_eq!(dt_a, dt_b, "the time step differs between thread counts");
     let first = a.iter().zip(&b).position(|(x, y)| x != y);
     assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());
     // The run did something: work was done by the loads.
     assert!(f64::from_bits(a[a.len() - 5]) != 0.0);
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits_with_cracks() {
+    // The B3 strip, fine enough to split across threads, run until the crack is open.
+    let text = include_str!("../../../examples/b3-cohesive-strip.toml");
+    let sets = ["discretization.spacing=5e-5".to_string(), "time.end=5.4e-6".to_string()];
+    let (a, _, _) = run_with(1, text, &sets);
+    let (b, _, _) = run_with(2, text, &sets);
+    assert_eq!(a.len(), b.len(), "different numbers of cracks or cohesive points");
+    let first = a.iter().zip(&b).position(|(x, y)| x != y);
+    assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());
 }
