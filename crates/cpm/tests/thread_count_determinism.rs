@@ -45,7 +45,14 @@ end = 10e-6
 fn fingerprint(s: &State<2>) -> Vec<u64> {
     let mut bits: Vec<u64> = Vec::new();
     let c = &s.cracks;
-    for v in s.u.iter().chain(&s.v).chain(&s.force).chain(&c.u).chain(&c.v).chain(&c.force) {
+    for v in
+        s.u.iter()
+            .chain(&s.v)
+            .chain(&s.force)
+            .chain(&c.u)
+            .chain(&c.v)
+            .chain(&c.force)
+    {
         bits.extend(v.iter().map(|x| x.to_bits()));
     }
     for k in &c.list {
