@@ -76,29 +76,105 @@ pub fn canonical<const D: usize>(n: SVector<f64, D>) -> SVector<f64, D> {
 /// traction on the crack plane (Pa) for the cohesive law's start.
 pub type Candidate<const D: usize> = (usize, SVector<f64, D>, SVector<f64, D>);
 
-/// Particles whose criterion is met, in particle order.
+/// Angles scanned for the minimum of `det Q(n)` (then refined).
+const SCAN: usize = 90;
+
+/// `min_n det Q(n)` over unit normals in 2D and its minimiser.
+fn min_det<F: Fn(&SVector<f64, 2>) -> f64>(det: F) -> (f64, SVector<f64, 2>) {
+    let at = |th: f64| SVector::<f64, 2>::new(th.cos(), th.sin());
+    let pi = std::f64::consts::PI;
+    let (mut best, mut th_best) = (f64::INFINITY, 0.0);
+    for k in 0..SCAN {
+        let th = pi * k as f64 / SCAN as f64;
+        let v = det(&at(th));
+        if v < best {
+            best = v;
+            th_best = th;
+        }
+    }
+    // Golden-section refinement on the bracketing interval.
+    let (mut a, mut b) = (th_best - pi / SCAN as f64, th_best + pi / SCAN as f64);
+    let g = 0.618_033_988_749_894_8;
+    for _ in 0..30 {
+        let (c, d) = (b - g * (b - a), a + g * (b - a));
+        if det(&at(c)) < det(&at(d)) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    let th = 0.5 * (a + b);
+    let v = det(&at(th));
+    if v < best {
+        (v, at(th))
+    } else {
+        (best, at(th_best))
+    }
+}
+
+/// Particles whose criterion is met, in particle order. Rankine: the
+/// non-local maximum principal stress reaches the particle's strength.
+/// Stability: `min_n det Q(n) <= 0` for the acoustic tensor of the damage
+/// tangent at the non-local strain (advancing each particle's history).
 pub fn candidates<const D: usize>(
     model: &Model<D>,
     criterion: Criterion,
     strength: &[f64],
     cauchy: &[SMatrix<f64, D, D>],
+    strain: &[SMatrix<f64, D, D>],
+    kappa: &mut [f64],
     cracks: &Cracks<D>,
 ) -> Vec<Candidate<D>> {
-    match criterion {
-        Criterion::Rankine | Criterion::Stability => (0..model.particles.len())
-            .into_par_iter()
-            .with_min_len(512)
-            .filter_map(|i| {
-                if cracks.of_particle[i] != NONE {
-                    return None;
+    let fracture = model
+        .fracture
+        .as_ref()
+        .expect("a crack criterion needs a fracture model");
+    let mazars = match fracture.damage {
+        crate::case::Damage::Mazars { a, b, eps0 } => Some(crate::material::damage::Mazars { a, b, eps0 }),
+        crate::case::Damage::None => None,
+    };
+    kappa
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(512)
+        .filter_map(|(i, k)| {
+            if cracks.of_particle[i] != NONE {
+                return None;
+            }
+            let sigma = nonlocal(model, cauchy, i);
+            match criterion {
+                Criterion::Rankine => {
+                    let (s1, n) = principal(&sigma);
+                    let n = canonical(n);
+                    (s1 >= strength[i]).then(|| (i, n, sigma * n))
                 }
-                let sigma = nonlocal(model, cauchy, i);
-                let (s1, n) = principal(&sigma);
-                let n = canonical(n);
-                (s1 >= strength[i]).then(|| (i, n, sigma * n))
-            })
-            .collect(),
-    }
+                Criterion::Stability => {
+                    assert!(D == 2, "the stability scan is implemented in 2D");
+                    let m = mazars?;
+                    let e = nonlocal(model, strain, i);
+                    let hist = *k;
+                    let eff = m.effective(&e);
+                    *k = hist.max(eff.0);
+                    // Undamaged (below the threshold) the tangent is elastic: stable.
+                    if hist.max(eff.0) <= m.eps0 {
+                        return None;
+                    }
+                    let lift = |n: &SVector<f64, 2>| SVector::<f64, D>::from_fn(|c, _| n[c]);
+                    let (d, n2) = min_det(|n| {
+                        super::super::solver::step::determinant(&m.acoustic_with(
+                            &model.material,
+                            &e,
+                            eff,
+                            hist,
+                            &lift(n),
+                        ))
+                    });
+                    let n = canonical(lift(&n2));
+                    (d <= 0.0).then(|| (i, n, sigma * n))
+                }
+            }
+        })
+        .collect()
 }
 
 /// Applies the cracking rules to the candidates, in order, and returns the

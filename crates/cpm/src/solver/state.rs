@@ -40,6 +40,15 @@ pub struct State<const D: usize> {
     pub force: Vec<SVector<f64, D>>,
     /// Damage per quadrature point (0 while the bulk is elastic).
     pub damage: Vec<f64>,
+    /// Damage history (largest effective strain) per quadrature point.
+    pub kappa: Vec<f64>,
+    /// Energy dissipated by damage at each quadrature point (J per m).
+    pub damage_work: Vec<f64>,
+    /// Undamaged energy density at each point at the last step (J/m^3),
+    /// for the trapezoidal rule of the damage dissipation `int Y dD`.
+    pub damage_driving: Vec<f64>,
+    /// History of the non-local effective strain per particle (stability check).
+    pub kappa_particle: Vec<f64>,
     /// Work done on the body so far (J per m).
     pub external_work: f64,
     /// Energy dissipated so far (J per m).
@@ -63,6 +72,10 @@ impl<const D: usize> State<D> {
             v: model.initial_velocity.clone(),
             force: vec![SVector::zeros(); n],
             damage: vec![0.0; model.quadrature.len()],
+            kappa: vec![0.0; model.quadrature.len()],
+            damage_work: vec![0.0; model.quadrature.len()],
+            damage_driving: vec![0.0; model.quadrature.len()],
+            kappa_particle: vec![0.0; n],
             external_work: 0.0,
             dissipated: 0.0,
             initial_energy: 0.0,

@@ -14,6 +14,7 @@ use super::{deterministic_sum, deterministic_vector_sum};
 use crate::crack::enrichment::Enrichment;
 use crate::crack::initiation::{apply_rules, candidates};
 use crate::crack::{insert, seed_notches};
+use crate::material::damage::Mazars;
 use crate::model::Model;
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
@@ -129,6 +130,8 @@ pub struct Stepper<'m, const D: usize> {
     work: Workspace<D>,
     /// Cauchy stress per point (only with a crack criterion).
     cauchy: Vec<SMatrix<f64, D, D>>,
+    /// Green-Lagrange strain per point (only with the stability criterion).
+    strain: Vec<SMatrix<f64, D, D>>,
     /// Enrichment rows of the current cracks.
     enrichment: Enrichment<D>,
 }
@@ -177,6 +180,15 @@ impl<'m, const D: usize> Stepper<'m, D> {
             } else {
                 Vec::new()
             },
+            strain: if model
+                .fracture
+                .as_ref()
+                .is_some_and(|f| f.criterion == Some(crate::case::Criterion::Stability))
+            {
+                vec![SMatrix::zeros(); model.quadrature.len()]
+            } else {
+                Vec::new()
+            },
             enrichment: Enrichment::default(),
         }
     }
@@ -213,19 +225,99 @@ impl<'m, const D: usize> Stepper<'m, D> {
         s.initial_energy = e.kinetic + e.strain;
     }
 
-    /// Pass 2 on the state's displacements.
-    fn stresses(&mut self, s: &State<D>) {
+    /// Pass 2 on the state's displacements; with `update`, the damage
+    /// histories advance (once per step) and the dissipation is booked.
+    fn stresses(&mut self, s: &mut State<D>, update: bool) {
+        let model = self.model;
         let enriched = (!s.cracks.list.is_empty()).then_some((&self.enrichment, s.cracks.u.as_slice()));
         let cauchy = (!self.cauchy.is_empty()).then_some(self.cauchy.as_mut_slice());
-        stress_pass(
-            self.model,
-            &s.u,
-            enriched,
-            &s.damage,
-            &mut self.work.pk1,
-            cauchy,
-            Kinematics::Finite,
-        );
+        let mazars = match model.fracture.as_ref().map(|f| f.damage) {
+            Some(crate::case::Damage::Mazars { a, b, eps0 }) if update => Some(Mazars { a, b, eps0 }),
+            _ => None,
+        };
+        let Some(law) = mazars else {
+            stress_pass(
+                model,
+                &s.u,
+                enriched,
+                &s.damage,
+                &mut self.work.pk1,
+                cauchy,
+                Kinematics::Finite,
+            );
+            if !self.strain.is_empty() {
+                let u = &s.u;
+                self.strain
+                    .par_iter_mut()
+                    .with_min_len(MIN_LEN)
+                    .enumerate()
+                    .for_each(|(q, e)| {
+                        let mut h = displacement_gradient(model, u, q);
+                        if let Some((en, ue)) = enriched {
+                            h += en.gradient(ue, q);
+                        }
+                        *e = green_lagrange(&h);
+                    });
+            }
+            return;
+        };
+        let mat = model.material;
+        let weights = &model.quadrature.weight;
+        let u = &s.u;
+        let keep_strain = !self.strain.is_empty();
+        let mut cauchy_buf = std::mem::take(&mut self.cauchy);
+        let mut strain_buf = std::mem::take(&mut self.strain);
+        let n = self.work.pk1.len();
+        (0..n)
+            .into_par_iter()
+            .zip(self.work.pk1.par_iter_mut())
+            .zip(s.damage.par_iter_mut())
+            .zip(s.kappa.par_iter_mut())
+            .zip(s.damage_work.par_iter_mut())
+            .zip(s.damage_driving.par_iter_mut())
+            .with_min_len(MIN_LEN)
+            .for_each(|(((((q, p), d), k), w), y_old)| {
+                let mut h = displacement_gradient(model, u, q);
+                if let Some((en, ue)) = enriched {
+                    h += en.gradient(ue, q);
+                }
+                let e = green_lagrange(&h);
+                let (eff, _) = law.effective(&e);
+                let y = mat.energy_density(&e);
+                if eff > *k {
+                    *k = eff;
+                    let dn = law.damage(eff);
+                    if dn > *d {
+                        // Dissipation int Y dD, Y the undamaged energy density (trapezoidal).
+                        *w += weights[q] * 0.5 * (y + *y_old) * (dn - *d);
+                        *d = dn;
+                    }
+                }
+                *y_old = y;
+                let f = SMatrix::<f64, D, D>::identity() + h;
+                *p = f * mat.stress(&e) * (1.0 - *d);
+            });
+        if !cauchy_buf.is_empty() || keep_strain {
+            let pk1 = &self.work.pk1;
+            let enriched2 = enriched;
+            cauchy_buf.par_iter_mut().enumerate().for_each(|(q, c)| {
+                let mut h = displacement_gradient(model, u, q);
+                if let Some((en, ue)) = enriched2 {
+                    h += en.gradient(ue, q);
+                }
+                let f = SMatrix::<f64, D, D>::identity() + h;
+                *c = pk1[q] * f.transpose() / determinant(&f);
+            });
+            strain_buf.par_iter_mut().enumerate().for_each(|(q, e)| {
+                let mut h = displacement_gradient(model, u, q);
+                if let Some((en, ue)) = enriched2 {
+                    h += en.gradient(ue, q);
+                }
+                *e = green_lagrange(&h);
+            });
+        }
+        self.cauchy = cauchy_buf;
+        self.strain = strain_buf;
     }
 
     /// Internal, cohesive and external forces at the state's time into
@@ -233,7 +325,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// kick `v += dt/2 f/m`. Cohesive histories advance only when `kick`.
     fn compute_forces(&mut self, s: &mut State<D>, kick: bool) {
         let model = self.model;
-        self.stresses(s);
+        self.stresses(s, kick);
         let mass = &model.particles.mass;
         let half = if kick { 0.5 * self.dt } else { 0.0 };
         let pk1 = &self.work.pk1;
@@ -365,7 +457,15 @@ impl<'m, const D: usize> Stepper<'m, D> {
         // Crack check on the new stresses.
         if let Some(fr) = &model.fracture {
             if let Some(criterion) = fr.criterion {
-                let found = candidates(model, criterion, &fr.strength, &self.cauchy, &s.cracks);
+                let found = candidates(
+                    model,
+                    criterion,
+                    &fr.strength,
+                    &self.cauchy,
+                    &self.strain,
+                    &mut s.kappa_particle,
+                    &s.cracks,
+                );
                 if !found.is_empty() {
                     let accepted = apply_rules(model, &s.cracks, found);
                     if !accepted.is_empty() {
@@ -373,7 +473,9 @@ impl<'m, const D: usize> Stepper<'m, D> {
                             // An earlier crack of this step may have cut its support.
                             if s.cracks.of_particle[i] == crate::crack::NONE {
                                 // The law starts from the stress on the plane, at most the strength.
-                                let sc = fr.strength[i];
+                                // (For the stability criterion the bulk may already
+                                // have softened: start from the traction then.)
+                                let sc = fr.strength[i].min(traction.norm()).max(0.1 * fr.strength[i]);
                                 let t = traction * (sc / traction.norm().max(sc));
                                 insert(model, &mut s.cracks, i, n, s.time, kind, sc, t);
                             }
@@ -409,7 +511,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
         let recoverable = c.recoverable();
         let strain = bulk + recoverable;
         let dissipated_cohesive = c.cohesive_work - recoverable;
-        let dissipated_damage = s.dissipated;
+        let dissipated_damage = s.dissipated + deterministic_sum(s.damage_work.len(), |k| s.damage_work[k]);
         let dissipated = dissipated_damage + dissipated_cohesive;
         let total = kinetic + strain + dissipated;
         let scale = [kinetic, strain, s.initial_energy, s.external_work.abs(), dissipated]

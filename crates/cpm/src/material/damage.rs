@@ -1,0 +1,181 @@
+//! Bulk scalar damage (MODEL.md 4.1): Mazars-type softening driven by the
+//! positive principal strains, and its tangent for the stability analysis.
+
+use super::Elastic;
+use nalgebra::{SMatrix, SVector};
+
+/// Damage is capped below 1 so the bulk keeps a trace of stiffness.
+pub const MAX_DAMAGE: f64 = 0.9999;
+
+/// Mazars parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mazars {
+    /// Residual parameter.
+    pub a: f64,
+    /// Exponent.
+    pub b: f64,
+    /// Threshold strain.
+    pub eps0: f64,
+}
+
+/// Symmetric eigen-decomposition of a 2D or 3D strain by Jacobi rotations
+/// (values, and vectors as columns).
+fn eigen<const D: usize>(e: &SMatrix<f64, D, D>) -> (SVector<f64, D>, SMatrix<f64, D, D>) {
+    let mut a = (e + e.transpose()) * 0.5;
+    let mut v = SMatrix::<f64, D, D>::identity();
+    for _ in 0..12 {
+        let mut off = 0.0;
+        for p in 0..D {
+            for q in p + 1..D {
+                off += a[(p, q)] * a[(p, q)];
+            }
+        }
+        if off <= 1e-32 * (a.norm_squared() + 1e-300) {
+            break;
+        }
+        for p in 0..D {
+            for q in p + 1..D {
+                if a[(p, q)] == 0.0 {
+                    continue;
+                }
+                let theta = 0.5 * (2.0 * a[(p, q)]).atan2(a[(q, q)] - a[(p, p)]);
+                let (sn, c) = theta.sin_cos();
+                let mut r = SMatrix::<f64, D, D>::identity();
+                r[(p, p)] = c;
+                r[(q, q)] = c;
+                r[(p, q)] = sn;
+                r[(q, p)] = -sn;
+                a = r.transpose() * a * r;
+                v *= r;
+            }
+        }
+    }
+    (SVector::from_fn(|k, _| a[(k, k)]), v)
+}
+
+impl Mazars {
+    /// Effective strain `sqrt(sum <eps_j>_+^2)` and its derivative
+    /// `sum (<eps_j>_+ / eps~) p_j (x) p_j` (zero when `eps~ = 0`).
+    pub fn effective<const D: usize>(&self, e: &SMatrix<f64, D, D>) -> (f64, SMatrix<f64, D, D>) {
+        let (vals, vecs) = eigen(e);
+        let eff = (0..D).map(|k| vals[k].max(0.0).powi(2)).sum::<f64>().sqrt();
+        let mut d = SMatrix::<f64, D, D>::zeros();
+        if eff > 0.0 {
+            for k in 0..D {
+                if vals[k] > 0.0 {
+                    let p = vecs.column(k);
+                    d += p * p.transpose() * (vals[k] / eff);
+                }
+            }
+        }
+        (eff, d)
+    }
+
+    /// Damage for the history variable `kappa`.
+    pub fn damage(&self, kappa: f64) -> f64 {
+        if kappa <= self.eps0 {
+            return 0.0;
+        }
+        let d = 1.0 - (1.0 - self.a) * self.eps0 / kappa - self.a * (-self.b * (kappa - self.eps0)).exp();
+        d.clamp(0.0, MAX_DAMAGE)
+    }
+
+    /// `dD/dkappa` (0 below the threshold or at the cap).
+    pub fn slope(&self, kappa: f64) -> f64 {
+        if kappa <= self.eps0 || self.damage(kappa) >= MAX_DAMAGE {
+            return 0.0;
+        }
+        (1.0 - self.a) * self.eps0 / (kappa * kappa) + self.a * self.b * (-self.b * (kappa - self.eps0)).exp()
+    }
+
+    /// Acoustic tensor `Q(n) = n . C_t . n` of the tangent
+    /// `C_t = (1 - D) C - (C : eps) (x) dD/deps` at strain `e`, history
+    /// `kappa` (loading when `eps~(e) >= kappa`).
+    pub fn acoustic<const D: usize>(
+        &self,
+        mat: &Elastic,
+        e: &SMatrix<f64, D, D>,
+        kappa: f64,
+        n: &SVector<f64, D>,
+    ) -> SMatrix<f64, D, D> {
+        self.acoustic_with(mat, e, self.effective(e), kappa, n)
+    }
+
+    /// [`Mazars::acoustic`] with the effective strain and its derivative
+    /// already computed (the scan over normals reuses them).
+    pub fn acoustic_with<const D: usize>(
+        &self,
+        mat: &Elastic,
+        e: &SMatrix<f64, D, D>,
+        (eff, deff): (f64, SMatrix<f64, D, D>),
+        kappa: f64,
+        n: &SVector<f64, D>,
+    ) -> SMatrix<f64, D, D> {
+        let k = kappa.max(eff);
+        let d = self.damage(k);
+        let mut q = (n * n.transpose()) * ((1.0 - d) * (mat.lambda + mat.mu));
+        for i in 0..D {
+            q[(i, i)] += (1.0 - d) * mat.mu;
+        }
+        if eff >= kappa && eff > 0.0 {
+            let sigma0 = mat.stress(e);
+            let dd = deff * self.slope(k);
+            q -= (sigma0 * n) * (dd * n).transpose();
+        }
+        q
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix2;
+
+    fn law() -> Mazars {
+        Mazars {
+            a: 1.0,
+            b: 5000.0,
+            eps0: 1e-4,
+        }
+    }
+
+    #[test]
+    fn damage_grows_from_the_threshold_and_its_slope_matches() {
+        let m = law();
+        assert_eq!(m.damage(0.5e-4), 0.0);
+        for k in [1.5e-4, 3e-4, 6e-4] {
+            let h = 1e-9;
+            let fd = (m.damage(k + h) - m.damage(k - h)) / (2.0 * h);
+            assert!((fd - m.slope(k)).abs() < 1e-6 * m.slope(k), "slope at {k}");
+            assert!(m.damage(k) > 0.0 && m.damage(k) < 1.0);
+        }
+    }
+
+    #[test]
+    fn effective_strain_uses_positive_principal_strains() {
+        let m = law();
+        let (eff, _) = m.effective(&Matrix2::new(3e-4, 0.0, 0.0, -1e-4));
+        assert!((eff - 3e-4).abs() < 1e-18);
+        let (eff2, _) = m.effective(&Matrix2::new(1e-4, 1e-4, 1e-4, 1e-4));
+        assert!((eff2 - 2e-4).abs() < 1e-16, "{eff2}");
+    }
+
+    #[test]
+    fn uniaxial_softening_loses_stability_normal_to_the_load() {
+        let mat = Elastic {
+            lambda: 0.0,
+            mu: 1e9,
+            density: 1.0,
+            youngs_modulus: 2e9,
+            poisson_ratio: 0.0,
+        };
+        let m = law();
+        // Before the threshold the acoustic tensor is positive definite.
+        let e = Matrix2::new(0.5e-4, 0.0, 0.0, 0.0);
+        let nx = nalgebra::Vector2::new(1.0, 0.0);
+        assert!(m.acoustic(&mat, &e, 0.0, &nx).determinant() > 0.0);
+        // Deep in softening, along x: det Q(x) < 0.
+        let e = Matrix2::new(4e-4, 0.0, 0.0, 0.0);
+        assert!(m.acoustic(&mat, &e, 4e-4, &nx).determinant() < 0.0);
+    }
+}

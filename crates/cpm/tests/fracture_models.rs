@@ -1,0 +1,104 @@
+//! Bulk damage (MODEL.md 4.1) and the loss-of-stability criterion (4.2)
+//! on a strip stretched by its end velocities: the damage dissipation
+//! closes the energy balance, and the criterion cracks the strip with
+//! normals along the load.
+
+mod common;
+
+use cpm::crack::CrackKind;
+use cpm::solver::{State, Stepper};
+
+fn strip(nu: f64, initiation: &str) -> String {
+    format!(
+        r#"
+name = "strip"
+[geometry]
+shape = "rectangle"
+width = 0.01
+height = 0.002
+[discretization]
+spacing = 1e-4
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = {nu}
+plane = "stress"
+[[boundary]]
+region = {{ edge = "left" }}
+velocity = {{ x = -1.0 }}
+[[boundary]]
+region = {{ edge = "right" }}
+velocity = {{ x = 1.0 }}
+[initial_velocity]
+kind = "linear"
+axis = "x"
+strain_rate = 200.0
+center = [0.005, 0.0]
+[damage]
+model = "mazars"
+A = 1.0
+B = 3000.0
+eps0 = 0.9e-3
+[cohesive]
+strength = 300e6
+fracture_energy = 100.0
+{initiation}
+[time]
+end = 8e-6
+"#
+    )
+}
+
+fn run(text: &str) -> (cpm::solver::Energy, State<2>) {
+    let (_, model, plan) = common::model(text);
+    let mut s = State::initial(&model);
+    let mut st = Stepper::new(&model, plan.dt);
+    st.initialize(&mut s);
+    for _ in 0..plan.steps {
+        st.step(&mut s);
+    }
+    (st.energy(&s), s)
+}
+
+#[test]
+fn damage_dissipation_closes_the_energy_balance() {
+    let (e, s) = run(&strip(0.2, ""));
+    let damaged = s.damage.iter().filter(|&&d| d > 0.0).count();
+    println!(
+        "damage only: dissipated {:.4e} J/m by damage at {damaged} points, balance error {:.2e}",
+        e.dissipated_damage, e.balance_error
+    );
+    assert!(damaged > 0 && e.dissipated_damage > 0.0, "the strip did not damage");
+    assert!(e.balance_error < 0.005, "balance error {:.3e}", e.balance_error);
+}
+
+#[test]
+fn loss_of_stability_cracks_the_strip_normal_to_the_load() {
+    // nu = 0: uniaxial stress and strain, so the acoustic tensor first
+    // loses definiteness for the normal along the load. (With nu > 0 the
+    // scalar-damage tangent localises on inclined planes: 24 degrees at
+    // nu = 0.2 here; see docs/fracture.md.)
+    let (e, s) = run(&strip(0.0, "[initiation]\ncriterion = \"stability\""));
+    let first = s
+        .cracks
+        .list
+        .iter()
+        .find(|c| matches!(c.kind, CrackKind::Nucleation))
+        .expect("no crack nucleated");
+    println!(
+        "stability: {} cracked particles, first at t = {:.2} us with normal {:?}; dissipated {:.3e} (cohesive) + {:.3e} (damage) J/m; balance error {:.2e}",
+        s.cracks.list.iter().filter(|c| c.is_primary()).count(),
+        first.time * 1e6,
+        first.normal.as_slice(),
+        e.dissipated_cohesive,
+        e.dissipated_damage,
+        e.balance_error
+    );
+    assert!(
+        first.normal.x.abs() > 0.99,
+        "the first crack's normal {:?} is not along the load",
+        first.normal
+    );
+    assert!(e.dissipated_cohesive > 0.0 && e.dissipated_damage > 0.0);
+    assert!(e.balance_error < 0.02, "balance error {:.3e}", e.balance_error);
+}
