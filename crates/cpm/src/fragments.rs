@@ -131,12 +131,23 @@ pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmenta
             !r.is_empty() && r.clone().all(|k| state.damage[t.index[k] as usize] >= BROKEN_DAMAGE)
         })
         .collect();
+    // Only particles near an open piece can have a cut link.
     let mut near = Vec::new();
+    let mut exposed = vec![false; n];
+    for m in &mids {
+        model.cells.query_unsorted(m, hmax + longest, &mut near);
+        for &j in &near {
+            exposed[j as usize] = true;
+        }
+    }
     let mut near_pieces = Vec::new();
     for i in 0..n {
-        model.cells.query(&pos[i], hmax, &mut near);
-        if let Some(pc) = &piece_cells {
-            pc.query(&pos[i], hmax + longest, &mut near_pieces);
+        model.cells.query_unsorted(&pos[i], hmax, &mut near);
+        near_pieces.clear();
+        if exposed[i] {
+            if let Some(pc) = &piece_cells {
+                pc.query_unsorted(&pos[i], hmax + longest, &mut near_pieces);
+            }
         }
         for &j in &near {
             let j = j as usize;

@@ -75,6 +75,12 @@ impl<const D: usize> CellList<D> {
     /// possibly some slightly farther (callers filter by their own radius),
     /// sorted ascending.
     pub fn query(&self, x: &SVector<f64, D>, radius: f64, out: &mut Vec<u32>) {
+        self.query_unsorted(x, radius, out);
+        out.sort_unstable();
+    }
+
+    /// As [`CellList::query`], in cell order (cheaper when order does not matter).
+    pub fn query_unsorted(&self, x: &SVector<f64, D>, radius: f64, out: &mut Vec<u32>) {
         out.clear();
         let mut lo = [0usize; D];
         let mut hi = [0usize; D];
@@ -98,7 +104,6 @@ impl<const D: usize> CellList<D> {
             let mut k = 0;
             loop {
                 if k == D {
-                    out.sort_unstable();
                     return;
                 }
                 if cur[k] < hi[k] {

@@ -5,7 +5,7 @@ use crate::case::{Case, TimeStep};
 use crate::fragments::{identify, Fragmentation};
 use crate::model::Model;
 use crate::output::fields::particle_arrays;
-use crate::output::history::History;
+use crate::output::history::{FractureRow, History};
 use crate::output::summary::{CrackSummary, Summary, SCHEMA_VERSION};
 use crate::output::vtk::{vtp_lines_bytes, vtu_bytes, write_pvd, CellArray, PvdEntry};
 use crate::output::{write_atomic, OutputError};
@@ -261,7 +261,9 @@ pub fn run(
     let n = model.particles.len();
     let started = Instant::now();
     let mut last_report = Instant::now();
-    let record = |stepper: &Stepper<2>, state: &State<2>, history: &mut History| -> Result<(), RunError> {
+    let mut frag_cache = ((usize::MAX, usize::MAX), 1usize, f64::NEG_INFINITY);
+    let mut record = |stepper: &Stepper<2>, state: &State<2>, history: &mut History| -> Result<(), RunError> {
+        let frag_cache = &mut frag_cache;
         let e = stepper.energy(state);
         let p = stepper.momentum(state);
         let finite = e.kinetic.is_finite() && e.strain.is_finite();
@@ -287,7 +289,35 @@ pub fn run(
                 dt_critical: plan.critical.dt_critical,
             });
         }
-        history.row(state.time, state.step, &e, [p.x, p.y])?;
+        let fr = match &model.fracture {
+            None => FractureRow {
+                cracked_particles: 0,
+                fragments: 1,
+            },
+            Some(f) => {
+                // Pieces change only when cracks appear or open fully: recount
+                // only then, and at most every end/100 s of simulated time
+                // (identification costs about a step) or at the last row.
+                let key = (state.cracks.list.len(), state.cracks.fully_open(&f.law));
+                let due = state.time >= frag_cache.2 + 0.01 * case.time.end || state.step >= plan.steps;
+                if frag_cache.0 != key && due {
+                    *frag_cache = (
+                        key,
+                        if key.0 == 0 {
+                            1
+                        } else {
+                            identify(model, state).fragments.len()
+                        },
+                        state.time,
+                    );
+                }
+                FractureRow {
+                    cracked_particles: state.cracks.list.iter().filter(|c| c.is_primary()).count(),
+                    fragments: frag_cache.1,
+                }
+            }
+        };
+        history.row(state.time, state.step, &e, [p.x, p.y], fr)?;
         Ok(())
     };
     loop {

@@ -18,7 +18,20 @@ pub const COLUMNS: &[&str] = &[
     "momentum_x",
     "momentum_y",
     "step",
+    "dissipated_cohesive",
+    "dissipated_damage",
+    "cracked_particles",
+    "fragments",
 ];
+
+/// Fracture figures of a history row.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FractureRow {
+    /// Particles with their own crack (notches included).
+    pub cracked_particles: usize,
+    /// Fragments (all pieces); 1 without fracture.
+    pub fragments: usize,
+}
 
 /// An open history file.
 pub struct History {
@@ -43,9 +56,16 @@ impl History {
     }
 
     /// Appends one row in a single write.
-    pub fn row(&mut self, time: f64, step: u64, e: &Energy, momentum: [f64; 2]) -> Result<(), OutputError> {
+    pub fn row(
+        &mut self,
+        time: f64,
+        step: u64,
+        e: &Energy,
+        momentum: [f64; 2],
+        f: FractureRow,
+    ) -> Result<(), OutputError> {
         let line = format!(
-            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.9e},{:.9e},{}\n",
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.9e},{:.9e},{},{:.9e},{:.9e},{},{}\n",
             time,
             e.kinetic,
             e.strain,
@@ -55,7 +75,11 @@ impl History {
             e.balance_error,
             momentum[0],
             momentum[1],
-            step
+            step,
+            e.dissipated_cohesive,
+            e.dissipated_damage,
+            f.cracked_particles,
+            f.fragments
         );
         self.file
             .write_all(line.as_bytes())
