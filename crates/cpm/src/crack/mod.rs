@@ -139,6 +139,16 @@ impl<const D: usize> Cracks<D> {
             .sum()
     }
 
+    /// Displacement of particle `i` as shown in snapshots: its degree of
+    /// freedom plus its enrichment on its own side, `u_I + psi(X_I) u~_I`
+    /// (the coefficient of the side it sits on).
+    pub fn displayed(&self, i: usize, u: &SVector<f64, D>, x: &SVector<f64, D>) -> SVector<f64, D> {
+        match self.of_particle.get(i) {
+            Some(&c) if c != NONE => u + self.u[c as usize] * self.list[c as usize].psi(x),
+            _ => *u,
+        }
+    }
+
     /// Cohesive points whose opening reached full separation under `law`.
     pub fn fully_open(&self, law: &cohesive::Law) -> usize {
         self.points

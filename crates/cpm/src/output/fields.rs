@@ -133,7 +133,9 @@ pub fn particle_arrays<'a>(
                 Some(ids) => ids.iter().map(|&k| k as f64).collect(),
                 None => continue,
             },
-            "displacement" => s.u.iter().flat_map(vec3).collect(),
+            "displacement" => (0..s.u.len())
+                .flat_map(|i| vec3(&s.cracks.displayed(i, &s.u[i], &model.particles.position[i])))
+                .collect(),
             "velocity" => s.v.iter().flat_map(vec3).collect(),
             "stress" => averaged.iter().flat_map(|x| tensor9(&x.0)).collect(),
             "strain" => averaged.iter().flat_map(|x| tensor9(&x.1)).collect(),
