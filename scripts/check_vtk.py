@@ -2,7 +2,8 @@
 """Opens a run's particles.pvd and its VTU snapshots with VTK's own readers
 and checks them against the run's summary.json.
 
-Usage: check_vtk.py RUN_DIR
+Usage: check_vtk.py RUN_DIR            (the built-in default case)
+       check_vtk.py --fracture RUN_DIR (a run with cracks)
 
 Checks, for the built-in default case (the breathing ring):
 - the PVD collection (XML) lists the snapshots and VTK's XML reader reads each one;
@@ -19,7 +20,7 @@ import sys
 from vtkmodules.util.numpy_support import vtk_to_numpy
 import xml.etree.ElementTree as ET
 
-from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+from vtkmodules.vtkIOXML import vtkXMLPolyDataReader, vtkXMLUnstructuredGridReader
 
 
 def fail(msg):
@@ -27,7 +28,37 @@ def fail(msg):
     sys.exit(1)
 
 
+def check_fracture(run):
+    """Every VTU and VTP of the PVD reads; the last VTP's line lengths sum
+    to summary.json's crack length; fragment ids span summary's count."""
+    summary = json.load(open(os.path.join(run, "summary.json")))
+    entries = ET.parse(os.path.join(run, "particles.pvd")).getroot().find("Collection")
+    vtps = [d.get("file") for d in entries if d.get("part") == "1"]
+    vtus = [d.get("file") for d in entries if d.get("part") == "0"]
+    if not vtps or len(vtps) != len(vtus):
+        fail(f"{len(vtps)} crack files for {len(vtus)} particle files")
+    for f in vtps:
+        r = vtkXMLPolyDataReader()
+        r.SetFileName(os.path.join(run, f))
+        r.Update()
+    p = r.GetOutput()
+    pts = vtk_to_numpy(p.GetPoints().GetData())
+    length = sum(math.dist(pts[2 * k], pts[2 * k + 1]) for k in range(p.GetNumberOfCells()))
+    want = summary["cracks"]["crack_length"]
+    if abs(length - want) > 1e-9 * max(want, 1e-12):
+        fail(f"crack pieces are {length} m long, summary says {want}")
+    u = vtkXMLUnstructuredGridReader()
+    u.SetFileName(os.path.join(run, vtus[-1]))
+    u.Update()
+    frag = vtk_to_numpy(u.GetOutput().GetPointData().GetArray("fragment"))
+    if int(frag.max()) + 1 != summary["fragments"]["count"]:
+        fail(f"fragment ids up to {frag.max()}, summary counts {summary['fragments']['count']}")
+    print(f"check_vtk: ok: {len(vtps)} crack files read by VTK; {p.GetNumberOfCells()} pieces, {length:.6e} m; {summary['fragments']['count']} fragments")
+
+
 def main():
+    if sys.argv[1] == "--fracture":
+        return check_fracture(sys.argv[2])
     run = sys.argv[1]
     summary = json.load(open(os.path.join(run, "summary.json")))
     n = summary["particles"]

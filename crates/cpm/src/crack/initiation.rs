@@ -20,45 +20,11 @@ pub fn nonlocal<const D: usize>(model: &Model<D>, field: &[SMatrix<f64, D, D>], 
     acc / wsum
 }
 
-/// Largest eigenvalue of a symmetric tensor and its unit eigenvector
-/// (cyclic Jacobi rotations: exact in one rotation for D = 2).
+/// Largest eigenvalue of a symmetric tensor and its unit eigenvector.
 pub fn principal<const D: usize>(s: &SMatrix<f64, D, D>) -> (f64, SVector<f64, D>) {
-    let mut a = (s + s.transpose()) * 0.5;
-    let mut v = SMatrix::<f64, D, D>::identity();
-    for _sweep in 0..12 {
-        let mut off = 0.0;
-        for p in 0..D {
-            for q in p + 1..D {
-                off += a[(p, q)] * a[(p, q)];
-            }
-        }
-        if off <= 1e-30 * (a.norm_squared() + 1e-300) {
-            break;
-        }
-        for p in 0..D {
-            for q in p + 1..D {
-                if a[(p, q)] == 0.0 {
-                    continue;
-                }
-                let theta = 0.5 * (2.0 * a[(p, q)]).atan2(a[(q, q)] - a[(p, p)]);
-                let (sn, c) = theta.sin_cos();
-                let mut r = SMatrix::<f64, D, D>::identity();
-                r[(p, p)] = c;
-                r[(q, q)] = c;
-                r[(p, q)] = sn;
-                r[(q, p)] = -sn;
-                a = r.transpose() * a * r;
-                v *= r;
-            }
-        }
-    }
-    let mut k = 0;
-    for i in 1..D {
-        if a[(i, i)] > a[(k, k)] {
-            k = i;
-        }
-    }
-    (a[(k, k)], v.column(k).into_owned())
+    let (vals, vecs) = crate::material::symmetric_eigen(s);
+    let k = vals.imax();
+    (vals[k], vecs.column(k).into_owned())
 }
 
 /// A normal with its largest component positive, so that collinear cracks

@@ -18,46 +18,11 @@ pub struct Mazars {
     pub eps0: f64,
 }
 
-/// Symmetric eigen-decomposition of a 2D or 3D strain by Jacobi rotations
-/// (values, and vectors as columns).
-fn eigen<const D: usize>(e: &SMatrix<f64, D, D>) -> (SVector<f64, D>, SMatrix<f64, D, D>) {
-    let mut a = (e + e.transpose()) * 0.5;
-    let mut v = SMatrix::<f64, D, D>::identity();
-    for _ in 0..12 {
-        let mut off = 0.0;
-        for p in 0..D {
-            for q in p + 1..D {
-                off += a[(p, q)] * a[(p, q)];
-            }
-        }
-        if off <= 1e-32 * (a.norm_squared() + 1e-300) {
-            break;
-        }
-        for p in 0..D {
-            for q in p + 1..D {
-                if a[(p, q)] == 0.0 {
-                    continue;
-                }
-                let theta = 0.5 * (2.0 * a[(p, q)]).atan2(a[(q, q)] - a[(p, p)]);
-                let (sn, c) = theta.sin_cos();
-                let mut r = SMatrix::<f64, D, D>::identity();
-                r[(p, p)] = c;
-                r[(q, q)] = c;
-                r[(p, q)] = sn;
-                r[(q, p)] = -sn;
-                a = r.transpose() * a * r;
-                v *= r;
-            }
-        }
-    }
-    (SVector::from_fn(|k, _| a[(k, k)]), v)
-}
-
 impl Mazars {
     /// Effective strain `sqrt(sum <eps_j>_+^2)` and its derivative
     /// `sum (<eps_j>_+ / eps~) p_j (x) p_j` (zero when `eps~ = 0`).
     pub fn effective<const D: usize>(&self, e: &SMatrix<f64, D, D>) -> (f64, SMatrix<f64, D, D>) {
-        let (vals, vecs) = eigen(e);
+        let (vals, vecs) = super::symmetric_eigen(e);
         let eff = (0..D).map(|k| vals[k].max(0.0).powi(2)).sum::<f64>().sqrt();
         let mut d = SMatrix::<f64, D, D>::zeros();
         if eff > 0.0 {
