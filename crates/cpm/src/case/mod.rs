@@ -542,6 +542,18 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
             })
         }
     };
+    if let (Some(Damage::None), Some(Some(init))) = (&damage, &initiation) {
+        if init.criterion == Criterion::Stability {
+            let span = top.get("initiation").map_or(top.span, |n| n.span);
+            r.error(
+                "initiation.criterion",
+                span,
+                "criterion = \"stability\" needs a softening bulk: add [damage] with model = \"mazars\"",
+                Some("or use criterion = \"rankine\"".into()),
+            );
+            return None;
+        }
+    }
     Some(Some(Fracture {
         damage: damage?,
         initiation: initiation?,
@@ -1155,6 +1167,20 @@ mod tests {
         assert!(msg.contains("`material.density`"), "{msg}");
         assert!(msg.contains("`material.poisson_ratio`"), "{msg}");
         assert!(msg.contains("2 errors"), "{msg}");
+    }
+
+    #[test]
+    fn stability_without_damage_is_refused() {
+        let text = format!("{DEFAULT_CASE}\n[cohesive]\nstrength = 3e8\nfracture_energy = 100.0\n[initiation]\ncriterion = \"stability\"\n");
+        let msg = errors(&text);
+        assert!(msg.contains("needs a softening bulk"), "{msg}");
+        let ok = format!("{DEFAULT_CASE}\n[cohesive]\nstrength = 3e8\nfracture_energy = 100.0\n[initiation]\ncriterion = \"rankine\"\n");
+        let case = Case::from_text("t.toml", &ok, &[]).unwrap();
+        assert_eq!(
+            case.time.step,
+            TimeStep::Cfl(DEFAULT_CFL_FRACTURE),
+            "fracture cases default to the fracture CFL"
+        );
     }
 
     #[test]
