@@ -325,13 +325,19 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     prescribed.sort_by_key(|p| (p.particle, p.component));
 
     let fracture = case.fracture.as_ref().map(|f| {
-        let mut strength = vec![f.cohesive.strength; position.len()];
+        let mut strength: Vec<f64> = (0..position.len())
+            .map(|i| {
+                f.cohesive
+                    .strength_distribution
+                    .sample(case.seed, crate::stochastic::STREAM_STRENGTH, id[i], volume[i])
+            })
+            .collect();
         if let Some(init) = &f.initiation {
             for w in &init.weak_lines {
                 let (a, b) = (P2::new(w.from[0], w.from[1]), P2::new(w.to[0], w.to[1]));
                 for (i, p) in position.iter().enumerate() {
                     if crate::geometry::shape::segment_distance(p, &a, &b) <= 0.5 * spacing * (1.0 + 1e-9) {
-                        strength[i] = strength[i].min(f.cohesive.strength * w.factor);
+                        strength[i] *= w.factor;
                     }
                 }
             }

@@ -8,8 +8,79 @@ pub mod tree;
 pub use diagnostic::{CaseErrors, Diagnostic, Source, Span};
 
 use crate::geometry::{EdgeTag, Lattice, Notch, QuadratureRule, Shape, P2};
+use crate::stochastic::Distribution;
 use reader::{finite, non_negative, point_node, positive, Reader, Table};
 use tree::{Input, Kind};
+
+/// A material property given as a number or as a distribution table
+/// `{ distribution = "uniform" | "normal" | "lognormal" | "weibull", ... }`.
+fn property(r: &mut Reader, t: &mut Table<'_>, key: &str, what: &str) -> Option<Distribution> {
+    let path = t.key_path(key);
+    let Some(node) = t.get(key) else {
+        r.error(
+            &path,
+            t.span,
+            format!("missing key `{key}`: expected a number or a distribution table ({what})"),
+            None,
+        );
+        return None;
+    };
+    if !matches!(node.kind, Kind::Table(_)) {
+        let x = t.opt_number(r, key, what, positive)?;
+        return Some(Distribution::Constant(x));
+    }
+    let mut d = Table::open(r, &path, node)?;
+    let kind = d.choice(r, "distribution", &["uniform", "normal", "lognormal", "weibull"], None);
+    let out = match kind? {
+        0 => {
+            let min = d.number(r, "min", None, what, positive);
+            let max = d.number(r, "max", None, what, positive);
+            match (min, max) {
+                (Some(a), Some(b)) if b >= a => Some(Distribution::Uniform { min: a, max: b }),
+                (Some(_), Some(b)) => {
+                    r.error(
+                        &format!("{path}.max"),
+                        d.span,
+                        format!("expected max >= min, found {b}"),
+                        None,
+                    );
+                    None
+                }
+                _ => None,
+            }
+        }
+        k @ (1 | 2) => {
+            let mean = d.number(r, "mean", None, what, positive);
+            let std = d.number(r, "std", None, "standard deviation", non_negative);
+            let min = d.number(
+                r,
+                "min",
+                Some(if k == 1 { f64::MIN } else { 0.0 }),
+                "lower truncation",
+                finite,
+            );
+            let max = d.number(r, "max", Some(f64::MAX), "upper truncation", finite);
+            let (mean, std, min, max) = (mean?, std?, min?, max?);
+            if k == 1 {
+                Some(Distribution::Normal { mean, std, min, max })
+            } else {
+                Some(Distribution::LogNormal { mean, std, min, max })
+            }
+        }
+        _ => {
+            let modulus = d.number(r, "modulus", None, "Weibull modulus m", positive);
+            let scale = d.number(r, "scale", None, what, positive);
+            let reference_volume = d.opt_number(r, "reference_volume", "m^2 (2D)", positive);
+            Some(Distribution::Weibull {
+                modulus: modulus?,
+                scale: scale?,
+                reference_volume,
+            })
+        }
+    };
+    d.finish(r);
+    out
+}
 
 /// The built-in default case (`cpm run` without a case file).
 pub const DEFAULT_CASE: &str = include_str!("default.toml");
@@ -101,8 +172,12 @@ pub enum CohesiveLaw {
 pub struct Cohesive {
     /// Softening law.
     pub law: CohesiveLaw,
-    /// Cohesive strength sigma_c (Pa); also the Rankine strength.
+    /// Nominal cohesive strength sigma_c (Pa): the mean (Weibull: the scale)
+    /// of `strength_distribution`.
     pub strength: f64,
+    /// Strength per particle (the Rankine threshold and the cohesive
+    /// strength of its crack).
+    pub strength_distribution: Distribution,
     /// Fracture energy G_f (J/m^2).
     pub fracture_energy: f64,
     /// Weight of the tangential opening in the effective opening.
@@ -528,7 +603,8 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
             let law = t
                 .choice(r, "law", &["linear", "exponential"], Some(0))
                 .map(|i| [CohesiveLaw::Linear, CohesiveLaw::Exponential][i]);
-            let strength = t.number(r, "strength", None, "cohesive strength sigma_c, Pa", positive);
+            let strength_distribution = property(r, &mut t, "strength", "cohesive strength sigma_c, Pa");
+            let strength = strength_distribution.map(|d| d.nominal());
             let fracture_energy = t.number(r, "fracture_energy", None, "G_f, J/m^2", positive);
             let beta = t.number(r, "beta", Some(1.0), "tangential weight", non_negative);
             let contact_penalty = t.number(r, "contact_penalty", Some(0.0), "Pa/m, 0 for a default", non_negative);
@@ -536,6 +612,7 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
             Some(Cohesive {
                 law: law?,
                 strength: strength?,
+                strength_distribution: strength_distribution?,
                 fracture_energy: fracture_energy?,
                 beta: beta?,
                 contact_penalty: contact_penalty?,

@@ -109,6 +109,7 @@ mod tests {
             &Cohesive {
                 law: kind,
                 strength: 3e6,
+                strength_distribution: crate::stochastic::Distribution::Constant(3e6),
                 fracture_energy: 100.0,
                 beta: 1.0,
                 contact_penalty: 0.0,
