@@ -94,7 +94,7 @@ fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f6
     if let Some(f) = &model.fracture {
         for p in &cracks.points {
             if p.delta_max >= f.law.opening(p.strength) {
-                out.push(([p.piece[0][0], p.piece[0][1]], [p.piece[1][0], p.piece[1][1]]));
+                out.push(([p.reach[0][0], p.reach[0][1]], [p.reach[1][0], p.reach[1][1]]));
             }
         }
         if cracks.list.iter().any(|c| c.kind == CrackKind::Notch) {

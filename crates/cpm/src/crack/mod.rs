@@ -91,6 +91,11 @@ pub struct CohesivePoint<const D: usize> {
     pub position: SVector<f64, D>,
     /// The piece of crack line it stands for: its ends (m).
     pub piece: [SVector<f64, D>; 2],
+    /// The piece as it cuts links between particles: where the piece
+    /// ends on the body's boundary it reaches a spacing beyond it, so that
+    /// a link along a curved boundary (whose chord leaves the body) is cut
+    /// too (m).
+    pub reach: [SVector<f64, D>; 2],
     /// Length it integrates (m).
     pub weight: f64,
     /// Cohesive strength (Pa): the strength of the particle that cracked.
@@ -283,14 +288,29 @@ pub fn insert<const D: usize>(
         for (a, b) in inside_intervals(&inside, a0, b0, 0.25 * model.spacing) {
             let pieces = ((b - a) / model.spacing).ceil().max(1.0) as usize;
             let len = (b - a) / pieces as f64;
+            // Ends clipped by the boundary (not the jump's own extent).
+            let tiny = 1e-9 * model.spacing;
+            let (out_a, out_b) = (a > a0 + tiny, b < b0 - tiny);
             for k in 0..pieces {
                 for (half, g) in [(0.0, -0.577_350_269_189_625_8), (0.5, 0.577_350_269_189_625_8)] {
                     let u = a + len * (k as f64 + 0.5 + 0.5 * g);
                     let u0 = a + len * (k as f64 + half);
+                    let u1 = u0 + 0.5 * len;
+                    let r0 = if out_a && k == 0 && half == 0.0 {
+                        u0 - model.spacing
+                    } else {
+                        u0
+                    };
+                    let r1 = if out_b && k + 1 == pieces && half == 0.5 {
+                        u1 + model.spacing
+                    } else {
+                        u1
+                    };
                     cracks.points.push(CohesivePoint {
                         crack: id,
                         position: x + tangent * u,
-                        piece: [x + tangent * u0, x + tangent * (u0 + 0.5 * len)],
+                        piece: [x + tangent * u0, x + tangent * u1],
+                        reach: [x + tangent * r0, x + tangent * r1],
                         weight: 0.5 * len,
                         strength,
                         delta_max: 0.0,
