@@ -98,8 +98,12 @@ fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f6
             }
         }
         if cracks.list.iter().any(|c| c.kind == CrackKind::Notch) {
+            // A notch cuts links a spacing beyond its ends too (its ends
+            // usually sit on the boundary; see CohesivePoint::reach).
             for n in &model.notches {
-                out.push(([n.from.x, n.from.y], [n.to.x, n.to.y]));
+                let t = (n.to - n.from).normalize() * model.spacing;
+                let (a, b) = (n.from - t, n.to + t);
+                out.push(([a.x, a.y], [b.x, b.y]));
             }
         }
     }

@@ -102,3 +102,41 @@ fn loss_of_stability_cracks_the_strip_normal_to_the_load() {
     assert!(e.dissipated_cohesive > 0.0 && e.dissipated_damage > 0.0);
     assert!(e.balance_error < 0.02, "balance error {:.3e}", e.balance_error);
 }
+
+/// Two radial notches through a thin ring make two fragments, for notches
+/// that end exactly on the curved boundaries and for notches that overshoot.
+#[test]
+fn radial_notches_split_a_ring_into_two_fragments() {
+    for (r0, r1) in [(7.8e-3, 8.1e-3), (7.7e-3, 8.2e-3)] {
+        let text = format!(
+            r#"
+name = "ring"
+[geometry]
+shape = "annulus"
+inner_radius = 7.8e-3
+outer_radius = 8.1e-3
+notches = [{{ from = [{r0}, 0.0], to = [{r1}, 0.0] }}, {{ from = [-{r0}, 0.0], to = [-{r1}, 0.0] }}]
+[discretization]
+spacing = 0.075e-3
+lattice = "polar"
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.3
+[cohesive]
+strength = 300e6
+fracture_energy = 100.0
+[time]
+end = 1e-9
+"#
+        );
+        let (_, model, _) = common::model(&text);
+        let mut s = State::initial(&model);
+        let mut st = Stepper::new(&model, 1e-10);
+        st.initialize(&mut s);
+        let f = cpm::fragments::identify(&model, &s);
+        let sizes: Vec<usize> = f.fragments.iter().map(|x| x.particles).collect();
+        println!("ring with notches [{r0}, {r1}]: fragments {sizes:?}");
+        assert_eq!(f.fragments.len(), 2, "notches from {r0} to {r1}: {sizes:?}");
+    }
+}
