@@ -192,12 +192,13 @@ impl Snapshots<'_> {
             "particles_{:06}.vtu",
             self.entries.iter().filter(|e| e.part == 0).count()
         );
-        let points: Vec<[f64; 3]> = (0..model.particles.len())
-            .map(|i| {
-                let x = model.particles.position[i];
-                let u = s.cracks.displayed(i, &s.u[i], &x);
-                [x.x + u.x, x.y + u.y, 0.0]
-            })
+        let shown = s.cracks.displayed(&s.u, &model.particles.position);
+        let points: Vec<[f64; 3]> = model
+            .particles
+            .position
+            .iter()
+            .zip(&shown)
+            .map(|(x, u)| [x.x + u.x, x.y + u.y, 0.0])
             .collect();
         let index = self.entries.iter().filter(|e| e.part == 0).count();
         let frag = model.fracture.as_ref().map(|_| identify(model, s));

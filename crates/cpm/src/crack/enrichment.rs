@@ -8,7 +8,7 @@
 //! - cohesive rows: for each cohesive point, the jump coefficients
 //!   `N_J(x) (psi_J(x + e n) - psi_J(x - e n))` so that `[[u]] = sum c_J u~_J`.
 
-use super::{Cracks, NONE};
+use super::Cracks;
 use crate::mls::{self, MlsRow};
 use crate::model::Model;
 use nalgebra::SVector;
@@ -88,6 +88,7 @@ impl<const D: usize> Enrichment<D> {
         let mut row = MlsRow::default();
         let mut cand = Vec::new();
         let hmax = model.particles.support.iter().cloned().fold(0.0, f64::max);
+        let (offsets, ids) = cracks.by_particle();
         for p in &cracks.points {
             let n = cracks.list[p.crack as usize].normal;
             model.cells.query(&p.position, hmax, &mut cand);
@@ -102,15 +103,13 @@ impl<const D: usize> Enrichment<D> {
             .is_ok()
             {
                 for (k, &j) in row.neighbours.iter().enumerate() {
-                    let c = cracks.of_particle[j as usize];
-                    if c == NONE {
-                        continue;
-                    }
-                    let crack = &cracks.list[c as usize];
-                    let dpsi = crack.psi(&(p.position + n * eps)) - crack.psi(&(p.position - n * eps));
-                    if dpsi != 0.0 {
-                        e.jump_crack.push(c);
-                        e.jump_coef.push(row.values[k] * dpsi);
+                    for &c in &ids[offsets[j as usize] as usize..offsets[j as usize + 1] as usize] {
+                        let crack = &cracks.list[c as usize];
+                        let dpsi = crack.psi(&(p.position + n * eps)) - crack.psi(&(p.position - n * eps));
+                        if dpsi != 0.0 {
+                            e.jump_crack.push(c);
+                            e.jump_coef.push(row.values[k] * dpsi);
+                        }
                     }
                 }
             }

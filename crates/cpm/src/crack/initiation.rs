@@ -104,7 +104,7 @@ pub fn candidates<const D: usize>(
         .enumerate()
         .with_min_len(512)
         .filter_map(|(i, k)| {
-            if cracks.of_particle[i] != NONE {
+            if !cracks.can_crack(i) {
                 return None;
             }
             let sigma = nonlocal(model, cauchy, i);

@@ -25,6 +25,14 @@ pub const NONE: u32 = u32::MAX;
 /// Two normals count as parallel above this |cos| (20 degrees).
 pub const PARALLEL_COS: f64 = 0.94;
 
+/// Enrichments (crack lines) a particle may hold. The code handles more
+/// than one (a particle cut by two cracks, or a cut particle cracking on
+/// its own at an angle), but 2 measured no better: B9 still did not
+/// branch (tip 0.91 c_R, cleaner path), the B5 ring gave 197 fragments
+/// instead of 190, B8's angle moved from 65.6 to 61.6 degrees, and the
+/// step shrinks by sqrt(2/3). See docs/fracture.md.
+pub const MAX_ENRICHMENTS: usize = 1;
+
 /// How a crack came to be.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum CrackKind {
@@ -111,10 +119,15 @@ pub struct CohesivePoint<const D: usize> {
 /// The crack part of the State.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Cracks<const D: usize> {
-    /// Cracks in order of appearance.
+    /// Enrichments (cracked particles and the particles their segments
+    /// cut) in order of appearance.
     pub list: Vec<Crack<D>>,
-    /// Crack of each particle, or [`NONE`].
+    /// First enrichment of each particle, or [`NONE`].
     pub of_particle: Vec<u32>,
+    /// The particle's own crack (it cracked), or [`NONE`].
+    pub own: Vec<u32>,
+    /// Enrichments per particle.
+    pub count: Vec<u8>,
     /// Enriched displacement `u~` per crack (m).
     pub u: Vec<SVector<f64, D>>,
     /// Enriched velocity per crack (m/s).
@@ -132,6 +145,8 @@ impl<const D: usize> Cracks<D> {
     pub fn new(n: usize) -> Self {
         Cracks {
             of_particle: vec![NONE; n],
+            own: vec![NONE; n],
+            count: vec![0; n],
             ..Default::default()
         }
     }
@@ -144,14 +159,42 @@ impl<const D: usize> Cracks<D> {
             .sum()
     }
 
-    /// Displacement of particle `i` as shown in snapshots: its degree of
-    /// freedom plus its enrichment on its own side, `u_I + psi(X_I) u~_I`
-    /// (the coefficient of the side it sits on).
-    pub fn displayed(&self, i: usize, u: &SVector<f64, D>, x: &SVector<f64, D>) -> SVector<f64, D> {
-        match self.of_particle.get(i) {
-            Some(&c) if c != NONE => u + self.u[c as usize] * self.list[c as usize].psi(x),
-            _ => *u,
+    /// The enrichments of every particle, as offsets (`len = particles + 1`)
+    /// into a list of enrichment indices.
+    pub fn by_particle(&self) -> (Vec<u32>, Vec<u32>) {
+        let n = self.of_particle.len();
+        let mut offsets = vec![0u32; n + 1];
+        for c in &self.list {
+            offsets[c.particle as usize + 1] += 1;
         }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut ids = vec![0u32; self.list.len()];
+        for (k, c) in self.list.iter().enumerate() {
+            ids[fill[c.particle as usize] as usize] = k as u32;
+            fill[c.particle as usize] += 1;
+        }
+        (offsets, ids)
+    }
+
+    /// Displacements of the particles as shown in snapshots: each degree of
+    /// freedom plus its enrichments on the particle's own side,
+    /// `u_I + sum psi(X_I) u~_I` (the coefficient of the side it sits on).
+    pub fn displayed(&self, u: &[SVector<f64, D>], x: &[SVector<f64, D>]) -> Vec<SVector<f64, D>> {
+        let mut out = u.to_vec();
+        for (k, c) in self.list.iter().enumerate() {
+            let i = c.particle as usize;
+            out[i] += self.u[k] * c.psi(&x[i]);
+        }
+        out
+    }
+
+    /// Whether particle `i` may still crack: no own crack and room for one
+    /// more enrichment.
+    pub fn can_crack(&self, i: usize) -> bool {
+        self.own[i] == NONE && (self.count[i] as usize) < MAX_ENRICHMENTS
     }
 
     /// Cohesive points whose opening reached full separation under `law`.
@@ -207,7 +250,10 @@ pub fn insert<const D: usize>(
     initial_traction: SVector<f64, D>,
 ) {
     assert!(D == 2, "crack segments are implemented in 2D");
-    assert_eq!(cracks.of_particle[particle], NONE, "a particle holds one enrichment");
+    assert!(
+        cracks.can_crack(particle),
+        "a particle cracks once, with room for the enrichment"
+    );
     let x = model.particles.position[particle];
     let h = model.particles.support[particle];
     let id = cracks.list.len() as u32;
@@ -227,11 +273,23 @@ pub fn insert<const D: usize>(
             extent: [0.0, 0.0],
         },
     );
+    cracks.own[particle] = id;
+    let tol = 0.5 * model.spacing;
     let mut near = Vec::new();
     model.cells.query(&x, 2.0 * h, &mut near);
     for &j in &near {
         let j = j as usize;
-        if cracks.of_particle[j] != NONE {
+        // A particle already enriched with this line (a collinear crack)
+        // or with no room left is not enriched again.
+        if j == particle || cracks.count[j] as usize >= MAX_ENRICHMENTS {
+            continue;
+        }
+        let same_line = cracks
+            .list
+            .iter()
+            .filter(|c| c.particle as usize == j)
+            .any(|c| c.collinear(&x, &normal, tol));
+        if same_line {
             continue;
         }
         let r = model.particles.position[j] - x;
@@ -267,7 +325,6 @@ pub fn insert<const D: usize>(
     }
     cracks.list[first].extent = [lo, hi];
     // Parts of that chord which collinear earlier cracks already integrate.
-    let tol = 0.5 * model.spacing;
     let covered: Vec<(f64, f64)> = cracks.list[..first]
         .iter()
         .filter(|c| matches!(c.kind, CrackKind::Nucleation | CrackKind::Propagation) && c.collinear(&x, &normal, tol))
@@ -362,7 +419,10 @@ fn inside_intervals(inside: &dyn Fn(f64) -> bool, a: f64, b: f64, step: f64) -> 
 }
 
 fn enrich<const D: usize>(cracks: &mut Cracks<D>, particle: usize, c: Crack<D>) {
-    cracks.of_particle[particle] = cracks.list.len() as u32;
+    if cracks.of_particle[particle] == NONE {
+        cracks.of_particle[particle] = cracks.list.len() as u32;
+    }
+    cracks.count[particle] += 1;
     cracks.list.push(c);
     cracks.u.push(SVector::zeros());
     cracks.v.push(SVector::zeros());

@@ -69,8 +69,13 @@ pub fn particle_arrays<'a>(
     let mut out = Vec::new();
     let fracture = model.fracture.is_some();
     let cracks = &s.cracks;
+    // The particle's own crack if it has one, else its first enrichment.
     let crack_of = |i: usize| {
-        let c = cracks.of_particle[i];
+        let c = if cracks.own[i] != crate::crack::NONE {
+            cracks.own[i]
+        } else {
+            cracks.of_particle[i]
+        };
         (c != crate::crack::NONE).then(|| &cracks.list[c as usize])
     };
     for name in fields {
@@ -133,8 +138,11 @@ pub fn particle_arrays<'a>(
                 Some(ids) => ids.iter().map(|&k| k as f64).collect(),
                 None => continue,
             },
-            "displacement" => (0..s.u.len())
-                .flat_map(|i| vec3(&s.cracks.displayed(i, &s.u[i], &model.particles.position[i])))
+            "displacement" => s
+                .cracks
+                .displayed(&s.u, &model.particles.position)
+                .iter()
+                .flat_map(vec3)
                 .collect(),
             "velocity" => s.v.iter().flat_map(vec3).collect(),
             "stress" => averaged.iter().flat_map(|x| tensor9(&x.0)).collect(),

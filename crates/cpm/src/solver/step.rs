@@ -471,7 +471,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                     if !accepted.is_empty() {
                         for ((i, n, traction), kind) in accepted {
                             // An earlier crack of this step may have cut its support.
-                            if s.cracks.of_particle[i] == crate::crack::NONE {
+                            if s.cracks.can_crack(i) {
                                 // The law starts from the stress on the plane, at most the strength.
                                 // (For the stability criterion the bulk may already
                                 // have softened: start from the traction then.)

@@ -67,10 +67,10 @@ pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol
     }
     let dt_bulk = 2.0 / lambda.sqrt();
     // With cracks: an enriched particle whose support lies on one side of
-    // its crack has a standard and an enriched degree of freedom with the
-    // same stiffness and lumped masses m, which doubles the eigenvalue
-    // (dt / sqrt 2); the contact penalty k adds at most about k 4 h / m_I
-    // (Gershgorin over the cohesive points on a support's line).
+    // its k crack lines has k + 1 degrees of freedom with the same
+    // stiffness and lumped mass, which multiplies the eigenvalue by k + 1
+    // (dt / sqrt(1 + MAX_ENRICHMENTS)); the contact penalty k adds at most
+    // about k 4 h / m_I (Gershgorin over the cohesive points on a line).
     let (dt_critical, dt_penalty) = match &model.fracture {
         None => (dt_bulk, f64::INFINITY),
         Some(f) => {
@@ -78,7 +78,10 @@ pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol
                 .map(|i| 4.0 * model.particles.support[i] / mass[i])
                 .fold(0.0, f64::max);
             let dt_pen = 2.0 / (f.law.penalty * worst).sqrt();
-            ((dt_bulk / 2f64.sqrt()).min(dt_pen), dt_pen)
+            (
+                (dt_bulk / ((1 + crate::crack::MAX_ENRICHMENTS) as f64).sqrt()).min(dt_pen),
+                dt_pen,
+            )
         }
     };
     CriticalStep {
