@@ -169,6 +169,24 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 s.energy.kinetic, s.energy.strain, s.energy.external_work, s.energy.total, s.energy.balance_error
             );
             println!("momentum (kg m/s/m)  [{:.6e}, {:.6e}]", s.momentum[0], s.momentum[1]);
+            if let (Some(c), Some(f)) = (&s.cracks, &s.fragments) {
+                println!(
+                    "cracks               {} cracked particles ({} nucleations, {} propagations), {:.4e} m, {} of its pieces fully open",
+                    c.cracked_particles, c.nucleations, c.propagations, c.crack_length, c.fully_open_segments
+                );
+                println!(
+                    "fragments            {} ({} with at least the minimum particles), mean size {:.4e} m, median {:.4e} m, largest {:.1} % of the mass",
+                    f.count,
+                    f.count_min_particles,
+                    f.mean_size,
+                    f.median_size,
+                    100.0 * f.largest_mass_fraction
+                );
+                println!(
+                    "dissipated (J/m)     cohesive {:.6e}, damage {:.6e}",
+                    s.energy.dissipated_cohesive, s.energy.dissipated_damage
+                );
+            }
             println!(
                 "outputs              {}/{{particles.pvd, history.csv, summary.json}}",
                 out.display()

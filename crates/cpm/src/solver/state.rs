@@ -51,8 +51,6 @@ pub struct State<const D: usize> {
     pub kappa_particle: Vec<f64>,
     /// Work done on the body so far (J per m).
     pub external_work: f64,
-    /// Energy dissipated so far (J per m).
-    pub dissipated: f64,
     /// Kinetic + strain energy at t = 0 (J per m).
     pub initial_energy: f64,
     /// Cracks, their enriched degrees of freedom and cohesive points.
@@ -77,7 +75,6 @@ impl<const D: usize> State<D> {
             damage_driving: vec![0.0; model.quadrature.len()],
             kappa_particle: vec![0.0; n],
             external_work: 0.0,
-            dissipated: 0.0,
             initial_energy: 0.0,
             cracks: Cracks::new(n),
         }

@@ -511,7 +511,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
         let recoverable = c.recoverable();
         let strain = bulk + recoverable;
         let dissipated_cohesive = c.cohesive_work - recoverable;
-        let dissipated_damage = s.dissipated + deterministic_sum(s.damage_work.len(), |k| s.damage_work[k]);
+        let dissipated_damage = deterministic_sum(s.damage_work.len(), |k| s.damage_work[k]);
         let dissipated = dissipated_damage + dissipated_cohesive;
         let total = kinetic + strain + dissipated;
         let scale = [kinetic, strain, s.initial_energy, s.external_work.abs(), dissipated]
