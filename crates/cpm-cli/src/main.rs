@@ -123,6 +123,9 @@ fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
         p.estimated_seconds, p.threads
     );
     println!("output directory     {}", out.display());
+    for w in &p.warnings {
+        eprintln!("warning: {w}");
+    }
 }
 
 fn main_inner(cli: Cli) -> Result<(), Failure> {

@@ -46,6 +46,45 @@ pub struct Plan {
     pub threads: usize,
     /// Snapshots that will be written.
     pub snapshots: usize,
+    /// Things the user should know before running (printed by `cpm check`
+    /// and `cpm run`).
+    pub warnings: Vec<String>,
+}
+
+/// Warns when the loading outruns the step: under an initial strain rate,
+/// the stress rise per step `E eps_dot dt` should stay below a sixth of the
+/// strength scatter, or cracks nucleate in bunches and the fragment count
+/// depends on dt (BENCHMARKS.md B5; docs/fracture.md measured it on the ring).
+fn resolution_warnings(case: &Case, dt: f64) -> Vec<String> {
+    use crate::case::InitialVelocity;
+    use crate::stochastic::Distribution;
+    let Some(f) = &case.fracture else { return Vec::new() };
+    let rate = match case.initial_velocity {
+        InitialVelocity::Radial { strain_rate, .. } | InitialVelocity::Linear { strain_rate, .. } => strain_rate.abs(),
+        _ => return Vec::new(),
+    };
+    let scatter = match f.cohesive.strength_distribution {
+        Distribution::Constant(_) => return Vec::new(),
+        Distribution::Uniform { min, max } => 0.5 * (max - min),
+        Distribution::Normal { std, .. } | Distribution::LogNormal { std, .. } => std,
+        Distribution::Weibull { modulus, scale, .. } => 1.28 * scale / modulus,
+    };
+    let rise = case.material.youngs_modulus * rate * dt;
+    if rise > scatter / 6.0 {
+        vec![format!(
+            "the stress rises by {:.3e} Pa per step under the initial strain rate {rate:.3e} /s, more than a sixth of the strength scatter ({:.3e} Pa): \
+             cracks will nucleate in bunches and the fragment count depends on dt; set [time] cfl <= {:.2e} (or dt <= {:.3e} s)",
+            rise,
+            scatter,
+            match case.time.step {
+                TimeStep::Cfl(c) => c * scatter / 6.0 / rise,
+                TimeStep::Fixed(_) => f64::NAN,
+            },
+            dt * scatter / 6.0 / rise
+        )]
+    } else {
+        Vec::new()
+    }
 }
 
 /// Computes the step and the plan of a run (builds the critical step estimate).
@@ -83,6 +122,7 @@ pub fn plan(case: &Case, model: &Model<2>, threads: usize) -> Plan {
         estimated_seconds: steps as f64 * n as f64 / (ASSUMED_RATE_PER_THREAD * threads as f64),
         threads,
         snapshots,
+        warnings: resolution_warnings(case, dt),
     }
 }
 
