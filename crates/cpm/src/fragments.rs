@@ -100,10 +100,19 @@ fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f6
         if cracks.list.iter().any(|c| c.kind == CrackKind::Notch) {
             // A notch cuts links a spacing beyond its ends too (its ends
             // usually sit on the boundary; see CohesivePoint::reach).
+            // Split into pieces of at most a spacing, so that the search
+            // radius around pieces stays local.
             for n in &model.notches {
                 let t = (n.to - n.from).normalize() * model.spacing;
                 let (a, b) = (n.from - t, n.to + t);
-                out.push(([a.x, a.y], [b.x, b.y]));
+                let k = ((b - a).norm() / model.spacing).ceil().max(1.0) as usize;
+                for j in 0..k {
+                    let (p, q) = (
+                        a + (b - a) * (j as f64 / k as f64),
+                        a + (b - a) * ((j + 1) as f64 / k as f64),
+                    );
+                    out.push(([p.x, p.y], [q.x, q.y]));
+                }
             }
         }
     }
