@@ -64,6 +64,13 @@ fn fingerprint(s: &State<2>) -> Vec<u64> {
         bits.extend(p.jump.iter().map(|x| x.to_bits()));
     }
     bits.push(c.cohesive_work.to_bits());
+    bits.extend(
+        s.damage
+            .iter()
+            .chain(&s.kappa)
+            .chain(&s.damage_work)
+            .map(|x| x.to_bits()),
+    );
     bits.push(s.external_work.to_bits());
     bits.push(s.initial_energy.to_bits());
     bits
@@ -120,6 +127,28 @@ fn one_and_two_threads_give_identical_bits_with_cracks() {
     // The B3 strip, fine enough to split across threads, run until the crack is open.
     let text = include_str!("../../../examples/b3-cohesive-strip.toml");
     let sets = ["discretization.spacing=5e-5".to_string(), "time.end=5.4e-6".to_string()];
+    let (a, _, _) = run_with(1, text, &sets);
+    let (b, _, _) = run_with(2, text, &sets);
+    assert_eq!(a.len(), b.len(), "different numbers of cracks or cohesive points");
+    let first = a.iter().zip(&b).position(|(x, y)| x != y);
+    assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits_with_damage_and_the_stability_criterion() {
+    let text = include_str!("../../../examples/b3-cohesive-strip.toml");
+    let sets: Vec<String> = [
+        "damage.model=mazars",
+        "damage.A=1.0",
+        "damage.B=3000.0",
+        "damage.eps0=0.9e-3",
+        "initiation.criterion=stability",
+        "time.end=6e-6",
+        "discretization.spacing=5e-5",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     let (a, _, _) = run_with(1, text, &sets);
     let (b, _, _) = run_with(2, text, &sets);
     assert_eq!(a.len(), b.len(), "different numbers of cracks or cohesive points");

@@ -132,6 +132,9 @@ pub struct Stepper<'m, const D: usize> {
     cauchy: Vec<SMatrix<f64, D, D>>,
     /// Green-Lagrange strain per point (only with the stability criterion).
     strain: Vec<SMatrix<f64, D, D>>,
+    /// The crack check needs `cauchy` / `strain` (the buffers also exist,
+    /// unfilled, under damage, which fills all in one pass).
+    wants: (bool, bool),
     /// Enrichment rows of the current cracks.
     enrichment: Enrichment<D>,
 }
@@ -169,26 +172,30 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// A stepper for `model` with step `dt`.
     pub fn new(model: &'m Model<D>, dt: f64) -> Self {
         let checks = model.fracture.as_ref().is_some_and(|f| f.criterion.is_some());
+        let stability = model
+            .fracture
+            .as_ref()
+            .is_some_and(|f| f.criterion == Some(crate::case::Criterion::Stability));
+        let damage = model
+            .fracture
+            .as_ref()
+            .is_some_and(|f| matches!(f.damage, crate::case::Damage::Mazars { .. }));
+        let buffer = |on: bool| {
+            if on {
+                vec![SMatrix::zeros(); model.quadrature.len()]
+            } else {
+                Vec::new()
+            }
+        };
         Stepper {
             model,
             dt,
             work: Workspace {
                 pk1: vec![SMatrix::zeros(); model.quadrature.len()],
             },
-            cauchy: if checks {
-                vec![SMatrix::zeros(); model.quadrature.len()]
-            } else {
-                Vec::new()
-            },
-            strain: if model
-                .fracture
-                .as_ref()
-                .is_some_and(|f| f.criterion == Some(crate::case::Criterion::Stability))
-            {
-                vec![SMatrix::zeros(); model.quadrature.len()]
-            } else {
-                Vec::new()
-            },
+            cauchy: buffer(checks || damage),
+            strain: buffer(stability || damage),
+            wants: (checks, stability),
             enrichment: Enrichment::default(),
         }
     }
@@ -230,7 +237,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
     fn stresses(&mut self, s: &mut State<D>, update: bool) {
         let model = self.model;
         let enriched = (!s.cracks.list.is_empty()).then_some((&self.enrichment, s.cracks.u.as_slice()));
-        let cauchy = (!self.cauchy.is_empty()).then_some(self.cauchy.as_mut_slice());
+        let cauchy = self.wants.0.then_some(self.cauchy.as_mut_slice());
         let mazars = match model.fracture.as_ref().map(|f| f.damage) {
             Some(crate::case::Damage::Mazars { a, b, eps0 }) if update => Some(Mazars { a, b, eps0 }),
             _ => None,
@@ -245,7 +252,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 cauchy,
                 Kinematics::Finite,
             );
-            if !self.strain.is_empty() {
+            if self.wants.1 {
                 let u = &s.u;
                 self.strain
                     .par_iter_mut()
@@ -264,19 +271,21 @@ impl<'m, const D: usize> Stepper<'m, D> {
         let mat = model.material;
         let weights = &model.quadrature.weight;
         let u = &s.u;
-        let keep_strain = !self.strain.is_empty();
-        let mut cauchy_buf = std::mem::take(&mut self.cauchy);
-        let mut strain_buf = std::mem::take(&mut self.strain);
-        let n = self.work.pk1.len();
-        (0..n)
-            .into_par_iter()
-            .zip(self.work.pk1.par_iter_mut())
+        // One pass: strain, damage update, stress, and (for the crack
+        // check) the Cauchy stress and the strain.
+        let (want_cauchy, want_strain) = self.wants;
+        self.work
+            .pk1
+            .par_iter_mut()
+            .zip(self.cauchy.par_iter_mut())
+            .zip(self.strain.par_iter_mut())
             .zip(s.damage.par_iter_mut())
             .zip(s.kappa.par_iter_mut())
             .zip(s.damage_work.par_iter_mut())
             .zip(s.damage_driving.par_iter_mut())
             .with_min_len(MIN_LEN)
-            .for_each(|(((((q, p), d), k), w), y_old)| {
+            .enumerate()
+            .for_each(|(q, ((((((p, c), es), d), k), w), y_old))| {
                 let mut h = displacement_gradient(model, u, q);
                 if let Some((en, ue)) = enriched {
                     h += en.gradient(ue, q);
@@ -296,28 +305,13 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 *y_old = y;
                 let f = SMatrix::<f64, D, D>::identity() + h;
                 *p = f * mat.stress(&e) * (1.0 - *d);
-            });
-        if !cauchy_buf.is_empty() || keep_strain {
-            let pk1 = &self.work.pk1;
-            let enriched2 = enriched;
-            cauchy_buf.par_iter_mut().enumerate().for_each(|(q, c)| {
-                let mut h = displacement_gradient(model, u, q);
-                if let Some((en, ue)) = enriched2 {
-                    h += en.gradient(ue, q);
+                if want_cauchy {
+                    *c = *p * f.transpose() / determinant(&f);
                 }
-                let f = SMatrix::<f64, D, D>::identity() + h;
-                *c = pk1[q] * f.transpose() / determinant(&f);
-            });
-            strain_buf.par_iter_mut().enumerate().for_each(|(q, e)| {
-                let mut h = displacement_gradient(model, u, q);
-                if let Some((en, ue)) = enriched2 {
-                    h += en.gradient(ue, q);
+                if want_strain {
+                    *es = e;
                 }
-                *e = green_lagrange(&h);
             });
-        }
-        self.cauchy = cauchy_buf;
-        self.strain = strain_buf;
     }
 
     /// Internal, cohesive and external forces at the state's time into
