@@ -251,3 +251,37 @@ fn check_warns_when_the_step_does_not_resolve_the_loading() {
     let o = cpm(&["check", ring.to_str().unwrap(), "--set", "time.cfl=0.002"]);
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 }
+
+/// The corpus of bad case files: each states on its first line
+/// (`# expect: ...`) the message it must produce; each must exit 2 with it.
+#[test]
+fn every_bad_case_exits_2_with_its_message() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_cases");
+    let mut n = 0;
+    let mut failures = Vec::new();
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    entries.sort();
+    for path in entries {
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let expect = text
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("# expect: "))
+            .expect("first line states the expected message");
+        let o = cpm(&["check", path.to_str().unwrap()]);
+        let e = stderr(&o);
+        if o.status.code() != Some(2) || !e.contains(expect) {
+            failures.push(format!(
+                "{}: exit {:?}, expected {expect:?} in:\n{e}",
+                path.display(),
+                o.status.code()
+            ));
+        }
+        n += 1;
+    }
+    assert!(n >= 20, "only {n} bad cases");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

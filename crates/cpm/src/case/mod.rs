@@ -676,10 +676,6 @@ fn read_polygon(r: &mut Reader, path: &str, n: &tree::Node, what: &str) -> Optio
         );
         return None;
     }
-    if shape_area_is_zero(&pts) {
-        r.error(path, n.span, format!("the polygon ({what}) has zero area"), None);
-        return None;
-    }
     if crate::geometry::shape::self_intersects(&pts) {
         r.error(
             path,
@@ -687,6 +683,10 @@ fn read_polygon(r: &mut Reader, path: &str, n: &tree::Node, what: &str) -> Optio
             format!("the polygon ({what}) intersects itself"),
             Some("list the vertices in order around the boundary".into()),
         );
+        return None;
+    }
+    if shape_area_is_zero(&pts) {
+        r.error(path, n.span, format!("the polygon ({what}) has zero area"), None);
         return None;
     }
     Some(pts)
