@@ -31,6 +31,10 @@ struct CaseArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Go on although the case may not fit in memory, or the output
+    /// directory holds another run's results (they are overwritten).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Subcommand)]
@@ -81,6 +85,23 @@ fn load(args: &CaseArgs) -> Result<Case, Failure> {
         }
     };
     result.map_err(|e| Failure::Input(e.to_string()))
+}
+
+/// Refuses a case that will not fit in the machine's memory (before
+/// building anything), unless `--force`.
+fn guard_memory(case: &Case, force: bool) -> Result<(), Failure> {
+    let (particles, bytes) = cpm::run::estimate_size(case);
+    match cpm::run::available_memory() {
+        Some(avail) if bytes > avail && !force => Err(Failure::Input(format!(
+            "error: case `{}` needs about {} for about {:.3e} particles, but {} of memory is available; \
+             coarsen [discretization] spacing, or pass --force to try anyway",
+            case.name,
+            human_bytes(bytes as usize),
+            particles,
+            human_bytes(avail as usize)
+        ))),
+        _ => Ok(()),
+    }
 }
 
 fn build(case: &Case) -> Result<cpm::Model<2>, Failure> {
@@ -136,6 +157,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
         }
         Command::Check { args } => {
             let case = load(&args)?;
+            guard_memory(&case, args.force)?;
             let model = build(&case)?;
             let p = plan(&case, &model, rayon::current_num_threads());
             print_plan(&case, &p, &default_out_dir(&case));
@@ -144,9 +166,19 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
         }
         Command::Run { args, out } => {
             let case = load(&args)?;
+            let out = out.unwrap_or_else(|| default_out_dir(&case));
+            if let Some(marker) = cpm::run::holds_a_run(&out) {
+                if !args.force {
+                    return Err(Failure::Input(format!(
+                        "error: {} holds another run's results ({}); choose another --out, or pass --force to overwrite them",
+                        out.display(),
+                        marker.display()
+                    )));
+                }
+            }
+            guard_memory(&case, args.force)?;
             let model = build(&case)?;
             let p = plan(&case, &model, rayon::current_num_threads());
-            let out = out.unwrap_or_else(|| default_out_dir(&case));
             print_plan(&case, &p, &out);
             let bar = ProgressBar::with_draw_target(Some(p.steps), ProgressDrawTarget::stderr());
             bar.set_style(

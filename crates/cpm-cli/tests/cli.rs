@@ -285,3 +285,33 @@ fn every_bad_case_exits_2_with_its_message() {
     assert!(n >= 20, "only {n} bad cases");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+#[test]
+fn a_run_refuses_a_directory_holding_another_run_unless_forced() {
+    let d = temp_dir("rundir");
+    let out = d.to_str().unwrap();
+    let short = ["--set", "time.end=1e-6"];
+    let first = cpm(&[&["run", "--out", out][..], &short[..]].concat());
+    assert_eq!(first.status.code(), Some(0), "{}", stderr(&first));
+    let again = cpm(&[&["run", "--out", out][..], &short[..]].concat());
+    assert_eq!(again.status.code(), Some(2));
+    assert!(
+        stderr(&again).contains("holds another run's results"),
+        "{}",
+        stderr(&again)
+    );
+    let forced = cpm(&[&["run", "--out", out, "--force"][..], &short[..]].concat());
+    assert_eq!(forced.status.code(), Some(0), "{}", stderr(&forced));
+}
+
+#[test]
+fn a_case_that_cannot_fit_in_memory_is_refused_before_building() {
+    // 5e9 particles: terabytes.
+    let o = cpm(&["check", "--set", "discretization.spacing=1e-7"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("needs about") && stderr(&o).contains("--force"),
+        "{}",
+        stderr(&o)
+    );
+}

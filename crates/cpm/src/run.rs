@@ -51,6 +51,41 @@ pub struct Plan {
     pub warnings: Vec<String>,
 }
 
+/// Memory per particle of model and state, measured on the default
+/// quadrature at dilation 2 (`cpm check` of a 1e5-particle plate: 112.5 MB);
+/// it scales with the support's area.
+pub const BYTES_PER_PARTICLE_AT_DILATION_2: f64 = 1120.0;
+
+/// A rough size of a case before its model is built: particles from the
+/// body's area and the spacing, bytes from [`BYTES_PER_PARTICLE_AT_DILATION_2`].
+pub fn estimate_size(case: &Case) -> (f64, f64) {
+    let d = &case.discretization;
+    let per_particle_area = match d.lattice {
+        crate::geometry::Lattice::Hexagonal => 3f64.sqrt() / 2.0 * d.spacing * d.spacing,
+        _ => d.spacing * d.spacing,
+    };
+    let particles = case.geometry.shape.area() / per_particle_area;
+    let bytes = particles * BYTES_PER_PARTICLE_AT_DILATION_2 * (d.dilation / 2.0).powi(2);
+    (particles, bytes)
+}
+
+/// Memory available to a new process (bytes), from `/proc/meminfo`; `None`
+/// where that cannot be read.
+pub fn available_memory() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
+
+/// Output files whose presence marks a directory as holding a run.
+pub const RUN_MARKERS: &[&str] = &["summary.json", "history.csv", "particles.pvd"];
+
+/// The first run marker found in `dir`, if any.
+pub fn holds_a_run(dir: &Path) -> Option<PathBuf> {
+    RUN_MARKERS.iter().map(|m| dir.join(m)).find(|p| p.exists())
+}
+
 /// Warns when the loading outruns the step: under an initial strain rate,
 /// the stress rise per step `E eps_dot dt` should stay below a sixth of the
 /// strength scatter, or cracks nucleate in bunches and the fragment count
