@@ -10,6 +10,14 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// `println!` that ignores a closed stdout (`cpm run | head` must not panic).
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 #[derive(Parser)]
 #[command(
     name = "cpm",
@@ -52,6 +60,14 @@ enum Command {
         #[command(flatten)]
         args: CaseArgs,
     },
+    /// Continue a run from the latest checkpoint in its output directory.
+    Resume {
+        /// The run's output directory (holding checkpoint.bin).
+        dir: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Print the built-in default case (a starting point for your own).
     DefaultCase,
 }
@@ -64,8 +80,8 @@ enum Failure {
     Run(String),
 }
 
-fn load(args: &CaseArgs) -> Result<Case, Failure> {
-    if let Some(n) = args.threads {
+fn set_threads(threads: Option<usize>) -> Result<(), Failure> {
+    if let Some(n) = threads {
         if n == 0 {
             return Err(Failure::Input("error: --threads must be at least 1".into()));
         }
@@ -74,6 +90,11 @@ fn load(args: &CaseArgs) -> Result<Case, Failure> {
             .build_global()
             .map_err(|e| Failure::Run(format!("error: cannot start {n} threads: {e}")))?;
     }
+    Ok(())
+}
+
+fn load(args: &CaseArgs) -> Result<Case, Failure> {
+    set_threads(args.threads)?;
     let result = match &args.case {
         None => Case::default_case(&args.set),
         Some(path) => {
@@ -120,30 +141,35 @@ fn human_bytes(b: usize) -> String {
 }
 
 fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
-    println!("case                 {}", case.name);
-    println!("particles            {}", p.particles);
-    println!(
+    say!("case                 {}", case.name);
+    say!("particles            {}", p.particles);
+    say!(
         "quadrature points    {} ({} stored shape-function entries)",
-        p.quadrature_points, p.row_entries
+        p.quadrature_points,
+        p.row_entries
     );
-    println!(
+    say!(
         "spacing              {:.4e} m (support radius {:.4e} m)",
         p.spacing,
         p.spacing * case.discretization.dilation
     );
-    println!(
+    say!(
         "dt critical          {:.4e} s (power iteration, {} iterations, last change {:.1e}; spacing/c_d = {:.4e} s)",
-        p.critical.dt_critical, p.critical.iterations, p.critical.last_change, p.critical.spacing_over_wave_speed
+        p.critical.dt_critical,
+        p.critical.iterations,
+        p.critical.last_change,
+        p.critical.spacing_over_wave_speed
     );
-    println!("dt                   {:.4e} s", p.dt);
-    println!("steps                {} to t = {:.4e} s", p.steps, case.time.end);
-    println!("snapshots            {}", p.snapshots);
-    println!("memory (estimate)    {}", human_bytes(p.memory_bytes));
-    println!(
+    say!("dt                   {:.4e} s", p.dt);
+    say!("steps                {} to t = {:.4e} s", p.steps, case.time.end);
+    say!("snapshots            {}", p.snapshots);
+    say!("memory (estimate)    {}", human_bytes(p.memory_bytes));
+    say!(
         "time (estimate)      {:.1} s on {} thread(s)",
-        p.estimated_seconds, p.threads
+        p.estimated_seconds,
+        p.threads
     );
-    println!("output directory     {}", out.display());
+    say!("output directory     {}", out.display());
     for w in &p.warnings {
         eprintln!("warning: {w}");
     }
@@ -152,7 +178,10 @@ fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
 fn main_inner(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::DefaultCase => {
-            print!("{}", cpm::case::DEFAULT_CASE);
+            {
+                use std::io::Write;
+                let _ = write!(std::io::stdout(), "{}", cpm::case::DEFAULT_CASE);
+            }
             Ok(())
         }
         Command::Check { args } => {
@@ -161,7 +190,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let model = build(&case)?;
             let p = plan(&case, &model, rayon::current_num_threads());
             print_plan(&case, &p, &default_out_dir(&case));
-            println!("ok: the case is valid");
+            say!("ok: the case is valid");
             Ok(())
         }
         Command::Run { args, out } => {
@@ -180,55 +209,97 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let model = build(&case)?;
             let p = plan(&case, &model, rayon::current_num_threads());
             print_plan(&case, &p, &out);
-            let bar = ProgressBar::with_draw_target(Some(p.steps), ProgressDrawTarget::stderr());
-            bar.set_style(
-                ProgressStyle::with_template("{bar:30} t = {msg} [{elapsed_precise} elapsed, ETA {eta}]")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
-            );
-            let mut on_progress = |pr: &Progress| {
-                bar.set_position(pr.step);
-                bar.set_message(format!(
-                    "{:.3e} / {:.3e} s, {:.2e} particle-steps/s",
-                    pr.time, pr.end, pr.particle_steps_per_second
-                ));
-            };
-            let result = cpm::run::run(&case, &model, &p, &out, &mut on_progress);
-            bar.finish_and_clear();
-            let s = result.map_err(|e| Failure::Run(format!("error: run `{}` failed: {e}", case.name)))?;
-            println!(
-                "done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {} thread(s)",
-                s.steps, s.wall_seconds, s.particle_steps_per_second, s.threads
-            );
-            println!(
-                "energy (J/m)         kinetic {:.6e}, strain {:.6e}, external work {:.6e}, total {:.6e}, balance error {:.2e}",
-                s.energy.kinetic, s.energy.strain, s.energy.external_work, s.energy.total, s.energy.balance_error
-            );
-            println!("momentum (kg m/s/m)  [{:.6e}, {:.6e}]", s.momentum[0], s.momentum[1]);
-            if let (Some(c), Some(f)) = (&s.cracks, &s.fragments) {
-                println!(
-                    "cracks               {} cracked particles ({} nucleations, {} propagations), {:.4e} m, {} of its pieces fully open",
-                    c.cracked_particles, c.nucleations, c.propagations, c.crack_length, c.fully_open_segments
-                );
-                println!(
-                    "fragments            {} ({} with at least the minimum particles), mean size {:.4e} m, median {:.4e} m, largest {:.1} % of the mass",
-                    f.count,
-                    f.count_min_particles,
-                    f.mean_size,
-                    f.median_size,
-                    100.0 * f.largest_mass_fraction
-                );
-                println!(
-                    "dissipated (J/m)     cohesive {:.6e}, damage {:.6e}",
-                    s.energy.dissipated_cohesive, s.energy.dissipated_damage
-                );
+            execute(&case, &model, &p, &out, None)
+        }
+        Command::Resume { dir, threads } => {
+            set_threads(threads)?;
+            let ck =
+                cpm::output::checkpoint::Checkpoint::read(&dir).map_err(|e| Failure::Input(format!("error: {e}")))?;
+            let case = Case::from_text(&ck.source.name, &ck.source.text, &ck.source.sets)
+                .map_err(|e| Failure::Input(e.to_string()))?;
+            let model = build(&case)?;
+            let p = plan(&case, &model, rayon::current_num_threads());
+            if p.dt.to_bits() != ck.dt.to_bits() || p.steps != ck.steps {
+                return Err(Failure::Run(format!(
+                    "error: the checkpoint in {} was written with dt = {:e} s and {} steps, the case now gives dt = {:e} s and {} steps (another cpm version?); rerun it instead",
+                    dir.display(), ck.dt, ck.steps, p.dt, p.steps
+                )));
             }
-            println!(
-                "outputs              {}/{{particles.pvd, history.csv, summary.json}}",
-                out.display()
+            say!(
+                "resuming            {} at step {} of {} (t = {:.4e} s)",
+                case.name,
+                ck.state.step,
+                p.steps,
+                ck.state.time
             );
-            Ok(())
+            execute(&case, &model, &p, &dir, Some(ck))
         }
     }
+}
+
+/// Runs (or resumes) with the progress bar and prints the outcome.
+fn execute(
+    case: &Case,
+    model: &cpm::Model<2>,
+    p: &Plan,
+    out: &std::path::Path,
+    resume: Option<cpm::output::checkpoint::Checkpoint>,
+) -> Result<(), Failure> {
+    let bar = ProgressBar::with_draw_target(Some(p.steps), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} t = {msg} [{elapsed_precise} elapsed, ETA {eta}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut on_progress = |pr: &Progress| {
+        bar.set_position(pr.step);
+        bar.set_message(format!(
+            "{:.3e} / {:.3e} s, {:.2e} particle-steps/s",
+            pr.time, pr.end, pr.particle_steps_per_second
+        ));
+    };
+    let result = cpm::run::run_from(case, model, p, out, resume, &mut on_progress);
+    bar.finish_and_clear();
+    let s = result.map_err(|e| Failure::Run(format!("error: run `{}` failed: {e}", case.name)))?;
+    say!(
+        "done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {} thread(s)",
+        s.steps,
+        s.wall_seconds,
+        s.particle_steps_per_second,
+        s.threads
+    );
+    say!(
+        "energy (J/m)         kinetic {:.6e}, strain {:.6e}, external work {:.6e}, total {:.6e}, balance error {:.2e}",
+        s.energy.kinetic,
+        s.energy.strain,
+        s.energy.external_work,
+        s.energy.total,
+        s.energy.balance_error
+    );
+    say!("momentum (kg m/s/m)  [{:.6e}, {:.6e}]", s.momentum[0], s.momentum[1]);
+    if let (Some(c), Some(f)) = (&s.cracks, &s.fragments) {
+        say!(
+            "cracks               {} cracked particles ({} nucleations, {} propagations), {:.4e} m, {} of its pieces fully open",
+            c.cracked_particles, c.nucleations, c.propagations, c.crack_length, c.fully_open_segments
+        );
+        say!(
+            "fragments            {} ({} with at least the minimum particles), mean size {:.4e} m, median {:.4e} m, largest {:.1} % of the mass",
+            f.count,
+            f.count_min_particles,
+            f.mean_size,
+            f.median_size,
+            100.0 * f.largest_mass_fraction
+        );
+        say!(
+            "dissipated (J/m)     cohesive {:.6e}, damage {:.6e}",
+            s.energy.dissipated_cohesive,
+            s.energy.dissipated_damage
+        );
+    }
+    say!(
+        "outputs              {}/{{particles.pvd, history.csv, summary.json}}",
+        out.display()
+    );
+    Ok(())
 }
 
 fn main() -> ExitCode {

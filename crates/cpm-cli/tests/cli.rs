@@ -315,3 +315,113 @@ fn a_case_that_cannot_fit_in_memory_is_refused_before_building() {
         stderr(&o)
     );
 }
+
+/// A run killed with SIGKILL and resumed from its checkpoint ends with the
+/// same outputs, bit for bit, as an uninterrupted run: history, fragments,
+/// PVD, the last snapshots, and the summary but for its wall-clock fields.
+/// Cracks, damage (stability criterion) and random strengths are active.
+#[test]
+fn a_killed_run_resumes_to_bitwise_the_same_outputs() {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/b3-cohesive-strip.toml");
+    let sets = [
+        "damage.model=mazars",
+        "damage.A=1.0",
+        "damage.B=3000.0",
+        "damage.eps0=0.9e-3",
+        "initiation.criterion=stability",
+        "time.end=6e-6",
+        "discretization.spacing=5e-5",
+        "output.interval=1e-6",
+        "output.checkpoint_interval=2e-7",
+        "cohesive.strength={distribution=\"uniform\",min=2.9e8,max=3.1e8}",
+    ];
+    let mut args: Vec<String> = vec!["run".into(), case.to_str().unwrap().into()];
+    for s in sets {
+        args.push("--set".into());
+        args.push(s.into());
+    }
+    let reference = temp_dir("resume-reference");
+    let mut a = args.clone();
+    a.extend(["--out".into(), reference.to_str().unwrap().into()]);
+    let o = Command::new(env!("CARGO_BIN_EXE_cpm")).args(&a).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let summary = |d: &Path| {
+        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap();
+        for k in ["wall_seconds", "particle_steps_per_second", "threads"] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        v
+    };
+    let mut killed = 0;
+    // Kill points by simulated time: before cracking, just after the first
+    // cracks (about 4.5 us), and late.
+    for (k, target) in [1.0e-6, 4.7e-6, 5.6e-6].into_iter().enumerate() {
+        let dir = temp_dir(&format!("resume-{k}"));
+        let mut b = args.clone();
+        b.extend(["--out".into(), dir.to_str().unwrap().into()]);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_cpm"))
+            .args(&b)
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        // Wait for a checkpoint at or past the target time, then SIGKILL.
+        let t0 = std::time::Instant::now();
+        loop {
+            let at = cpm::output::checkpoint::Checkpoint::read(&dir)
+                .map(|c| c.state.time)
+                .unwrap_or(0.0);
+            if at >= target || t0.elapsed().as_secs() > 120 || child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let finished = child.try_wait().unwrap().is_some();
+        child.kill().unwrap_or(());
+        child.wait().unwrap();
+        if finished {
+            println!("kill point {k}: the run had finished before the kill");
+            continue;
+        }
+        killed += 1;
+        let o = cpm(&["resume", dir.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "resume {k}: {}", stderr(&o));
+        let said = String::from_utf8_lossy(&o.stdout);
+        println!("kill point {k}: {}", said.lines().next().unwrap_or(""));
+        assert_eq!(summary(&reference), summary(&dir), "kill point {k}: summary differs");
+        let mut files = vec![
+            "history.csv".to_string(),
+            "fragments.csv".into(),
+            "particles.pvd".into(),
+        ];
+        for e in std::fs::read_dir(&reference).unwrap() {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            if name.ends_with(".vtu") || name.ends_with(".vtp") {
+                files.push(name);
+            }
+        }
+        for f in files {
+            let (x, y) = (
+                std::fs::read(reference.join(&f)).unwrap(),
+                std::fs::read(dir.join(&f)).unwrap(),
+            );
+            assert!(x == y, "kill point {k}: {f} differs");
+        }
+    }
+    assert!(killed >= 1, "no run was killed before it finished");
+}
+
+#[test]
+fn resume_without_a_usable_checkpoint_exits_2() {
+    let d = temp_dir("no-checkpoint");
+    let o = cpm(&["resume", d.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("cannot read checkpoint"), "{}", stderr(&o));
+    std::fs::write(d.join("checkpoint.bin"), b"not a checkpoint at all").unwrap();
+    let o = cpm(&["resume", d.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("is not a usable checkpoint: no checkpoint magic number"),
+        "{}",
+        stderr(&o)
+    );
+}

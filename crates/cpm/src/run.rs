@@ -4,6 +4,7 @@
 use crate::case::{Case, TimeStep};
 use crate::fragments::{identify, Fragmentation};
 use crate::model::Model;
+use crate::output::checkpoint::{Checkpoint, LoopState};
 use crate::output::fields::particle_arrays;
 use crate::output::history::{FractureRow, History};
 use crate::output::summary::{CrackSummary, Summary, SCHEMA_VERSION};
@@ -313,33 +314,75 @@ pub fn run(
     out: &Path,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Summary, RunError> {
+    run_from(case, model, plan, out, None, progress)
+}
+
+/// Runs a case, from the start or from a checkpoint (`resume`), writing
+/// checkpoints as `[output] checkpoint_interval` and
+/// `checkpoint_wall_interval` ask. A resumed run appends to `history.csv`
+/// and the PVD series exactly where the checkpoint left them.
+pub fn run_from(
+    case: &Case,
+    model: &Model<2>,
+    plan: &Plan,
+    out: &Path,
+    resume: Option<Checkpoint>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, RunError> {
     std::fs::create_dir_all(out).map_err(|source| OutputError {
         path: out.to_path_buf(),
         source,
     })?;
-    let mut state = State::initial(model);
-    let mut stepper = Stepper::new(model, plan.dt);
-    stepper.initialize(&mut state);
-    let mut history = History::create(&out.join("history.csv"))?;
-    let mut snaps = Snapshots {
-        dir: out,
-        entries: Vec::new(),
-        fields: &case.output.fields,
-        fragments_csv: String::new(),
-        last: None,
-    };
-
     let end = case.time.end;
     let hist_every = case.output.history_interval;
     let snap_every = case.output.interval;
-    let mut next_hist = 0.0;
-    let mut next_snap = if snap_every > 0.0 { 0.0 } else { f64::INFINITY };
+    let ck_every = case.output.checkpoint_interval;
+    let ck_wall = case.output.checkpoint_wall_interval;
+    let mut stepper = Stepper::new(model, plan.dt);
+    let (mut state, mut history, mut snaps, mut lp) = match resume {
+        None => {
+            let mut state = State::initial(model);
+            stepper.initialize(&mut state);
+            let history = History::create(&out.join("history.csv"))?;
+            let lp = LoopState {
+                next_history: 0.0,
+                next_snapshot: if snap_every > 0.0 { 0.0 } else { f64::INFINITY },
+                next_checkpoint: if ck_every > 0.0 { ck_every } else { f64::INFINITY },
+                entries: Vec::new(),
+                fragments_csv: String::new(),
+                fragment_cache: ((usize::MAX, usize::MAX), 1, f64::NEG_INFINITY),
+                history_bytes: 0,
+            };
+            (state, history, Vec::new(), lp)
+        }
+        Some(ck) => {
+            let mut state = ck.state;
+            stepper.resume(&mut state);
+            let history = History::resume(&out.join("history.csv"), ck.run.history_bytes)?;
+            let entries = ck.run.entries.clone();
+            (state, history, entries, ck.run)
+        }
+    };
+    let mut snaps = Snapshots {
+        dir: out,
+        entries: std::mem::take(&mut snaps),
+        fields: &case.output.fields,
+        fragments_csv: std::mem::take(&mut lp.fragments_csv),
+        last: None,
+    };
+    let mut next_hist = lp.next_history;
+    let mut next_snap = lp.next_snapshot;
+    let mut frag_cache = lp.fragment_cache;
     let n = model.particles.len();
     let started = Instant::now();
     let mut last_report = Instant::now();
-    let mut frag_cache = ((usize::MAX, usize::MAX), 1usize, f64::NEG_INFINITY);
-    let mut record = |stepper: &Stepper<2>, state: &State<2>, history: &mut History| -> Result<(), RunError> {
-        let frag_cache = &mut frag_cache;
+    let mut last_checkpoint = Instant::now();
+    let steps_at_start = state.step;
+    let record = |stepper: &Stepper<2>,
+                  state: &State<2>,
+                  history: &mut History,
+                  frag_cache: &mut ((usize, usize), usize, f64)|
+     -> Result<(), RunError> {
         let e = stepper.energy(state);
         let p = stepper.momentum(state);
         let finite = e.kinetic.is_finite() && e.strain.is_finite();
@@ -400,7 +443,7 @@ pub fn run(
         let t = state.time;
         let last = state.step >= plan.steps;
         if t >= next_hist - 1e-12 * hist_every || last {
-            record(&stepper, &state, &mut history)?;
+            record(&stepper, &state, &mut history, &mut frag_cache)?;
             while next_hist <= t + 1e-12 * hist_every {
                 next_hist += hist_every;
             }
@@ -417,6 +460,30 @@ pub fn run(
             break;
         }
         stepper.step(&mut state);
+        let by_time = state.time >= lp.next_checkpoint - 1e-12 * ck_every;
+        let by_wall = ck_wall > 0.0 && last_checkpoint.elapsed().as_secs_f64() >= ck_wall;
+        if (by_time || by_wall) && state.step < plan.steps {
+            while lp.next_checkpoint <= state.time + 1e-12 * ck_every {
+                lp.next_checkpoint += ck_every;
+            }
+            let ck = Checkpoint {
+                source: case.source.clone(),
+                dt: plan.dt,
+                steps: plan.steps,
+                run: LoopState {
+                    next_history: next_hist,
+                    next_snapshot: next_snap,
+                    next_checkpoint: lp.next_checkpoint,
+                    entries: snaps.entries.clone(),
+                    fragments_csv: snaps.fragments_csv.clone(),
+                    fragment_cache: frag_cache,
+                    history_bytes: history.bytes(),
+                },
+                state: state.clone(),
+            };
+            ck.write(out)?;
+            last_checkpoint = Instant::now();
+        }
         if last_report.elapsed().as_millis() >= 100 {
             last_report = Instant::now();
             let wall = started.elapsed().as_secs_f64();
@@ -425,7 +492,7 @@ pub fn run(
                 end,
                 step: state.step,
                 steps: plan.steps,
-                particle_steps_per_second: state.step as f64 * n as f64 / wall.max(1e-9),
+                particle_steps_per_second: (state.step - steps_at_start) as f64 * n as f64 / wall.max(1e-9),
             });
         }
     }
@@ -444,7 +511,7 @@ pub fn run(
         dt_critical: plan.critical.dt_critical,
         threads: rayon::current_num_threads(),
         wall_seconds: wall,
-        particle_steps_per_second: state.step as f64 * n as f64 / wall.max(1e-9),
+        particle_steps_per_second: (state.step - steps_at_start) as f64 * n as f64 / wall.max(1e-9),
         energy,
         momentum: [p.x, p.y],
         cracks: model.fracture.as_ref().map(|f| CrackSummary::of(&state.cracks, &f.law)),

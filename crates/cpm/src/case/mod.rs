@@ -111,6 +111,20 @@ pub struct Case {
     /// Fracture: damage, initiation, cohesive cracks, fragments (present
     /// when the case has a `[cohesive]` table).
     pub fracture: Option<Fracture>,
+    /// Where the case came from (name, text, `--set` overrides), so that a
+    /// checkpoint can rebuild it.
+    pub source: CaseSource,
+}
+
+/// The input a case was read from.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct CaseSource {
+    /// File name (or `<built-in default case>`).
+    pub name: String,
+    /// Full text.
+    pub text: String,
+    /// `key.path=value` overrides, in order.
+    pub sets: Vec<String>,
 }
 
 /// `[damage]`: bulk scalar damage.
@@ -408,6 +422,10 @@ pub struct Output {
     pub fields: Vec<String>,
     /// Output directory; default `runs/<name>`.
     pub directory: Option<String>,
+    /// Simulated seconds between checkpoints (0: none by simulated time).
+    pub checkpoint_interval: f64,
+    /// Wall-clock seconds between checkpoints (0: none by wall time).
+    pub checkpoint_wall_interval: f64,
 }
 
 impl Case {
@@ -419,7 +437,12 @@ impl Case {
         let mut r = Reader::default();
         let case = read_case(&mut r, &input.root);
         if r.diagnostics.is_empty() {
-            if let Some(case) = case {
+            if let Some(mut case) = case {
+                case.source = CaseSource {
+                    name: file.to_string(),
+                    text: text.to_string(),
+                    sets: sets.to_vec(),
+                };
                 return Ok(case);
             }
         }
@@ -493,6 +516,8 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
             history_interval: t.end / 2000.0,
             fields: FIELDS.iter().map(|s| s.to_string()).collect(),
             directory: None,
+            checkpoint_interval: 0.0,
+            checkpoint_wall_interval: 0.0,
         }),
     };
     let fracture = read_fracture(r, &mut top);
@@ -515,6 +540,7 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
         time: time?,
         output: output?,
         fracture: fracture?,
+        source: CaseSource::default(),
     })
 }
 
@@ -1201,12 +1227,28 @@ fn read_output(r: &mut Reader, mut t: Table<'_>, time: Option<&Time>) -> Option<
     let directory = t
         .string(r, "directory", Some(""), "a directory path")
         .filter(|s| !s.is_empty());
+    let checkpoint_interval = t.number(
+        r,
+        "checkpoint_interval",
+        Some(0.0),
+        "simulated s between checkpoints, 0 for none",
+        non_negative,
+    );
+    let checkpoint_wall_interval = t.number(
+        r,
+        "checkpoint_wall_interval",
+        Some(0.0),
+        "wall-clock s between checkpoints, 0 for none",
+        non_negative,
+    );
     t.finish(r);
     Some(Output {
         interval: interval?,
         history_interval: history_interval?,
         fields: fields?,
         directory,
+        checkpoint_interval: checkpoint_interval?,
+        checkpoint_wall_interval: checkpoint_wall_interval?,
     })
 }
 

@@ -34,7 +34,7 @@ pub const PARALLEL_COS: f64 = 0.94;
 pub const MAX_ENRICHMENTS: usize = 1;
 
 /// How a crack came to be.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum CrackKind {
     /// From a notch of the case, traction-free from t = 0.
     Notch,
@@ -47,7 +47,7 @@ pub enum CrackKind {
 }
 
 /// One enriched particle and the crack line it is enriched with.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Crack<const D: usize> {
     /// The particle.
     pub particle: u32,
@@ -91,7 +91,7 @@ impl<const D: usize> Crack<D> {
 }
 
 /// A cohesive integration point on a crack.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CohesivePoint<const D: usize> {
     /// Owning crack (index into [`Cracks::list`]).
     pub crack: u32,
@@ -117,7 +117,7 @@ pub struct CohesivePoint<const D: usize> {
 }
 
 /// The crack part of the State.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Cracks<const D: usize> {
     /// Enrichments (cracked particles and the particles their segments
     /// cut) in order of appearance.

@@ -37,6 +37,7 @@ pub struct FractureRow {
 pub struct History {
     path: PathBuf,
     file: std::fs::File,
+    bytes: u64,
 }
 
 impl History {
@@ -47,12 +48,36 @@ impl History {
             source,
         };
         let mut file = std::fs::File::create(path).map_err(err)?;
-        file.write_all(format!("{}\n", COLUMNS.join(",")).as_bytes())
-            .map_err(err)?;
+        let header = format!("{}\n", COLUMNS.join(","));
+        file.write_all(header.as_bytes()).map_err(err)?;
         Ok(History {
             path: path.to_path_buf(),
             file,
+            bytes: header.len() as u64,
         })
+    }
+
+    /// Reopens a history for a resumed run: rows after the first `bytes`
+    /// (written after the checkpoint) are dropped, new rows append.
+    pub fn resume(path: &Path, bytes: u64) -> Result<Self, OutputError> {
+        use std::io::Seek;
+        let err = |source| OutputError {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut file = std::fs::OpenOptions::new().write(true).open(path).map_err(err)?;
+        file.set_len(bytes).map_err(err)?;
+        file.seek(std::io::SeekFrom::End(0)).map_err(err)?;
+        Ok(History {
+            path: path.to_path_buf(),
+            file,
+            bytes,
+        })
+    }
+
+    /// Bytes written so far.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
     }
 
     /// Appends one row in a single write.
@@ -81,6 +106,7 @@ impl History {
             f.cracked_particles,
             f.fragments
         );
+        self.bytes += line.len() as u64;
         self.file
             .write_all(line.as_bytes())
             .and_then(|_| self.file.flush())

@@ -2,6 +2,7 @@
 //! Every whole-file write goes to a temporary name and is renamed into
 //! place, so an interrupted run never leaves a half-written file.
 
+pub mod checkpoint;
 pub mod fields;
 pub mod history;
 pub mod summary;

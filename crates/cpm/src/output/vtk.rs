@@ -130,7 +130,7 @@ pub fn vtp_lines_bytes(lines: &[([f64; 3], [f64; 3])], arrays: &[CellArray<'_>])
 }
 
 /// One entry of a PVD collection.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PvdEntry {
     /// Simulated time (s).
     pub time: f64,

@@ -26,7 +26,7 @@ pub struct Energy {
 }
 
 /// Kinematic and material state at one time.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct State<const D: usize> {
     /// Simulated time (s).
     pub time: f64,

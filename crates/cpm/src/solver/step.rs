@@ -232,6 +232,13 @@ impl<'m, const D: usize> Stepper<'m, D> {
         s.initial_energy = e.kinetic + e.strain;
     }
 
+    /// Prepares a State read from a checkpoint: rebuilds the enrichment
+    /// rows (derived from the cracks). The State carries its forces, so the
+    /// next step continues bitwise as if never interrupted.
+    pub fn resume(&mut self, s: &mut State<D>) {
+        self.enrichment = Enrichment::build(self.model, &s.cracks);
+    }
+
     /// Pass 2 on the state's displacements; with `update`, the damage
     /// histories advance (once per step) and the dissipation is booked.
     fn stresses(&mut self, s: &mut State<D>, update: bool) {
