@@ -1,7 +1,8 @@
 //! `cpm`: the command line of the cracking particles method.
 //!
 //! Exit codes: 0 success; 2 bad input (case file or command line); 1 a
-//! failure while running.
+//! failure while running; 3 stopped by SIGINT/SIGTERM after writing a
+//! checkpoint (`cpm resume DIR` continues).
 
 use clap::{Parser, Subcommand};
 use cpm::run::{default_out_dir, plan, Plan, Progress};
@@ -78,6 +79,8 @@ enum Failure {
     Input(String),
     /// Failure while running: exit 1.
     Run(String),
+    /// Stopped by SIGINT / SIGTERM after writing a checkpoint: exit 3.
+    Interrupted(String),
 }
 
 fn set_threads(threads: Option<usize>) -> Result<(), Failure> {
@@ -257,9 +260,17 @@ fn execute(
             pr.time, pr.end, pr.particle_steps_per_second
         ));
     };
-    let result = cpm::run::run_from(case, model, p, out, resume, &mut on_progress);
+    // SIGINT / SIGTERM: finish the step, write a checkpoint, stop.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        let _ = signal_hook::flag::register(sig, std::sync::Arc::clone(&stop));
+    }
+    let result = cpm::run::run_from(case, model, p, out, resume, Some(&stop), &mut on_progress);
     bar.finish_and_clear();
-    let s = result.map_err(|e| Failure::Run(format!("error: run `{}` failed: {e}", case.name)))?;
+    let s = result.map_err(|e| match e {
+        cpm::run::RunError::Interrupted { .. } => Failure::Interrupted(format!("stopped: {e}")),
+        e => Failure::Run(format!("error: run `{}` failed: {e}", case.name)),
+    })?;
     say!(
         "done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {} thread(s)",
         s.steps,
@@ -313,6 +324,10 @@ fn main() -> ExitCode {
         Err(Failure::Run(msg)) => {
             eprintln!("{msg}");
             ExitCode::from(1)
+        }
+        Err(Failure::Interrupted(msg)) => {
+            eprintln!("{msg}");
+            ExitCode::from(3)
         }
     }
 }

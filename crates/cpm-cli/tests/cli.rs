@@ -140,6 +140,8 @@ fn a_blow_up_exits_1_naming_step_and_cause() {
         "time.dt=3e-7",
         "--set",
         "time.end=3e-5",
+        "--set",
+        "output.interval=0",
         "--out",
         d.to_str().unwrap(),
     ]);
@@ -147,6 +149,9 @@ fn a_blow_up_exits_1_naming_step_and_cause() {
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("blew up at step"), "{e}");
     assert!(e.contains("time step is probably too large"), "{e}");
+    // The blown-up state is kept for inspection.
+    let pvd = std::fs::read_to_string(d.join("particles.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 1, "no last snapshot: {pvd}");
 }
 
 #[test]
@@ -408,6 +413,40 @@ fn a_killed_run_resumes_to_bitwise_the_same_outputs() {
         }
     }
     assert!(killed >= 1, "no run was killed before it finished");
+
+    // SIGTERM: the run writes a checkpoint, exits 3 and says how to resume.
+    let dir = temp_dir("resume-term");
+    let mut b = args.clone();
+    b.extend(["--out".into(), dir.to_str().unwrap().into()]);
+    let child = Command::new(env!("CARGO_BIN_EXE_cpm"))
+        .args(&b)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while cpm::output::checkpoint::Checkpoint::read(&dir)
+        .map(|c| c.state.time)
+        .unwrap_or(0.0)
+        < 3e-6
+        && t0.elapsed().as_secs() < 120
+    {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    let o = child.wait_with_output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "SIGTERM: {e}");
+    assert!(e.contains("interrupted at step") && e.contains("cpm resume"), "{e}");
+    let o = cpm(&["resume", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "resume after SIGTERM: {}", stderr(&o));
+    assert_eq!(summary(&reference), summary(&dir), "after SIGTERM: summary differs");
+    for f in ["history.csv", "fragments.csv", "particles.pvd"] {
+        assert!(
+            std::fs::read(reference.join(f)).unwrap() == std::fs::read(dir.join(f)).unwrap(),
+            "after SIGTERM: {f} differs"
+        );
+    }
 }
 
 #[test]

@@ -183,6 +183,16 @@ pub enum RunError {
     /// A file could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// Stopped on request (a signal): a checkpoint was written.
+    #[error("interrupted at step {step} (t = {time:e} s); a checkpoint is in {dir}: continue with `cpm resume {dir}`")]
+    Interrupted {
+        /// Step.
+        step: u64,
+        /// Time (s).
+        time: f64,
+        /// The run directory.
+        dir: String,
+    },
     /// The solution blew up.
     #[error("the solution blew up at step {step} (t = {time:e} s; energy balance error {balance_error:.2e}), fastest at particle {particle} at {position:?} m; the time step is probably too large (dt = {dt:e} s, critical {dt_critical:e} s) or a parameter is unphysical")]
     NonFinite {
@@ -314,7 +324,7 @@ pub fn run(
     out: &Path,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Summary, RunError> {
-    run_from(case, model, plan, out, None, progress)
+    run_from(case, model, plan, out, None, None, progress)
 }
 
 /// Runs a case, from the start or from a checkpoint (`resume`), writing
@@ -327,6 +337,7 @@ pub fn run_from(
     plan: &Plan,
     out: &Path,
     resume: Option<Checkpoint>,
+    stop: Option<&std::sync::atomic::AtomicBool>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Summary, RunError> {
     std::fs::create_dir_all(out).map_err(|source| OutputError {
@@ -443,7 +454,13 @@ pub fn run_from(
         let t = state.time;
         let last = state.step >= plan.steps;
         if t >= next_hist - 1e-12 * hist_every || last {
-            record(&stepper, &state, &mut history, &mut frag_cache)?;
+            if let Err(e) = record(&stepper, &state, &mut history, &mut frag_cache) {
+                // Keep the blown-up state for inspection (best effort).
+                if matches!(e, RunError::NonFinite { .. }) {
+                    let _ = snaps.write(model, &state);
+                }
+                return Err(e);
+            }
             while next_hist <= t + 1e-12 * hist_every {
                 next_hist += hist_every;
             }
@@ -462,7 +479,8 @@ pub fn run_from(
         stepper.step(&mut state);
         let by_time = state.time >= lp.next_checkpoint - 1e-12 * ck_every;
         let by_wall = ck_wall > 0.0 && last_checkpoint.elapsed().as_secs_f64() >= ck_wall;
-        if (by_time || by_wall) && state.step < plan.steps {
+        let stopping = stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
+        if (by_time || by_wall || stopping) && state.step < plan.steps {
             while lp.next_checkpoint <= state.time + 1e-12 * ck_every {
                 lp.next_checkpoint += ck_every;
             }
@@ -483,6 +501,13 @@ pub fn run_from(
             };
             ck.write(out)?;
             last_checkpoint = Instant::now();
+            if stopping {
+                return Err(RunError::Interrupted {
+                    step: state.step,
+                    time: state.time,
+                    dir: out.display().to_string(),
+                });
+            }
         }
         if last_report.elapsed().as_millis() >= 100 {
             last_report = Instant::now();
