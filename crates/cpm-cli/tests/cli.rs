@@ -464,3 +464,12 @@ fn resume_without_a_usable_checkpoint_exits_2() {
         stderr(&o)
     );
 }
+
+#[test]
+fn an_unwritable_output_directory_fails_with_the_path_and_no_panic() {
+    let o = cpm(&["run", "--set", "time.end=1e-7", "--out", "/proc/cpm-cannot-write-here"]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("cannot write /proc/cpm-cannot-write-here"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
