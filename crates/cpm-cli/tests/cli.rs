@@ -327,19 +327,8 @@ fn a_case_that_cannot_fit_in_memory_is_refused_before_building() {
 /// Cracks, damage (stability criterion) and random strengths are active.
 #[test]
 fn a_killed_run_resumes_to_bitwise_the_same_outputs() {
-    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/b3-cohesive-strip.toml");
-    let sets = [
-        "damage.model=mazars",
-        "damage.A=1.0",
-        "damage.B=3000.0",
-        "damage.eps0=0.9e-3",
-        "initiation.criterion=stability",
-        "time.end=6e-6",
-        "discretization.spacing=5e-5",
-        "output.interval=1e-6",
-        "output.checkpoint_interval=2e-7",
-        "cohesive.strength={distribution=\"uniform\",min=2.9e8,max=3.1e8}",
-    ];
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/strip-damage-stability.toml");
+    let sets = ["output.checkpoint_interval=2e-7"];
     let mut args: Vec<String> = vec!["run".into(), case.to_str().unwrap().into()];
     for s in sets {
         args.push("--set".into());

@@ -135,22 +135,10 @@ fn one_and_two_threads_give_identical_bits_with_cracks() {
 }
 
 #[test]
-fn one_and_two_threads_give_identical_bits_with_damage_and_the_stability_criterion() {
-    let text = include_str!("../../../examples/b3-cohesive-strip.toml");
-    let sets: Vec<String> = [
-        "damage.model=mazars",
-        "damage.A=1.0",
-        "damage.B=3000.0",
-        "damage.eps0=0.9e-3",
-        "initiation.criterion=stability",
-        "time.end=6e-6",
-        "discretization.spacing=5e-5",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let (a, _, _) = run_with(1, text, &sets);
-    let (b, _, _) = run_with(2, text, &sets);
+fn one_and_two_threads_give_identical_bits_with_damage_the_stability_criterion_and_random_strengths() {
+    let text = include_str!("../../../examples/strip-damage-stability.toml");
+    let (a, _, _) = run_with(1, text, &[]);
+    let (b, _, _) = run_with(2, text, &[]);
     assert_eq!(a.len(), b.len(), "different numbers of cracks or cohesive points");
     let first = a.iter().zip(&b).position(|(x, y)| x != y);
     assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());

@@ -132,8 +132,9 @@ pub struct Stepper<'m, const D: usize> {
     cauchy: Vec<SMatrix<f64, D, D>>,
     /// Green-Lagrange strain per point (only with the stability criterion).
     strain: Vec<SMatrix<f64, D, D>>,
-    /// The crack check needs `cauchy` / `strain` (the buffers also exist,
-    /// unfilled, under damage, which fills all in one pass).
+    /// The crack check needs `cauchy` / `strain`. The stability criterion
+    /// needs damage, whose fused pass fills the strain; the buffers exist
+    /// under damage either way.
     wants: (bool, bool),
     /// Enrichment rows of the current cracks.
     enrichment: Enrichment<D>,
@@ -259,20 +260,6 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 cauchy,
                 Kinematics::Finite,
             );
-            if self.wants.1 {
-                let u = &s.u;
-                self.strain
-                    .par_iter_mut()
-                    .with_min_len(MIN_LEN)
-                    .enumerate()
-                    .for_each(|(q, e)| {
-                        let mut h = displacement_gradient(model, u, q);
-                        if let Some((en, ue)) = enriched {
-                            h += en.gradient(ue, q);
-                        }
-                        *e = green_lagrange(&h);
-                    });
-            }
             return;
         };
         let mat = model.material;
