@@ -93,7 +93,7 @@ fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f6
     let mut out = Vec::new();
     if let Some(f) = &model.fracture {
         for p in &cracks.points {
-            if p.delta_max >= f.law.opening(p.strength) {
+            if p.is_open(&f.law) {
                 out.push(([p.reach[0][0], p.reach[0][1]], [p.reach[1][0], p.reach[1][1]]));
             }
         }

@@ -73,8 +73,13 @@ pub struct Model<const D: usize> {
     pub particles: Particles<D>,
     /// Quadrature points and stored shape-function rows.
     pub quadrature: Quadrature<D>,
-    /// Bulk material.
+    /// Bulk material (nominal constants).
     pub material: Elastic,
+    /// Young's modulus per particle (Pa).
+    pub youngs_modulus: Vec<f64>,
+    /// Stiffness factor `E_q / E` per quadrature point, from its nearest
+    /// particle; empty when E is the same everywhere.
+    pub stiffness: Vec<f64>,
     /// Time functions referenced by loads and prescriptions.
     pub time_functions: Vec<TimeFunction>,
     /// Prescribed velocity components, unique per (particle, component), sorted.
@@ -98,6 +103,14 @@ pub struct Model<const D: usize> {
     pub fracture: Option<FractureModel>,
 }
 
+impl<const D: usize> Model<D> {
+    /// Stiffness factor `E_q / E` of quadrature point `q`.
+    #[inline]
+    pub fn stiffness_at(&self, q: usize) -> f64 {
+        self.stiffness.get(q).copied().unwrap_or(1.0)
+    }
+}
+
 /// The fracture model of a run.
 #[derive(Debug, Clone)]
 pub struct FractureModel {
@@ -109,6 +122,15 @@ pub struct FractureModel {
     pub damage: Damage,
     /// Strength per particle (Pa): the Rankine threshold.
     pub strength: Vec<f64>,
+    /// Fracture energy per particle (J/m^2): that of its crack.
+    pub fracture_energy: Vec<f64>,
+    /// Damage threshold strain per particle (empty without damage).
+    pub eps0: Vec<f64>,
+    /// Damage threshold strain per quadrature point, from its nearest
+    /// particle (empty without damage).
+    pub point_eps0: Vec<f64>,
+    /// Obscuration zones, if on.
+    pub obscuration: Option<crate::crack::obscuration::Zones>,
     /// Fragments with fewer particles are debris.
     pub min_particles: usize,
 }
@@ -155,6 +177,35 @@ fn region_contains(region: &Region, p: &P2) -> bool {
         Region::Circle { center, radius } => (p - P2::new(center[0], center[1])).norm() <= *radius,
         Region::Edge(_) => false,
     }
+}
+
+/// The nearest particle of every quadrature point (the lower index on a
+/// tie): a point takes its material properties.
+fn nearest_particles<const D: usize>(q: &Quadrature<D>, position: &[SVector<f64, D>]) -> Vec<u32> {
+    (0..q.len())
+        .map(|k| {
+            let x = q.position[k];
+            q.rows
+                .range(k)
+                .map(|r| q.rows.index[r])
+                .min_by(|&a, &b| {
+                    let (da, db) = (
+                        (position[a as usize] - x).norm_squared(),
+                        (position[b as usize] - x).norm_squared(),
+                    );
+                    da.total_cmp(&db).then(a.cmp(&b))
+                })
+                .unwrap_or(0)
+        })
+        .collect()
+}
+
+/// Samples `d` for every particle from `stream`.
+fn sample(d: &crate::stochastic::Distribution, seed: u64, stream: u64, id: &[u64], volume: &[f64]) -> Vec<f64> {
+    id.iter()
+        .zip(volume)
+        .map(|(&i, &v)| d.sample(seed, stream, i, v))
+        .collect()
 }
 
 /// Builds the 2D model of a case.
@@ -208,6 +259,30 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     }
     let material = Elastic::new(&case.material, 2);
     let mass: Vec<f64> = volume.iter().map(|v| v * material.density).collect();
+    use crate::stochastic::{
+        Distribution, STREAM_EPS0, STREAM_FRACTURE_ENERGY, STREAM_STRENGTH, STREAM_YOUNGS_MODULUS,
+    };
+    let e_dist = &case.material.youngs_modulus_distribution;
+    let youngs_modulus = sample(e_dist, case.seed, STREAM_YOUNGS_MODULUS, &id, &volume);
+    let varies = |d: &Distribution| !matches!(d, Distribution::Constant(_));
+    let nearest = if varies(e_dist)
+        || case
+            .fracture
+            .as_ref()
+            .is_some_and(|f| matches!(f.damage, Damage::Mazars { eps0_distribution: d, .. } if varies(&d)))
+    {
+        nearest_particles(&quadrature, &position)
+    } else {
+        Vec::new()
+    };
+    let stiffness: Vec<f64> = if varies(e_dist) {
+        nearest
+            .iter()
+            .map(|&i| youngs_modulus[i as usize] / material.youngs_modulus)
+            .collect()
+    } else {
+        Vec::new()
+    };
 
     let initial_velocity: Vec<P2> = position
         .iter()
@@ -325,13 +400,34 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     prescribed.sort_by_key(|p| (p.particle, p.component));
 
     let fracture = case.fracture.as_ref().map(|f| {
-        let mut strength: Vec<f64> = (0..position.len())
-            .map(|i| {
-                f.cohesive
-                    .strength_distribution
-                    .sample(case.seed, crate::stochastic::STREAM_STRENGTH, id[i], volume[i])
-            })
-            .collect();
+        let mut strength = sample(
+            &f.cohesive.strength_distribution,
+            case.seed,
+            STREAM_STRENGTH,
+            &id,
+            &volume,
+        );
+        let fracture_energy = sample(
+            &f.cohesive.fracture_energy_distribution,
+            case.seed,
+            STREAM_FRACTURE_ENERGY,
+            &id,
+            &volume,
+        );
+        let (eps0, point_eps0) = match &f.damage {
+            Damage::Mazars {
+                eps0_distribution: d, ..
+            } => {
+                let e = sample(d, case.seed, STREAM_EPS0, &id, &volume);
+                let p = if nearest.is_empty() {
+                    vec![d.nominal(); quadrature.len()]
+                } else {
+                    nearest.iter().map(|&i| e[i as usize]).collect()
+                };
+                (e, p)
+            }
+            Damage::None => (Vec::new(), Vec::new()),
+        };
         if let Some(init) = &f.initiation {
             for w in &init.weak_lines {
                 let (a, b) = (P2::new(w.from[0], w.from[1]), P2::new(w.to[0], w.to[1]));
@@ -349,6 +445,13 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
             criterion: f.initiation.as_ref().map(|i| i.criterion),
             damage: f.damage,
             strength,
+            fracture_energy,
+            eps0,
+            point_eps0,
+            obscuration: f
+                .obscuration
+                .as_ref()
+                .map(|o| crate::crack::obscuration::Zones::new(o, &material)),
             min_particles: f.fragments.min_particles,
         }
     });
@@ -365,6 +468,8 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
         },
         quadrature,
         material,
+        youngs_modulus,
+        stiffness,
         time_functions,
         prescribed,
         loads,

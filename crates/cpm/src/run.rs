@@ -251,7 +251,7 @@ fn crack_lines(model: &Model<2>, s: &State<2>) -> Vec<u8> {
     let damage: Vec<f64> = c
         .points
         .iter()
-        .map(|p| (p.delta_max / f.law.opening(p.strength)).min(1.0))
+        .map(|p| (p.delta_max / p.open_at(&f.law)).min(1.0))
         .collect();
     vtp_lines_bytes(
         &lines,
@@ -270,6 +270,33 @@ fn crack_lines(model: &Model<2>, s: &State<2>) -> Vec<u8> {
             },
         ],
     )
+}
+
+/// Every nucleation so far: time, particle id, position, normal, and
+/// whether it opened an obscuration zone.
+fn nucleations_csv(model: &Model<2>, s: &State<2>) -> String {
+    use std::fmt::Write;
+    let zones = model.fracture.as_ref().is_some_and(|f| f.obscuration.is_some());
+    let mut out = String::from("time,particle,x,y,normal_x,normal_y,opened_zone\n");
+    for c in s
+        .cracks
+        .list
+        .iter()
+        .filter(|c| c.kind == crate::crack::CrackKind::Nucleation)
+    {
+        let _ = writeln!(
+            out,
+            "{:e},{},{:e},{:e},{:e},{:e},{}",
+            c.time,
+            model.particles.id[c.particle as usize],
+            c.point.x,
+            c.point.y,
+            c.normal.x,
+            c.normal.y,
+            u8::from(zones)
+        );
+    }
+    out
 }
 
 impl Snapshots<'_> {
@@ -310,6 +337,7 @@ impl Snapshots<'_> {
                     .push_str(f.csv(s.time).split_once('\n').map_or("", |x| x.1));
             }
             write_atomic(&self.dir.join("fragments.csv"), self.fragments_csv.as_bytes())?;
+            write_atomic(&self.dir.join("nucleations.csv"), nucleations_csv(model, s).as_bytes())?;
             self.last = Some(f);
         }
         write_pvd(&self.dir.join("particles.pvd"), &self.entries)

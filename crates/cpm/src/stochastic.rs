@@ -9,6 +9,12 @@
 pub const STREAM_JITTER: u64 = 0x6a69_7474_6572; // "jitter"
 /// Stream of the particle strengths.
 pub const STREAM_STRENGTH: u64 = 0x7374_7265_6e67; // "streng"
+/// Stream of the damage thresholds `eps0`.
+pub const STREAM_EPS0: u64 = 0x0065_7073_3030; // "eps00"
+/// Stream of the fracture energies.
+pub const STREAM_FRACTURE_ENERGY: u64 = 0x0067_665f_6365; // "gf_ce"
+/// Stream of the Young's moduli.
+pub const STREAM_YOUNGS_MODULUS: u64 = 0x796f_756e_6773; // "youngs"
 /// Stream of the power-iteration start vector.
 pub const STREAM_POWER_ITERATION: u64 = 0x0070_6f77_6572; // "power"
 

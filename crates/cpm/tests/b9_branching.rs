@@ -14,7 +14,7 @@ fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
     let case = cpm::Case::from_text("b9.toml", CASE, &[]).unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
     let plan = cpm::run::plan(&case, &model, 1);
-    let law = model.fracture.as_ref().expect("fracture").law;
+    let law = &model.fracture.as_ref().expect("fracture").law;
     let mut s = State::initial(&model);
     let mut st = Stepper::new(&model, plan.dt);
     st.initialize(&mut s);
@@ -28,7 +28,7 @@ fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
                 .cracks
                 .points
                 .iter()
-                .filter(|p| p.delta_max >= law.opening(p.strength))
+                .filter(|p| p.is_open(law))
                 .map(|p| p.position.x)
                 .fold(0.05, f64::max);
             tip.push((s.time, x));
@@ -46,7 +46,7 @@ fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
         .cracks
         .points
         .iter()
-        .filter(|p| p.delta_max >= law.opening(p.strength))
+        .filter(|p| p.is_open(law))
         .map(|p| (p.position.x, p.position.y - 0.02))
         .collect();
     let mut branch_at = None;

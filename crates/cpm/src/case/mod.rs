@@ -138,8 +138,10 @@ pub enum Damage {
         a: f64,
         /// Exponent.
         b: f64,
-        /// Damage threshold strain.
+        /// Nominal damage threshold strain (the mean; Weibull: the scale).
         eps0: f64,
+        /// Threshold strain per particle.
+        eps0_distribution: Distribution,
     },
 }
 
@@ -192,12 +194,37 @@ pub struct Cohesive {
     /// Strength per particle (the Rankine threshold and the cohesive
     /// strength of its crack).
     pub strength_distribution: Distribution,
-    /// Fracture energy G_f (J/m^2).
+    /// Nominal fracture energy G_f (J/m^2): the mean (Weibull: the scale).
     pub fracture_energy: f64,
+    /// Fracture energy per particle (that of its crack).
+    pub fracture_energy_distribution: Distribution,
     /// Weight of the tangential opening in the effective opening.
     pub beta: f64,
     /// Normal penalty on closing cracks (Pa/m).
     pub contact_penalty: f64,
+}
+
+/// Wave speed of the obscuration zones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WaveSpeed {
+    /// Bar speed `sqrt(E/rho)` (nominal E).
+    Bar,
+    /// Dilatational speed of the 2D material.
+    Dilatational,
+    /// A given speed (m/s).
+    Value(f64),
+}
+
+/// `[obscuration]` (MODEL.md 5): a nucleation at time `t_I` forbids new
+/// nucleations within `min(k c (t - t_I), max_radius)` of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obscuration {
+    /// `k`: zone growth speed over the wave speed.
+    pub speed_factor: f64,
+    /// `c`.
+    pub wave_speed: WaveSpeed,
+    /// Cap on the zone radius (m).
+    pub max_radius: Option<f64>,
 }
 
 /// `[fragments]`.
@@ -216,6 +243,8 @@ pub struct Fracture {
     pub initiation: Option<Initiation>,
     /// Cohesive law.
     pub cohesive: Cohesive,
+    /// Obscuration zones (none: off).
+    pub obscuration: Option<Obscuration>,
     /// Fragment identification.
     pub fragments: Fragments,
 }
@@ -258,8 +287,11 @@ pub enum Plane {
 pub struct Material {
     /// Mass density (kg/m^3).
     pub density: f64,
-    /// Young's modulus (Pa).
+    /// Nominal Young's modulus (Pa): the mean (Weibull: the scale).
     pub youngs_modulus: f64,
+    /// Young's modulus per particle (a quadrature point takes its nearest
+    /// particle's).
+    pub youngs_modulus_distribution: Distribution,
     /// Poisson's ratio.
     pub poisson_ratio: f64,
     /// Plane strain or plane stress.
@@ -401,6 +433,8 @@ pub const FIELDS: &[&str] = &[
     "damage",
     "crack",
     "fragment",
+    "obscured",
+    "properties",
 ];
 
 /// Default CFL factor with fracture: the explicit extrinsic cohesive law
@@ -562,11 +596,12 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                         }
                     });
                     let b = t.number(r, "B", None, "Mazars exponent", positive);
-                    let eps0 = t.number(r, "eps0", None, "damage threshold strain", positive);
+                    let eps0 = property(r, &mut t, "eps0", "damage threshold strain");
                     Some(Damage::Mazars {
                         a: a?,
                         b: b?,
-                        eps0: eps0?,
+                        eps0: eps0?.nominal(),
+                        eps0_distribution: eps0?,
                     })
                 }
                 None => None,
@@ -611,9 +646,54 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
             m
         }
     };
+    let obscuration = match top.table(r, "obscuration") {
+        None => Some(None),
+        Some(mut t) => {
+            let enabled = t.boolean(r, "enabled", true);
+            let k = t.number(
+                r,
+                "speed_factor",
+                None,
+                "k, zone speed over the wave speed (Denoual-Hild: 0.38)",
+                positive,
+            );
+            let path = t.key_path("wave_speed");
+            let c = match t.get("wave_speed") {
+                None => Some(WaveSpeed::Bar),
+                Some(n) => match &n.kind {
+                    Kind::Str(s) if s == "bar" => Some(WaveSpeed::Bar),
+                    Kind::Str(s) if s == "dilatational" => Some(WaveSpeed::Dilatational),
+                    Kind::Str(s) => {
+                        r.error(
+                            &path,
+                            n.span,
+                            format!("expected \"bar\" | \"dilatational\" | a speed in m/s, found \"{s}\""),
+                            crate::case::reader::suggest(s, ["bar", "dilatational"].into_iter())
+                                .map(|c| format!("did you mean \"{c}\"?")),
+                        );
+                        None
+                    }
+                    _ => t
+                        .opt_number(r, "wave_speed", "\"bar\" | \"dilatational\" | a speed in m/s", positive)
+                        .map(WaveSpeed::Value),
+                },
+            };
+            let max_radius = t.opt_number(r, "max_radius", "m", positive);
+            let bad_radius = t.has("max_radius") && max_radius.is_none();
+            t.finish(r);
+            match (k, c) {
+                (Some(speed_factor), Some(wave_speed)) if !bad_radius => Some(enabled.then_some(Obscuration {
+                    speed_factor,
+                    wave_speed,
+                    max_radius,
+                })),
+                _ => None,
+            }
+        }
+    };
     let cohesive = match top.table(r, "cohesive") {
         None => {
-            let needs = ["damage", "initiation"].into_iter().find(|k| top.has(k));
+            let needs = ["damage", "initiation", "obscuration"].into_iter().find(|k| top.has(k));
             if let Some(k) = needs {
                 let span = top.get(k).map_or(top.span, |n| n.span);
                 r.error(
@@ -631,7 +711,8 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                 .map(|i| [CohesiveLaw::Linear, CohesiveLaw::Exponential][i]);
             let strength_distribution = property(r, &mut t, "strength", "cohesive strength sigma_c, Pa");
             let strength = strength_distribution.map(|d| d.nominal());
-            let fracture_energy = t.number(r, "fracture_energy", None, "G_f, J/m^2", positive);
+            let fracture_energy_distribution = property(r, &mut t, "fracture_energy", "G_f, J/m^2");
+            let fracture_energy = fracture_energy_distribution.map(|d| d.nominal());
             let beta = t.number(r, "beta", Some(1.0), "tangential weight", non_negative);
             let contact_penalty = t.number(r, "contact_penalty", Some(0.0), "Pa/m, 0 for a default", non_negative);
             t.finish(r);
@@ -640,6 +721,7 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                 strength: strength?,
                 strength_distribution: strength_distribution?,
                 fracture_energy: fracture_energy?,
+                fracture_energy_distribution: fracture_energy_distribution?,
                 beta: beta?,
                 contact_penalty: contact_penalty?,
             })
@@ -657,10 +739,21 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
             return None;
         }
     }
+    if let (Some(Some(_)), Some(None)) = (&obscuration, &initiation) {
+        let span = top.get("obscuration").map_or(top.span, |n| n.span);
+        r.error(
+            "obscuration",
+            span,
+            "[obscuration] blocks crack nucleations, but the case has no [initiation]: nothing nucleates",
+            Some("add [initiation] with a criterion, or remove [obscuration]".into()),
+        );
+        return None;
+    }
     Some(Some(Fracture {
         damage: damage?,
         initiation: initiation?,
         cohesive: cohesive?,
+        obscuration: obscuration?,
         fragments: fragments?,
     }))
 }
@@ -934,7 +1027,7 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
 
 fn read_material(r: &mut Reader, mut t: Table<'_>) -> Option<Material> {
     let density = t.number(r, "density", None, "kg/m^3", positive);
-    let e = t.number(r, "youngs_modulus", None, "Pa", positive);
+    let e = property(r, &mut t, "youngs_modulus", "Pa");
     let nu = t.number(r, "poisson_ratio", None, "0 <= nu < 0.5", |x| {
         if (0.0..0.5).contains(&x) {
             Ok(())
@@ -948,7 +1041,8 @@ fn read_material(r: &mut Reader, mut t: Table<'_>) -> Option<Material> {
     t.finish(r);
     Some(Material {
         density: density?,
-        youngs_modulus: e?,
+        youngs_modulus: e?.nominal(),
+        youngs_modulus_distribution: e?,
         poisson_ratio: nu?,
         plane: plane?,
     })

@@ -35,13 +35,13 @@ impl Law {
             delta_open: 0.0,
             penalty,
         };
-        law.delta_open = law.opening(p.strength);
+        law.delta_open = law.opening(p.strength, p.fracture_energy);
         law
     }
 
-    /// Opening at which a segment of strength `sigma` is fully open (m).
-    pub fn opening(&self, sigma: f64) -> f64 {
-        let g = self.params.fracture_energy;
+    /// Opening at which a segment of strength `sigma` and fracture energy
+    /// `g` is fully open (m).
+    pub fn opening(&self, sigma: f64, g: f64) -> f64 {
         match self.params.law {
             CohesiveLaw::Linear => 2.0 * g / sigma,
             CohesiveLaw::Exponential => g / sigma * (1.0 / EXPONENTIAL_OPEN_FRACTION).ln(),
@@ -49,32 +49,33 @@ impl Law {
     }
 
     /// Effective traction on the softening envelope at `delta` for a
-    /// segment of strength `sigma` (Pa).
-    pub fn envelope(&self, sigma: f64, delta: f64) -> f64 {
-        let open = self.opening(sigma);
+    /// segment of strength `sigma` and fracture energy `g` (Pa).
+    pub fn envelope(&self, sigma: f64, g: f64, delta: f64) -> f64 {
+        let open = self.opening(sigma, g);
         match self.params.law {
             CohesiveLaw::Linear => (sigma * (1.0 - delta / open)).max(0.0),
             CohesiveLaw::Exponential => {
                 if delta >= open {
                     0.0
                 } else {
-                    sigma * (-sigma * delta / self.params.fracture_energy).exp()
+                    sigma * (-sigma * delta / g).exp()
                 }
             }
         }
     }
 
     /// Traction vector for the jump `jump` across a segment of unit normal
-    /// `n` and strength `sigma`, updating the history `delta_max`. Returns
-    /// the traction the faces carry (it resists opening).
+    /// `n`, strength `sigma` and fracture energy `g`, updating the history
+    /// `delta_max`. Returns the traction the faces carry (it resists opening).
     pub fn traction<const D: usize>(
         &self,
         sigma: f64,
+        g: f64,
         jump: &SVector<f64, D>,
         n: &SVector<f64, D>,
         delta_max: &mut f64,
     ) -> SVector<f64, D> {
-        let open = self.opening(sigma);
+        let open = self.opening(sigma, g);
         let beta = self.params.beta;
         let jn = jump.dot(n);
         let jt = jump - n * jn;
@@ -84,9 +85,9 @@ impl Law {
         if delta > 0.0 && *delta_max < open {
             let teff = if delta >= *delta_max {
                 *delta_max = delta;
-                self.envelope(sigma, delta)
+                self.envelope(sigma, g, delta)
             } else {
-                self.envelope(sigma, *delta_max) * delta / *delta_max
+                self.envelope(sigma, g, *delta_max) * delta / *delta_max
             };
             t = (jt * (beta * beta) + n * open_n) * (teff / delta);
         } else if delta > *delta_max {
@@ -111,6 +112,7 @@ mod tests {
                 strength: 3e6,
                 strength_distribution: crate::stochastic::Distribution::Constant(3e6),
                 fracture_energy: 100.0,
+                fracture_energy_distribution: crate::stochastic::Distribution::Constant(100.0),
                 beta: 1.0,
                 contact_penalty: 0.0,
             },
@@ -128,7 +130,7 @@ mod tests {
             let (mut work, mut dmax, mut t_old, mut j_old) = (0.0, 0.0, Vector2::zeros(), Vector2::zeros());
             for k in 1..=steps {
                 let j = n * (l.delta_open * k as f64 / steps as f64);
-                let t = l.traction(3e6, &j, &n, &mut dmax);
+                let t = l.traction(3e6, 100.0, &j, &n, &mut dmax);
                 work += 0.5 * (t + t_old).dot(&(j - j_old));
                 t_old = t;
                 j_old = j;
@@ -146,13 +148,13 @@ mod tests {
         let l = law(CohesiveLaw::Linear);
         let n = Vector2::new(1.0, 0.0);
         let mut dmax = 0.0;
-        let t1 = l.traction(3e6, &(n * (0.5 * l.delta_open)), &n, &mut dmax);
-        let t2 = l.traction(3e6, &(n * (0.25 * l.delta_open)), &n, &mut dmax);
+        let t1 = l.traction(3e6, 100.0, &(n * (0.5 * l.delta_open)), &n, &mut dmax);
+        let t2 = l.traction(3e6, 100.0, &(n * (0.25 * l.delta_open)), &n, &mut dmax);
         assert!(
             (t2.x - 0.5 * t1.x).abs() < 1e-9 * t1.x,
             "unloading is linear to the origin"
         );
-        let t3 = l.traction(3e6, &(n * (-1e-6)), &n, &mut dmax);
+        let t3 = l.traction(3e6, 100.0, &(n * (-1e-6)), &n, &mut dmax);
         assert!(t3.x < 0.0, "closing is resisted");
     }
 }

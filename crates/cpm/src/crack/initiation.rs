@@ -1,5 +1,6 @@
 //! Crack initiation and the cracking rules (MODEL.md 4.2, 4.4).
 
+use super::obscuration::Zones;
 use super::{CrackKind, Cracks, NONE};
 use crate::case::Criterion;
 use crate::model::Model;
@@ -96,7 +97,7 @@ pub fn candidates<const D: usize>(
         .as_ref()
         .expect("a crack criterion needs a fracture model");
     let mazars = match fracture.damage {
-        crate::case::Damage::Mazars { a, b, eps0 } => Some(crate::material::damage::Mazars { a, b, eps0 }),
+        crate::case::Damage::Mazars { a, b, eps0, .. } => Some(crate::material::damage::Mazars { a, b, eps0 }),
         crate::case::Damage::None => None,
     };
     kappa
@@ -116,7 +117,10 @@ pub fn candidates<const D: usize>(
                 }
                 Criterion::Stability => {
                     assert!(D == 2, "the stability scan is implemented in 2D");
-                    let m = mazars?;
+                    let m = crate::material::damage::Mazars {
+                        eps0: fracture.eps0[i],
+                        ..mazars?
+                    };
                     let e = nonlocal(model, strain, i);
                     let hist = *k;
                     let eff = m.effective(&e);
@@ -147,12 +151,16 @@ pub fn candidates<const D: usize>(
 /// accepted ones with their kind. A candidate is refused when it lies on
 /// the line of a cracked neighbour with a near-parallel normal (closer than
 /// half a spacing): that crack already crosses its support. It propagates
-/// a crack when a cracked particle is within its support, else nucleates.
+/// a crack when a cracked particle is within its support, else nucleates,
+/// unless it lies in an obscuration zone at time `t` (MODEL.md 5).
 pub fn apply_rules<const D: usize>(
     model: &Model<D>,
     cracks: &Cracks<D>,
     candidates: Vec<Candidate<D>>,
+    t: f64,
 ) -> Vec<(Candidate<D>, CrackKind)> {
+    let zones = model.fracture.as_ref().and_then(|f| f.obscuration);
+    let mut centres = None;
     let mut accepted: Vec<(Candidate<D>, CrackKind)> = Vec::new();
     let mut near = Vec::new();
     let tol = 0.5 * model.spacing;
@@ -190,6 +198,14 @@ pub fn apply_rules<const D: usize>(
             } else {
                 CrackKind::Nucleation
             };
+            if kind == CrackKind::Nucleation {
+                if let Some(z) = &zones {
+                    let c = centres.get_or_insert_with(|| Zones::centres(cracks));
+                    if z.covers(c, &x, t) {
+                        continue;
+                    }
+                }
+            }
             accepted.push((cand, kind));
         }
     }

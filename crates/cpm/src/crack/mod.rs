@@ -15,6 +15,7 @@
 pub mod cohesive;
 pub mod enrichment;
 pub mod initiation;
+pub mod obscuration;
 
 use crate::model::Model;
 use nalgebra::SVector;
@@ -108,12 +109,26 @@ pub struct CohesivePoint<const D: usize> {
     pub weight: f64,
     /// Cohesive strength (Pa): the strength of the particle that cracked.
     pub strength: f64,
+    /// Fracture energy (J/m^2): that of the particle that cracked.
+    pub fracture_energy: f64,
     /// Largest effective opening so far (m).
     pub delta_max: f64,
     /// Displacement jump at the last step (m).
     pub jump: SVector<f64, D>,
     /// Traction at the last step (Pa).
     pub traction: SVector<f64, D>,
+}
+
+impl<const D: usize> CohesivePoint<D> {
+    /// Opening at which this point is fully open under `law`.
+    pub fn open_at(&self, law: &cohesive::Law) -> f64 {
+        law.opening(self.strength, self.fracture_energy)
+    }
+
+    /// Whether this point is fully open under `law`.
+    pub fn is_open(&self, law: &cohesive::Law) -> bool {
+        self.delta_max >= self.open_at(law)
+    }
 }
 
 /// The crack part of the State.
@@ -199,10 +214,7 @@ impl<const D: usize> Cracks<D> {
 
     /// Cohesive points whose opening reached full separation under `law`.
     pub fn fully_open(&self, law: &cohesive::Law) -> usize {
-        self.points
-            .iter()
-            .filter(|p| p.delta_max >= law.opening(p.strength))
-            .count()
+        self.points.iter().filter(|p| p.is_open(law)).count()
     }
 }
 
@@ -236,7 +248,8 @@ fn tangent_of<const D: usize>(normal: &SVector<f64, D>) -> SVector<f64, D> {
 /// Adds a crack at `particle` with unit `normal` at `time`: enriches the
 /// particle and every particle whose support its segment `[x - h t, x + h t]`
 /// cuts, and places cohesive points (carrying `initial_traction` until the
-/// crack opens; cohesive strength `strength`) on the part of the line where the enrichment makes the
+/// crack opens; cohesive strength `strength`, fracture energy
+/// `fracture_energy`) on the part of the line where the enrichment makes the
 /// displacement jump (the chords of the enriched supports) that collinear
 /// earlier cracks do not already cover.
 pub fn insert<const D: usize>(
@@ -247,6 +260,7 @@ pub fn insert<const D: usize>(
     time: f64,
     kind: CrackKind,
     strength: f64,
+    fracture_energy: f64,
     initial_traction: SVector<f64, D>,
 ) {
     assert!(D == 2, "crack segments are implemented in 2D");
@@ -370,6 +384,7 @@ pub fn insert<const D: usize>(
                         reach: [x + tangent * r0, x + tangent * r1],
                         weight: 0.5 * len,
                         strength,
+                        fracture_energy,
                         delta_max: 0.0,
                         jump: SVector::zeros(),
                         traction: initial_traction,

@@ -12,7 +12,7 @@ use std::path::Path;
 /// First bytes of a checkpoint file.
 pub const MAGIC: [u8; 8] = *b"CPMCKPT\0";
 /// Format version; bump when the layout changes.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 /// File name inside a run directory.
 pub const FILE: &str = "checkpoint.bin";
 

@@ -134,6 +134,43 @@ pub fn particle_arrays<'a>(
                 });
                 continue;
             }
+            "obscured" => match model.fracture.as_ref().and_then(|f| f.obscuration) {
+                // 1 inside an obscuration zone (no nucleation possible), else 0.
+                Some(z) => z
+                    .covered(cracks, &model.particles.position, s.time)
+                    .into_iter()
+                    .map(|b| if b { 1.0 } else { 0.0 })
+                    .collect(),
+                None => continue,
+            },
+            "properties" => {
+                // The sampled material properties (MODEL.md 6).
+                out.push(Array {
+                    name: "youngs_modulus",
+                    components: 1,
+                    values: model.youngs_modulus.clone(),
+                });
+                if let Some(f) = &model.fracture {
+                    out.push(Array {
+                        name: "strength",
+                        components: 1,
+                        values: f.strength.clone(),
+                    });
+                    out.push(Array {
+                        name: "fracture_energy",
+                        components: 1,
+                        values: f.fracture_energy.clone(),
+                    });
+                    if !f.eps0.is_empty() {
+                        out.push(Array {
+                            name: "eps0",
+                            components: 1,
+                            values: f.eps0.clone(),
+                        });
+                    }
+                }
+                continue;
+            }
             "fragment" => match fragment {
                 Some(ids) => ids.iter().map(|&k| k as f64).collect(),
                 None => continue,

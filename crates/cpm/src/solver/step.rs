@@ -81,7 +81,7 @@ pub fn stress_pass<const D: usize>(
         if let Some((e, ue)) = enriched {
             h += e.gradient(ue, q);
         }
-        let keep = 1.0 - damage[q];
+        let keep = (1.0 - damage[q]) * model.stiffness_at(q);
         match kin {
             Kinematics::Finite => {
                 let f = SMatrix::<f64, D, D>::identity() + h;
@@ -247,9 +247,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
         let enriched = (!s.cracks.list.is_empty()).then_some((&self.enrichment, s.cracks.u.as_slice()));
         let cauchy = self.wants.0.then_some(self.cauchy.as_mut_slice());
         let mazars = match model.fracture.as_ref().map(|f| f.damage) {
-            Some(crate::case::Damage::Mazars { a, b, eps0 }) if update => Some(Mazars { a, b, eps0 }),
+            Some(crate::case::Damage::Mazars { a, b, eps0, .. }) if update => Some(Mazars { a, b, eps0 }),
             _ => None,
         };
+        let point_eps0 = model.fracture.as_ref().map_or(&[][..], |f| f.point_eps0.as_slice());
         let Some(law) = mazars else {
             stress_pass(
                 model,
@@ -285,8 +286,13 @@ impl<'m, const D: usize> Stepper<'m, D> {
                     h += en.gradient(ue, q);
                 }
                 let e = green_lagrange(&h);
+                let law = Mazars {
+                    eps0: point_eps0[q],
+                    ..law
+                };
                 let (eff, _) = law.effective(&e);
-                let y = mat.energy_density(&e);
+                let scale = model.stiffness_at(q);
+                let y = mat.energy_density(&e) * scale;
                 if eff > *k {
                     *k = eff;
                     let dn = law.damage(eff);
@@ -298,7 +304,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 }
                 *y_old = y;
                 let f = SMatrix::<f64, D, D>::identity() + h;
-                *p = f * mat.stress(&e) * (1.0 - *d);
+                *p = f * mat.stress(&e) * ((1.0 - *d) * scale);
                 if want_cauchy {
                     *c = *p * f.transpose() / determinant(&f);
                 }
@@ -358,7 +364,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 let t = if pt.delta_max == 0.0 && jump.norm_squared() == 0.0 {
                     pt.traction
                 } else {
-                    fr.law.traction(pt.strength, &jump, &n, &mut dmax)
+                    fr.law.traction(pt.strength, pt.fracture_energy, &jump, &n, &mut dmax)
                 };
                 for j in e.jump_offsets[p] as usize..e.jump_offsets[p + 1] as usize {
                     c.force[e.jump_crack[j] as usize] -= t * (pt.weight * e.jump_coef[j]);
@@ -455,7 +461,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                     &s.cracks,
                 );
                 if !found.is_empty() {
-                    let accepted = apply_rules(model, &s.cracks, found);
+                    let accepted = apply_rules(model, &s.cracks, found, s.time);
                     if !accepted.is_empty() {
                         for ((i, n, traction), kind) in accepted {
                             // An earlier crack of this step may have cut its support.
@@ -465,7 +471,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                                 // have softened: start from the traction then.)
                                 let sc = fr.strength[i].min(traction.norm()).max(0.1 * fr.strength[i]);
                                 let t = traction * (sc / traction.norm().max(sc));
-                                insert(model, &mut s.cracks, i, n, s.time, kind, sc, t);
+                                insert(model, &mut s.cracks, i, n, s.time, kind, sc, fr.fracture_energy[i], t);
                             }
                         }
                         self.enrichment = Enrichment::build(model, &s.cracks);
@@ -494,7 +500,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 h += self.enrichment.gradient(&c.u, k);
             }
             let e = green_lagrange(&h);
-            q.weight[k] * (1.0 - s.damage[k]) * model.material.energy_density(&e)
+            q.weight[k] * (1.0 - s.damage[k]) * model.stiffness_at(k) * model.material.energy_density(&e)
         });
         let recoverable = c.recoverable();
         let strain = bulk + recoverable;
