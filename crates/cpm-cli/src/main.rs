@@ -300,6 +300,12 @@ fn execute(
             f.median_size,
             100.0 * f.largest_mass_fraction
         );
+        if let Some(a) = &f.mean_arc_length {
+            say!("ring                 mean arc length {a:.4e} m");
+        }
+        if let Some(l) = &s.laws {
+            print_laws(l, f.count_min_particles);
+        }
         say!(
             "dissipated (J/m)     cohesive {:.6e}, damage {:.6e}",
             s.energy.dissipated_cohesive,
@@ -311,6 +317,29 @@ fn execute(
         out.display()
     );
     Ok(())
+}
+
+/// The simulated mean size and count beside the analytic laws.
+fn print_laws(l: &cpm::laws::Comparison, count: usize) {
+    say!(
+        "laws                 strain rate {:.3e} /s, e = {:.3}, s0 = {:.4e} m; mean size (count{})",
+        l.strain_rate,
+        l.normalised_rate,
+        l.s0,
+        if l.length.is_some() { " over the ring" } else { "" }
+    );
+    let n = |s: f64| l.length.map_or(String::new(), |len| format!(" ({:.0})", len / s));
+    say!("  simulated          {:.4e} m ({count})", l.simulated_mean_size);
+    for (name, s) in [
+        ("Zhou-Molinari-Ramesh", l.zhou_molinari_ramesh),
+        ("Glenn-Chudnovsky", l.glenn_chudnovsky),
+        ("Grady", l.grady),
+    ] {
+        say!("  {name:<18} {s:.4e} m{}", n(s));
+    }
+    if let Some(m) = l.mott {
+        say!("  {:<18} {m:.4e} m{}", "Mott (obscuration)", n(m));
+    }
 }
 
 fn main() -> ExitCode {

@@ -30,6 +30,25 @@ pub struct Fragment {
     pub kinetic: f64,
     /// Equivalent size `sqrt(4 A / pi)` (m).
     pub size: f64,
+    /// For an annulus body: angular span (reference configuration) times
+    /// the mean radius (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub arc_length: Option<f64>,
+}
+
+/// Angular span of a set of angles in `[-pi, pi]`: the full turn less the
+/// largest gap between neighbours (0 for fewer than two).
+fn angular_span(mut angles: Vec<f64>) -> f64 {
+    use std::f64::consts::TAU;
+    if angles.len() < 2 {
+        return 0.0;
+    }
+    angles.sort_by(f64::total_cmp);
+    let mut gap = angles[0] + TAU - angles[angles.len() - 1];
+    for w in angles.windows(2) {
+        gap = gap.max(w[1] - w[0]);
+    }
+    TAU - gap
 }
 
 /// The fragments of a state, and the fragment id of every particle.
@@ -205,6 +224,22 @@ pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmenta
         }
         a.5 += 0.5 * m * state.v[i].norm_squared();
     }
+    let arcs: Option<Vec<f64>> = match model.shape {
+        crate::geometry::Shape::Annulus {
+            center,
+            inner_radius,
+            outer_radius,
+        } => {
+            let mut angles = vec![Vec::new(); count];
+            for i in 0..n {
+                let x = &model.particles.position[i];
+                angles[of_particle[i]].push((x[1] - center.y).atan2(x[0] - center.x));
+            }
+            let r = 0.5 * (inner_radius + outer_radius);
+            Some(angles.into_iter().map(|a| angular_span(a) * r).collect())
+        }
+        _ => None,
+    };
     let fragments = acc
         .into_iter()
         .enumerate()
@@ -217,6 +252,7 @@ pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmenta
             velocity: [p[0] / m, p[1] / m],
             kinetic: ke,
             size: (4.0 * area / std::f64::consts::PI).sqrt(),
+            arc_length: arcs.as_ref().map(|a| a[id]),
         })
         .collect();
     Fragmentation { fragments, of_particle }
@@ -235,17 +271,26 @@ pub struct FragmentSummary {
     pub median_size: f64,
     /// Mass of the largest piece over the total.
     pub largest_mass_fraction: f64,
+    /// Equivalent sizes of the pieces with at least `min_particles`, in id order (m).
+    pub sizes: Vec<f64>,
+    /// Their masses (kg per m in 2D).
+    pub masses: Vec<f64>,
+    /// For an annulus: mean arc length of those pieces (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_arc_length: Option<f64>,
+    /// For an annulus: their arc lengths (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub arc_lengths: Option<Vec<f64>>,
 }
 
 impl Fragmentation {
     /// Statistics, counting pieces of at least `min_particles` for the sizes.
     pub fn summary(&self, min_particles: usize) -> FragmentSummary {
-        let mut sizes: Vec<f64> = self
-            .fragments
-            .iter()
-            .filter(|f| f.particles >= min_particles)
-            .map(|f| f.size)
-            .collect();
+        let kept: Vec<&Fragment> = self.fragments.iter().filter(|f| f.particles >= min_particles).collect();
+        let in_order: Vec<f64> = kept.iter().map(|f| f.size).collect();
+        let masses: Vec<f64> = kept.iter().map(|f| f.mass).collect();
+        let arc_lengths: Option<Vec<f64>> = kept.iter().map(|f| f.arc_length).collect();
+        let mut sizes = in_order.clone();
         sizes.sort_by(f64::total_cmp);
         let total: f64 = self.fragments.iter().map(|f| f.mass).sum();
         let largest = self.fragments.iter().map(|f| f.mass).fold(0.0, f64::max);
@@ -264,16 +309,22 @@ impl Fragmentation {
             },
             median_size: median,
             largest_mass_fraction: if total > 0.0 { largest / total } else { 0.0 },
+            sizes: in_order,
+            masses,
+            mean_arc_length: arc_lengths
+                .as_ref()
+                .map(|a| if a.is_empty() { 0.0 } else { a.iter().sum::<f64>() / a.len() as f64 }),
+            arc_lengths,
         }
     }
 
     /// `fragments.csv` text.
     pub fn csv(&self, time: f64) -> String {
         let mut s =
-            String::from("time,id,particles,mass,area,centroid_x,centroid_y,velocity_x,velocity_y,kinetic,size\n");
+            String::from("time,id,particles,mass,area,centroid_x,centroid_y,velocity_x,velocity_y,kinetic,size,arc_length\n");
         for f in &self.fragments {
             s.push_str(&format!(
-                "{:.9e},{},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}\n",
+                "{:.9e},{},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}\n",
                 time,
                 f.id,
                 f.particles,
@@ -284,7 +335,8 @@ impl Fragmentation {
                 f.velocity[0],
                 f.velocity[1],
                 f.kinetic,
-                f.size
+                f.size,
+                f.arc_length.map_or(String::new(), |a| format!("{a:.9e}"))
             ));
         }
         s

@@ -19,6 +19,7 @@ pub mod crack;
 pub mod fragments;
 pub mod geometry;
 pub mod kernel;
+pub mod laws;
 pub mod material;
 pub mod mls;
 pub mod model;

@@ -552,7 +552,14 @@ pub fn run_from(
     let wall = started.elapsed().as_secs_f64();
     let energy = stepper.energy(&state);
     let p = stepper.momentum(&state);
+    let fragments = model
+        .fracture
+        .as_ref()
+        .and_then(|f| snaps.last.as_ref().map(|x| x.summary(f.min_particles)));
     let summary = Summary {
+        laws: fragments
+            .as_ref()
+            .and_then(|f| crate::laws::Comparison::of(case, model, f)),
         schema_version: SCHEMA_VERSION,
         case: case.name.clone(),
         dimension: 2,
@@ -568,10 +575,7 @@ pub fn run_from(
         energy,
         momentum: [p.x, p.y],
         cracks: model.fracture.as_ref().map(|f| CrackSummary::of(&state.cracks, &f.law)),
-        fragments: model
-            .fracture
-            .as_ref()
-            .and_then(|f| snaps.last.as_ref().map(|x| x.summary(f.min_particles))),
+        fragments,
     };
     let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError {
         path: out.join("summary.json"),

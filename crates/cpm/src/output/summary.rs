@@ -4,7 +4,7 @@ use crate::solver::Energy;
 use serde::Serialize;
 
 /// Version of the summary layout; bump when keys change meaning.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// The run summary (energies in J per metre of thickness in 2D).
 #[derive(Debug, Clone, Serialize)]
@@ -43,6 +43,10 @@ pub struct Summary {
     /// Fragment statistics of the final state (present with fracture).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fragments: Option<crate::fragments::FragmentSummary>,
+    /// The analytic laws for the case's material and rate (with fracture
+    /// and a strain-rate initial velocity).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub laws: Option<crate::laws::Comparison>,
 }
 
 /// Crack statistics of a run.

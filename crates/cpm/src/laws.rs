@@ -1,0 +1,287 @@
+//! Analytic laws of dynamic fragmentation under a constant strain rate
+//! (BENCHMARKS.md B5, MODEL.md 5): Grady's energy balance, Glenn and
+//! Chudnovsky's, Zhou-Molinari-Ramesh's fit of cohesive simulations, and
+//! Mott's obscuration estimate for a Weibull flaw population.
+//!
+//! Symbols: `c = sqrt(E/rho)`, `s0 = E G_c / sigma_c^2`, `t0 = s0 / c`,
+//! `eps_dot0 = c sigma_c^3 / (E^2 G_c)`, `e = eps_dot / eps_dot0`; sizes are
+//! 1D spacings between cracks (the arc length of a ring's fragments).
+
+/// The material and rate of a fragmentation problem.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Problem {
+    /// Young's modulus E (Pa).
+    pub youngs_modulus: f64,
+    /// Density rho (kg/m^3).
+    pub density: f64,
+    /// Cohesive strength sigma_c (Pa).
+    pub strength: f64,
+    /// Fracture energy G_c (J/m^2).
+    pub fracture_energy: f64,
+    /// Strain rate (1/s).
+    pub strain_rate: f64,
+}
+
+impl Problem {
+    /// Bar speed `sqrt(E/rho)` (m/s).
+    pub fn bar_speed(&self) -> f64 {
+        (self.youngs_modulus / self.density).sqrt()
+    }
+
+    /// Characteristic size `s0 = E G_c / sigma_c^2` (m).
+    pub fn s0(&self) -> f64 {
+        self.youngs_modulus * self.fracture_energy / (self.strength * self.strength)
+    }
+
+    /// Characteristic strain rate `eps_dot0 = c sigma_c^3 / (E^2 G_c)` (1/s).
+    pub fn eps_dot0(&self) -> f64 {
+        self.bar_speed() * self.strength.powi(3) / (self.youngs_modulus.powi(2) * self.fracture_energy)
+    }
+
+    /// Normalised rate `e = eps_dot / eps_dot0`.
+    pub fn normalised_rate(&self) -> f64 {
+        self.strain_rate / self.eps_dot0()
+    }
+
+    /// Grady (1982): `s = (24 G_c / (rho eps_dot^2))^(1/3)` (m).
+    pub fn grady(&self) -> f64 {
+        (24.0 * self.fracture_energy / (self.density * self.strain_rate.powi(2))).cbrt()
+    }
+
+    /// Glenn and Chudnovsky (1986): `s0 (4/e) sinh(asinh(1.5 e) / 3)` (m).
+    pub fn glenn_chudnovsky(&self) -> f64 {
+        let e = self.normalised_rate();
+        self.s0() * 4.0 / e * ((1.5 * e).asinh() / 3.0).sinh()
+    }
+
+    /// Zhou, Molinari and Ramesh (2006): `s0 4.5 / (1 + 4.5 e^(2/3))` (m).
+    pub fn zhou_molinari_ramesh(&self) -> f64 {
+        let e = self.normalised_rate();
+        self.s0() * 4.5 / (1.0 + 4.5 * e.powf(2.0 / 3.0))
+    }
+}
+
+/// Mott's obscuration estimate in 1D (the Poisson form of Denoual and
+/// Hild; a point is free when no flaw in its past cone has activated, since
+/// a zone grows at the same speed as the cone): flaws of a Weibull population,
+/// `lambda(t) = (E eps_dot t / scale)^m / l0` per unit length with a strength
+/// below the stress `E eps_dot t` (`l0` the length of body over which one
+/// flaw of strength `scale` is expected), nucleate cracks where no
+/// obscuration zone (half-width `k c (t - t_i)`) covers them. As a Poisson
+/// process the density of cracks is
+/// `N = (lambda_1 m / (m + 1)) a^(-m/(m+1)) Gamma(m/(m+1))`, with
+/// `lambda_1 = (E eps_dot / scale)^m / l0` and `a = 2 k c lambda_1 / (m + 1)`;
+/// the mean spacing `1/N` is returned (m).
+pub fn mott_obscuration(
+    youngs_modulus: f64,
+    strain_rate: f64,
+    modulus: f64,
+    scale: f64,
+    flaw_length: f64,
+    zone_speed: f64,
+) -> f64 {
+    let m = modulus;
+    let lambda1 = (youngs_modulus * strain_rate / scale).powf(m) / flaw_length;
+    let a = 2.0 * zone_speed * lambda1 / (m + 1.0);
+    let n = lambda1 * m / (m + 1.0) * a.powf(-m / (m + 1.0)) * gamma(m / (m + 1.0));
+    1.0 / n
+}
+
+/// The Gamma function for `x > 0` (Lanczos, g = 7, relative error ~1e-15).
+pub fn gamma(x: f64) -> f64 {
+    const G: f64 = 7.0;
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        return std::f64::consts::PI / ((std::f64::consts::PI * x).sin() * gamma(1.0 - x));
+    }
+    let x = x - 1.0;
+    let mut a = C[0];
+    let t = x + G + 0.5;
+    for (i, c) in C.iter().enumerate().skip(1) {
+        a += c / (x + i as f64);
+    }
+    (2.0 * std::f64::consts::PI).sqrt() * t.powf(x + 0.5) * (-t).exp() * a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ceramic(rate: f64) -> Problem {
+        Problem {
+            youngs_modulus: 275e9,
+            density: 2750.0,
+            strength: 300e6,
+            fracture_energy: 100.0,
+            strain_rate: rate,
+        }
+    }
+
+    /// The table of BENCHMARKS.md B5 (values given to 2-3 digits).
+    #[test]
+    fn the_laws_reproduce_the_benchmark_table() {
+        let p = ceramic(1e5);
+        assert!((p.s0() - 0.306e-3).abs() < 0.001e-3, "s0 {}", p.s0());
+        assert!((p.eps_dot0() - 3.57e4).abs() < 0.01e4, "eps_dot0 {}", p.eps_dot0());
+        // rate, ZMR s_bar, GC s_bar, Grady s_bar
+        let rows = [
+            (1e4, 1.54, 1.95, 6.74),
+            (3e4, 0.90, 1.71, 3.24),
+            (1e5, 0.45, 1.11, 1.45),
+            (3e5, 0.23, 0.62, 0.70),
+            (1e6, 0.106, 0.30, 0.31),
+        ];
+        for (rate, zmr, gc, grady) in rows {
+            let p = ceramic(rate);
+            let s0 = p.s0();
+            for (name, got, want) in [
+                ("ZMR", p.zhou_molinari_ramesh() / s0, zmr),
+                ("GC", p.glenn_chudnovsky() / s0, gc),
+                ("Grady", p.grady() / s0, grady),
+            ] {
+                assert!((got - want).abs() < 0.012 * want + 0.003, "{name} at {rate}: {got} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn gamma_matches_known_values() {
+        assert!((gamma(1.0) - 1.0).abs() < 1e-13);
+        assert!((gamma(5.0) - 24.0).abs() < 1e-11);
+        assert!((gamma(0.5) - std::f64::consts::PI.sqrt()).abs() < 1e-13);
+        // Python math.gamma(10/11).
+        assert!((gamma(10.0 / 11.0) - 1.061_403_737_912_156_6).abs() < 1e-13);
+    }
+
+    /// The closed form against a direct integration of the Poisson process.
+    #[test]
+    fn mott_estimate_matches_the_integrated_process() {
+        let (e, rate, m, scale, l0, kc) = (275e9, 1e5, 10.0, 300e6, 1e-4, 0.5 * 1e4);
+        let closed = mott_obscuration(e, rate, m, scale, l0, kc);
+        // N = int lambda'(t) exp(-int_0^t lambda'(s) 2 kc (t - s) ds) dt.
+        let lambda1 = (e * rate / scale).powf(m) / l0;
+        let t_end = 3.0 * scale / (e * rate);
+        let steps = 200_000;
+        let dt = t_end / steps as f64;
+        // `cover` = int_0^t lambda'(s) 2 kc (t - s) ds, whose rate is
+        // 2 kc int_0^t lambda'(s) ds = 2 kc lambda1 t^m (midpoint rule).
+        let (mut n, mut cover) = (0.0, 0.0_f64);
+        for k in 0..steps {
+            let t = (k as f64 + 0.5) * dt;
+            n += lambda1 * m * t.powf(m - 1.0) * (-cover).exp() * dt;
+            cover += 2.0 * kc * lambda1 * t.powf(m) * dt;
+        }
+        let integrated = 1.0 / n;
+        assert!(
+            (closed - integrated).abs() < 2e-3 * integrated,
+            "{closed} vs {integrated}"
+        );
+    }
+}
+
+/// The laws' predictions for a case, beside the simulated result
+/// (`summary.json` key `laws`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Comparison {
+    /// Strain rate of the initial velocity (1/s).
+    pub strain_rate: f64,
+    /// Normalised rate `e`.
+    pub normalised_rate: f64,
+    /// `s0` (m).
+    pub s0: f64,
+    /// Grady's size (m).
+    pub grady: f64,
+    /// Glenn-Chudnovsky's size (m).
+    pub glenn_chudnovsky: f64,
+    /// Zhou-Molinari-Ramesh's size (m).
+    pub zhou_molinari_ramesh: f64,
+    /// Mott's obscuration estimate (m): for a ring with Weibull strength and
+    /// `[obscuration]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mott: Option<f64>,
+    /// For a ring: the mean circumference, over which the laws' sizes give
+    /// fragment counts (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub length: Option<f64>,
+    /// The simulated mean size the laws compare with (m): the mean arc
+    /// length for a ring, else the mean equivalent size.
+    pub simulated_mean_size: f64,
+}
+
+impl Comparison {
+    /// The laws for a case with fracture and a strain-rate initial velocity,
+    /// with the simulated statistics `fragments`; `None` otherwise.
+    pub fn of(
+        case: &crate::Case,
+        model: &crate::Model<2>,
+        fragments: &crate::fragments::FragmentSummary,
+    ) -> Option<Self> {
+        use crate::case::InitialVelocity;
+        let f = case.fracture.as_ref()?;
+        let strain_rate = match case.initial_velocity {
+            InitialVelocity::Radial { strain_rate, .. } | InitialVelocity::Linear { strain_rate, .. } => strain_rate,
+            _ => return None,
+        };
+        if strain_rate <= 0.0 {
+            return None;
+        }
+        let p = Problem {
+            youngs_modulus: case.material.youngs_modulus,
+            density: case.material.density,
+            strength: f.cohesive.strength,
+            fracture_energy: f.cohesive.fracture_energy,
+            strain_rate,
+        };
+        let ring = match model.shape {
+            crate::geometry::Shape::Annulus {
+                inner_radius,
+                outer_radius,
+                ..
+            } => Some((inner_radius, outer_radius)),
+            _ => None,
+        };
+        let mott = match (ring, f.cohesive.strength_distribution, model.fracture.as_ref()?.obscuration) {
+            (
+                Some((ri, ro)),
+                crate::stochastic::Distribution::Weibull {
+                    modulus,
+                    scale,
+                    reference_volume,
+                },
+                Some(zones),
+            ) => {
+                let v0 = reference_volume.unwrap_or(model.area / model.particles.len() as f64);
+                Some(mott_obscuration(
+                    p.youngs_modulus,
+                    strain_rate,
+                    modulus,
+                    scale,
+                    v0 / (ro - ri),
+                    zones.speed,
+                ))
+            }
+            _ => None,
+        };
+        Some(Comparison {
+            strain_rate,
+            normalised_rate: p.normalised_rate(),
+            s0: p.s0(),
+            grady: p.grady(),
+            glenn_chudnovsky: p.glenn_chudnovsky(),
+            zhou_molinari_ramesh: p.zhou_molinari_ramesh(),
+            mott,
+            length: ring.map(|(ri, ro)| std::f64::consts::PI * (ri + ro)),
+            simulated_mean_size: fragments.mean_arc_length.unwrap_or(fragments.mean_size),
+        })
+    }
+}
