@@ -69,6 +69,25 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Run a case over the Cartesian product of varied keys and seeds;
+    /// rerunning the same command skips the runs already finished.
+    Sweep {
+        #[command(flatten)]
+        args: CaseArgs,
+        /// A key and its values: `--vary initial_velocity.strain_rate=1e4,1e5` (repeatable).
+        #[arg(long, value_name = "KEY=V1,V2,...")]
+        vary: Vec<String>,
+        /// Seeds per parameter point: the case's seed, seed + 1, ...
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        /// Sweep directory (default: `sweeps/<name>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs at a time (default: all cores for cases under 20 000
+        /// particles, else 1; each run uses all threads either way).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Print the built-in default case (a starting point for your own).
     DefaultCase,
 }
@@ -214,6 +233,13 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             print_plan(&case, &p, &out);
             execute(&case, &model, &p, &out, None)
         }
+        Command::Sweep {
+            args,
+            vary,
+            seeds,
+            out,
+            jobs,
+        } => sweep(args, vary, seeds, out, jobs),
         Command::Resume { dir, threads } => {
             set_threads(threads)?;
             let ck =
@@ -238,6 +264,80 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             execute(&case, &model, &p, &dir, Some(ck))
         }
     }
+}
+
+/// `cpm sweep`.
+fn sweep(
+    args: CaseArgs,
+    vary: Vec<String>,
+    seeds: u64,
+    out: Option<PathBuf>,
+    jobs: Option<usize>,
+) -> Result<(), Failure> {
+    use cpm::sweep::{parse_vary, Outcome, Sweep};
+    let case = load(&args)?;
+    if seeds == 0 {
+        return Err(Failure::Input("error: --seeds must be at least 1".into()));
+    }
+    let vary = vary
+        .iter()
+        .map(|v| parse_vary(v))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    let sw = Sweep {
+        case_name: case.source.name.clone(),
+        case_text: case.source.text.clone(),
+        sets: args.set.clone(),
+        vary,
+        seeds,
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("sweeps").join(&case.name));
+    let (particles, _) = cpm::run::estimate_size(&case);
+    let jobs = jobs.unwrap_or(if particles < 2e4 {
+        rayon::current_num_threads()
+    } else {
+        1
+    });
+    if jobs == 0 {
+        return Err(Failure::Input("error: --jobs must be at least 1".into()));
+    }
+    guard_memory(&case, args.force)?;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        let _ = signal_hook::flag::register(sig, std::sync::Arc::clone(&stop));
+    }
+    say!(
+        "sweep                {} into {} ({} at a time)",
+        case.name,
+        out.display(),
+        jobs
+    );
+    let report = |r: &cpm::sweep::RunSpec, o: &Outcome, n: usize, total: usize| {
+        let what = match o {
+            Outcome::Skipped => "already finished".to_string(),
+            Outcome::Finished => "finished".to_string(),
+            Outcome::Failed(e) => format!("FAILED: {e}"),
+            Outcome::Unfinished => "not run (stopping)".to_string(),
+        };
+        say!("[{n}/{total}] {:<22} {what}", r.dir);
+    };
+    let results = cpm::sweep::execute(&sw, &out, jobs, args.force, Some(&stop), &report).map_err(|e| match e {
+        cpm::sweep::SweepError::Interrupted { .. } => Failure::Interrupted(format!("stopped: {e}")),
+        cpm::sweep::SweepError::Output(e) => Failure::Run(format!("error: {e}")),
+        e => Failure::Input(format!("error: {e}")),
+    })?;
+    let failed = results.iter().filter(|r| matches!(r.1, Outcome::Failed(_))).count();
+    say!(
+        "outputs              {}/{{sweep.csv, sweep_summary.csv}}",
+        out.display()
+    );
+    if failed > 0 {
+        return Err(Failure::Run(format!(
+            "error: {failed} of {} runs failed (see failed.txt in their directories); the others are in sweep.csv",
+            results.len()
+        )));
+    }
+    Ok(())
 }
 
 /// Runs (or resumes) with the progress bar and prints the outcome.

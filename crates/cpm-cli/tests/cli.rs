@@ -462,3 +462,164 @@ fn an_unwritable_output_directory_fails_with_the_path_and_no_panic() {
     assert!(e.contains("cannot write /proc/cpm-cannot-write-here"), "{e}");
     assert!(!e.contains("panicked"), "{e}");
 }
+
+fn sweep_case() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/ring-sweep.toml")
+}
+
+/// `sweep.csv` without its last column (the wall time).
+fn sweep_rows(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("sweep.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |x| x.0).to_string())
+        .collect()
+}
+
+#[test]
+fn a_sweep_runs_the_product_of_values_and_seeds_and_skips_finished_runs() {
+    let dir = temp_dir("sweep");
+    let case = sweep_case();
+    let args = [
+        "sweep",
+        case.to_str().unwrap(),
+        "--vary",
+        "initial_velocity.strain_rate=5e4,1e5",
+        "--vary",
+        "cohesive.fracture_energy=80,100",
+        "--seeds",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    let o = cpm(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rows = sweep_rows(&dir);
+    assert_eq!(rows.len(), 1 + 8, "{rows:?}");
+    assert!(rows[0].starts_with("point,initial_velocity.strain_rate,cohesive.fracture_energy,seed,status,fragments"));
+    assert!(rows[1..].iter().all(|r| r.contains(",finished,")), "{rows:?}");
+    // Seeds differ: another realization.
+    let frag = |r: &str| r.split(',').nth(5).unwrap().to_string();
+    assert!((1..9).step_by(2).any(|k| frag(&rows[k]) != frag(&rows[k + 1])) || rows[1] != rows[2]);
+    let summary = std::fs::read_to_string(dir.join("sweep_summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 1 + 4, "{summary}");
+    assert!(summary.lines().nth(1).unwrap().starts_with("0,5e4,80,2,"), "{summary}");
+    // Rerun: nothing to do.
+    let o = cpm(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(said.matches("already finished").count(), 8, "{said}");
+    assert_eq!(sweep_rows(&dir), rows);
+    // Another sweep into the same directory is refused.
+    let mut other = args.to_vec();
+    other[5] = "cohesive.fracture_energy=90";
+    let o = cpm(&other);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("holds a different sweep"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_failing_run_is_recorded_and_the_rest_of_the_sweep_goes_on() {
+    let dir = temp_dir("sweep-fail");
+    let case = dir.join("fixed-step.toml");
+    let text = std::fs::read_to_string(sweep_case()).unwrap();
+    std::fs::write(&case, text.replace("cfl = 0.05", "dt = 1e-10")).unwrap();
+    let dir = dir.join("sweep");
+    // A fixed step 4 times the critical one blows up.
+    let o = cpm(&[
+        "sweep",
+        case.to_str().unwrap(),
+        "--vary",
+        "time.dt=1e-10,5e-8",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("1 of 2 runs failed"), "{}", stderr(&o));
+    let rows = sweep_rows(&dir);
+    assert!(
+        rows[1].contains(",finished,") && rows[2].contains(",failed"),
+        "{rows:?}"
+    );
+    assert!(dir.join("point001-seed1/failed.txt").is_file());
+}
+
+#[test]
+fn bad_vary_arguments_exit_2() {
+    let case = sweep_case();
+    for (vary, msg) in [
+        ("nokey", "expected KEY=V1,V2"),
+        ("material.density=2750,,1", "an empty value"),
+        ("material.densty=1,2", "material.densty"),
+        ("material.density=1,-2", "material.density"),
+    ] {
+        let dir = temp_dir("sweep-bad");
+        let o = cpm(&[
+            "sweep",
+            case.to_str().unwrap(),
+            "--vary",
+            vary,
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{vary}: {}", stderr(&o));
+        assert!(stderr(&o).contains(msg), "{vary}: {}", stderr(&o));
+    }
+}
+
+/// A sweep killed with SIGKILL mid-way and rerun redoes only the unfinished
+/// runs and ends with the same `sweep.csv` (wall times aside) as an
+/// uninterrupted sweep.
+#[test]
+fn a_killed_sweep_reruns_to_the_same_table() {
+    let case = sweep_case();
+    let args = |dir: &Path| -> Vec<String> {
+        [
+            "sweep",
+            case.to_str().unwrap(),
+            "--vary",
+            "initial_velocity.strain_rate=6e4,8e4,1e5",
+            "--seeds",
+            "3",
+            "--jobs",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let reference = temp_dir("sweep-reference");
+    let o = Command::new(env!("CARGO_BIN_EXE_cpm"))
+        .args(args(&reference))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let dir = temp_dir("sweep-killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cpm"))
+        .args(args(&dir))
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    let finished =
+        |d: &Path| std::fs::read_to_string(d.join("sweep.csv")).map_or(0, |t| t.matches(",finished,").count());
+    while finished(&dir) < 3 && t0.elapsed().as_secs() < 120 && child.try_wait().unwrap().is_none() {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let done_before = child.try_wait().unwrap().is_some();
+    child.kill().unwrap_or(());
+    child.wait().unwrap();
+    assert!(!done_before, "the sweep finished before the kill");
+    let before = finished(&dir);
+    assert!(before < 9, "killed after every run finished");
+    let o = Command::new(env!("CARGO_BIN_EXE_cpm"))
+        .args(args(&dir))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let said = String::from_utf8_lossy(&o.stdout);
+    println!("killed with {before} of 9 runs finished; the rerun said:\n{said}");
+    assert_eq!(said.matches("already finished").count(), before, "{said}");
+    assert_eq!(sweep_rows(&reference), sweep_rows(&dir));
+}

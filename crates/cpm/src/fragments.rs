@@ -311,17 +311,22 @@ impl Fragmentation {
             largest_mass_fraction: if total > 0.0 { largest / total } else { 0.0 },
             sizes: in_order,
             masses,
-            mean_arc_length: arc_lengths
-                .as_ref()
-                .map(|a| if a.is_empty() { 0.0 } else { a.iter().sum::<f64>() / a.len() as f64 }),
+            mean_arc_length: arc_lengths.as_ref().map(|a| {
+                if a.is_empty() {
+                    0.0
+                } else {
+                    a.iter().sum::<f64>() / a.len() as f64
+                }
+            }),
             arc_lengths,
         }
     }
 
     /// `fragments.csv` text.
     pub fn csv(&self, time: f64) -> String {
-        let mut s =
-            String::from("time,id,particles,mass,area,centroid_x,centroid_y,velocity_x,velocity_y,kinetic,size,arc_length\n");
+        let mut s = String::from(
+            "time,id,particles,mass,area,centroid_x,centroid_y,velocity_x,velocity_y,kinetic,size,arc_length\n",
+        );
         for f in &self.fragments {
             s.push_str(&format!(
                 "{:.9e},{},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}\n",

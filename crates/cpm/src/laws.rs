@@ -149,7 +149,10 @@ mod tests {
                 ("GC", p.glenn_chudnovsky() / s0, gc),
                 ("Grady", p.grady() / s0, grady),
             ] {
-                assert!((got - want).abs() < 0.012 * want + 0.003, "{name} at {rate}: {got} vs {want}");
+                assert!(
+                    (got - want).abs() < 0.012 * want + 0.003,
+                    "{name} at {rate}: {got} vs {want}"
+                );
             }
         }
     }
@@ -250,7 +253,11 @@ impl Comparison {
             } => Some((inner_radius, outer_radius)),
             _ => None,
         };
-        let mott = match (ring, f.cohesive.strength_distribution, model.fracture.as_ref()?.obscuration) {
+        let mott = match (
+            ring,
+            f.cohesive.strength_distribution,
+            model.fracture.as_ref()?.obscuration,
+        ) {
             (
                 Some((ri, ro)),
                 crate::stochastic::Distribution::Weibull {

@@ -29,6 +29,7 @@ pub mod quadrature;
 pub mod run;
 pub mod solver;
 pub mod stochastic;
+pub mod sweep;
 
 pub use case::Case;
 pub use model::{build, Model};

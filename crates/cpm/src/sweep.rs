@@ -1,0 +1,570 @@
+//! Parameter sweeps over seeds (MODEL.md 6, "Ensembles"): the Cartesian
+//! product of `--vary key=v1,v2,...` values times `seeds` seeds, each run in
+//! its own subdirectory. A run is finished when its `summary.json` exists
+//! (written last, by rename); a rerun of the same sweep skips finished runs
+//! and redoes the others from the start, so an interrupted sweep loses at
+//! most the runs in progress. `sweep.csv` and `sweep_summary.csv` are
+//! rebuilt from the summaries after every run.
+
+use crate::case::{Case, CaseErrors};
+use crate::output::{write_atomic, OutputError};
+use crate::run::{plan, run_from, RunError};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+/// File in a sweep directory that records what the sweep is.
+pub const MANIFEST: &str = "sweep.json";
+
+/// A sweep definition.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Sweep {
+    /// Case file name (for messages).
+    pub case_name: String,
+    /// Case text.
+    pub case_text: String,
+    /// `--set` overrides applied to every run.
+    pub sets: Vec<String>,
+    /// Varied keys and their values (as `--set` values).
+    pub vary: Vec<(String, Vec<String>)>,
+    /// Seeds per parameter point: the case's seed plus 0, 1, ...
+    pub seeds: u64,
+}
+
+/// One run of a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    /// Parameter point index (row-major over `vary`).
+    pub point: usize,
+    /// The varied values of the point.
+    pub values: Vec<String>,
+    /// Seed.
+    pub seed: u64,
+    /// Subdirectory name.
+    pub dir: String,
+    /// Overrides of this run (the sweep's, the point's, the seed).
+    pub sets: Vec<String>,
+}
+
+/// Why a sweep could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// Bad `--vary` argument.
+    #[error("--vary {arg}: {why}")]
+    Vary {
+        /// The argument.
+        arg: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// A run's case is invalid.
+    #[error("the sweep's run {dir} ({sets}) is not a valid case:\n{source}")]
+    Case {
+        /// Run directory.
+        dir: String,
+        /// Its overrides.
+        sets: String,
+        /// The errors.
+        source: CaseErrors,
+    },
+    /// The directory holds another sweep.
+    #[error(
+        "{0} holds a different sweep (its {MANIFEST} differs); choose another --out, or pass --force to start it over"
+    )]
+    Different(PathBuf),
+    /// The directory holds a single run's results.
+    #[error("{0} holds a run's results, not a sweep; choose another --out")]
+    NotASweep(PathBuf),
+    /// Writing failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// Stopped by a signal.
+    #[error("stopped with {finished} of {total} runs finished; rerun the same command to do the rest")]
+    Interrupted {
+        /// Finished runs.
+        finished: usize,
+        /// All runs.
+        total: usize,
+    },
+}
+
+/// Splits `key=v1,v2,...` (commas inside brackets, braces or quotes do not split).
+pub fn parse_vary(arg: &str) -> Result<(String, Vec<String>), SweepError> {
+    let bad = |why: &str| SweepError::Vary {
+        arg: arg.to_string(),
+        why: why.to_string(),
+    };
+    let (key, list) = arg
+        .split_once('=')
+        .ok_or_else(|| bad("expected KEY=V1,V2,... (e.g. initial_velocity.strain_rate=1e4,1e5)"))?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(bad("the key before `=` is empty"));
+    }
+    let mut values = Vec::new();
+    let (mut depth, mut quote, mut cur) = (0i32, false, String::new());
+    for ch in list.chars() {
+        match ch {
+            '"' => quote = !quote,
+            '[' | '{' if !quote => depth += 1,
+            ']' | '}' if !quote => depth -= 1,
+            ',' if !quote && depth == 0 => {
+                values.push(std::mem::take(&mut cur).trim().to_string());
+                continue;
+            }
+            _ => {}
+        }
+        cur.push(ch);
+    }
+    values.push(cur.trim().to_string());
+    if values.iter().any(String::is_empty) {
+        return Err(bad("an empty value in the list"));
+    }
+    if key == "seed" {
+        return Err(bad("vary the seed with --seeds N"));
+    }
+    Ok((key.to_string(), values))
+}
+
+impl Sweep {
+    /// The case's own seed (the first seed of every point).
+    fn base_seed(&self) -> Result<u64, SweepError> {
+        Ok(self.case(&self.sets, "the sweep")?.seed)
+    }
+
+    fn case(&self, sets: &[String], dir: &str) -> Result<Case, SweepError> {
+        Case::from_text(&self.case_name, &self.case_text, sets).map_err(|source| SweepError::Case {
+            dir: dir.to_string(),
+            sets: sets.join(" "),
+            source,
+        })
+    }
+
+    /// Every run, point-major then seed.
+    pub fn runs(&self) -> Result<Vec<RunSpec>, SweepError> {
+        let base = self.base_seed()?;
+        let mut points: Vec<Vec<String>> = vec![Vec::new()];
+        for (_, values) in &self.vary {
+            points = points
+                .into_iter()
+                .flat_map(|p| {
+                    values.iter().map(move |v| {
+                        let mut q = p.clone();
+                        q.push(v.clone());
+                        q
+                    })
+                })
+                .collect();
+        }
+        let mut out = Vec::new();
+        for (k, values) in points.into_iter().enumerate() {
+            for s in 0..self.seeds {
+                let seed = base + s;
+                let mut sets = self.sets.clone();
+                for ((key, _), v) in self.vary.iter().zip(&values) {
+                    sets.push(format!("{key}={v}"));
+                }
+                sets.push(format!("seed={seed}"));
+                out.push(RunSpec {
+                    point: k,
+                    values: values.clone(),
+                    seed,
+                    dir: format!("point{k:03}-seed{seed}"),
+                    sets,
+                });
+            }
+        }
+        Ok(out)
+    }
+
+    /// Validates every run's case (all errors of the first bad run).
+    pub fn validate(&self) -> Result<Vec<(RunSpec, Case)>, SweepError> {
+        self.runs()?
+            .into_iter()
+            .map(|r| {
+                let c = self.case(&r.sets, &r.dir)?;
+                Ok((r, c))
+            })
+            .collect()
+    }
+}
+
+/// What happened to each run of a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// Finished earlier (skipped now).
+    Skipped,
+    /// Finished now.
+    Finished,
+    /// Failed (the rest went on).
+    Failed(String),
+    /// Not started or stopped by a signal.
+    Unfinished,
+}
+
+/// Runs the sweep into `out`, `jobs` runs at a time; `report` is called
+/// after each run. Stops starting runs when `stop` is set.
+pub fn execute(
+    sweep: &Sweep,
+    out: &Path,
+    jobs: usize,
+    force: bool,
+    stop: Option<&AtomicBool>,
+    report: &(dyn Fn(&RunSpec, &Outcome, usize, usize) + Sync),
+) -> Result<Vec<(RunSpec, Outcome)>, SweepError> {
+    let runs = sweep.validate()?;
+    prepare(sweep, out, force)?;
+    let total = runs.len();
+    let done = Mutex::new(0usize);
+    let results: Mutex<Vec<(usize, Outcome)>> = Mutex::new(Vec::new());
+    let specs: Vec<RunSpec> = runs.iter().map(|r| r.0.clone()).collect();
+    let one = |k: usize| {
+        let (spec, case) = &runs[k];
+        let dir = out.join(&spec.dir);
+        let outcome = if dir.join("summary.json").is_file() {
+            Outcome::Skipped
+        } else if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            Outcome::Unfinished
+        } else {
+            run_one(case, &dir, stop)
+        };
+        let n = {
+            let mut d = done.lock().unwrap_or_else(|e| e.into_inner());
+            *d += 1;
+            *d
+        };
+        if outcome != Outcome::Unfinished {
+            // Tables after every run, so that a stopped sweep shows what it has.
+            let _ = write_tables(sweep, &specs, out);
+        }
+        report(spec, &outcome, n, total);
+        results.lock().unwrap_or_else(|e| e.into_inner()).push((k, outcome));
+    };
+    // Each job runs its case on the global pool (deterministic for any
+    // thread count); `jobs` only bounds how many run at once.
+    let next = Mutex::new(0usize);
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1) {
+            s.spawn(|| loop {
+                let k = {
+                    let mut n = next.lock().unwrap_or_else(|e| e.into_inner());
+                    let k = *n;
+                    *n += 1;
+                    k
+                };
+                if k >= total {
+                    break;
+                }
+                one(k);
+            });
+        }
+    });
+    write_tables(sweep, &specs, out)?;
+    let mut results = results.into_inner().unwrap_or_else(|e| e.into_inner());
+    results.sort_by_key(|r| r.0);
+    let results: Vec<(RunSpec, Outcome)> = results.into_iter().map(|(k, o)| (specs[k].clone(), o)).collect();
+    let finished = results
+        .iter()
+        .filter(|r| matches!(r.1, Outcome::Skipped | Outcome::Finished))
+        .count();
+    if stop.is_some_and(|s| s.load(Ordering::Relaxed)) && finished < total {
+        return Err(SweepError::Interrupted { finished, total });
+    }
+    Ok(results)
+}
+
+/// Creates the sweep directory or checks that it holds this sweep.
+fn prepare(sweep: &Sweep, out: &Path, force: bool) -> Result<(), SweepError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| OutputError { path, source }
+    };
+    let manifest = out.join(MANIFEST);
+    if out.join("summary.json").is_file() || out.join("history.csv").is_file() {
+        return Err(SweepError::NotASweep(out.to_path_buf()));
+    }
+    if manifest.is_file() {
+        let text = std::fs::read_to_string(&manifest).map_err(io(&manifest))?;
+        let same = serde_json::from_str::<Sweep>(&text).is_ok_and(|s| &s == sweep);
+        if !same {
+            if !force {
+                return Err(SweepError::Different(out.to_path_buf()));
+            }
+            for r in sweep.runs()? {
+                let d = out.join(&r.dir);
+                if d.is_dir() {
+                    std::fs::remove_dir_all(&d).map_err(io(&d))?;
+                }
+            }
+        }
+    }
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let json = serde_json::to_vec_pretty(sweep).map_err(|e| OutputError {
+        path: manifest.clone(),
+        source: std::io::Error::other(e),
+    })?;
+    write_atomic(&manifest, &json)?;
+    Ok(())
+}
+
+/// One run from the start (a leftover of an unfinished run is replaced).
+fn run_one(case: &Case, dir: &Path, stop: Option<&AtomicBool>) -> Outcome {
+    let result = (|| -> Result<(), String> {
+        if dir.exists() {
+            std::fs::remove_dir_all(dir).map_err(|e| format!("cannot clear {}: {e}", dir.display()))?;
+        }
+        let model = crate::model::build(case).map_err(|e| e.to_string())?;
+        let p = plan(case, &model, rayon::current_num_threads());
+        match run_from(case, &model, &p, dir, None, stop, &mut |_| {}) {
+            Ok(_) => Ok(()),
+            Err(RunError::Interrupted { .. }) => Err(String::new()),
+            Err(e) => Err(e.to_string()),
+        }
+    })();
+    match result {
+        Ok(()) => Outcome::Finished,
+        Err(e) if e.is_empty() => Outcome::Unfinished,
+        Err(e) => {
+            let _ = std::fs::create_dir_all(dir);
+            let _ = write_atomic(&dir.join("failed.txt"), e.as_bytes());
+            Outcome::Failed(e)
+        }
+    }
+}
+
+/// Figures of one finished run, read from its `summary.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFigures {
+    /// Fragments with at least the minimum particles.
+    pub fragments: f64,
+    /// All pieces.
+    pub pieces: f64,
+    /// Mean size: arc length for a ring, else equivalent size (m).
+    pub mean_size: f64,
+    /// Median equivalent size (m).
+    pub median_size: f64,
+    /// Nucleations.
+    pub nucleations: f64,
+    /// Kinetic energy (J/m).
+    pub kinetic: f64,
+    /// Strain energy (J/m).
+    pub strain: f64,
+    /// Cohesive dissipation (J/m).
+    pub dissipated_cohesive: f64,
+    /// Damage dissipation (J/m).
+    pub dissipated_damage: f64,
+    /// Energy balance error.
+    pub balance_error: f64,
+    /// Crack length (m).
+    pub crack_length: f64,
+    /// ZMR size for the run's rate, if it has one (m).
+    pub zhou_molinari_ramesh: f64,
+    /// Wall-clock seconds of the time loop.
+    pub wall_seconds: f64,
+}
+
+/// Statistics reported per run, in column order (wall time apart).
+const STATS: [&str; 12] = [
+    "fragments",
+    "pieces",
+    "mean_size",
+    "median_size",
+    "nucleations",
+    "kinetic",
+    "strain",
+    "dissipated_cohesive",
+    "dissipated_damage",
+    "balance_error",
+    "crack_length",
+    "zhou_molinari_ramesh",
+];
+
+impl RunFigures {
+    /// Reads a run directory's `summary.json`; `None` when unfinished.
+    pub fn read(dir: &Path) -> Option<Self> {
+        let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+        let num = |path: &[&str]| {
+            let mut x = &v;
+            for p in path {
+                x = x.get(p)?;
+            }
+            x.as_f64()
+        };
+        let nan = f64::NAN;
+        Some(RunFigures {
+            fragments: num(&["fragments", "count_min_particles"]).unwrap_or(nan),
+            pieces: num(&["fragments", "count"]).unwrap_or(nan),
+            mean_size: num(&["fragments", "mean_arc_length"])
+                .or_else(|| num(&["fragments", "mean_size"]))
+                .unwrap_or(nan),
+            median_size: num(&["fragments", "median_size"]).unwrap_or(nan),
+            nucleations: num(&["cracks", "nucleations"]).unwrap_or(nan),
+            kinetic: num(&["energy", "kinetic"]).unwrap_or(nan),
+            strain: num(&["energy", "strain"]).unwrap_or(nan),
+            dissipated_cohesive: num(&["energy", "dissipated_cohesive"]).unwrap_or(nan),
+            dissipated_damage: num(&["energy", "dissipated_damage"]).unwrap_or(nan),
+            balance_error: num(&["energy", "balance_error"]).unwrap_or(nan),
+            crack_length: num(&["cracks", "crack_length"]).unwrap_or(nan),
+            zhou_molinari_ramesh: num(&["laws", "zhou_molinari_ramesh"]).unwrap_or(nan),
+            wall_seconds: num(&["wall_seconds"]).unwrap_or(nan),
+        })
+    }
+
+    /// The statistics in [`STATS`] order.
+    pub fn stats(&self) -> [f64; 12] {
+        [
+            self.fragments,
+            self.pieces,
+            self.mean_size,
+            self.median_size,
+            self.nucleations,
+            self.kinetic,
+            self.strain,
+            self.dissipated_cohesive,
+            self.dissipated_damage,
+            self.balance_error,
+            self.crack_length,
+            self.zhou_molinari_ramesh,
+        ]
+    }
+}
+
+/// Two-sided 95 % Student t quantile for `dof` degrees of freedom.
+pub fn t95(dof: usize) -> f64 {
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+    ];
+    match dof {
+        0 => f64::NAN,
+        d if d <= 30 => T[d - 1],
+        _ => 1.96,
+    }
+}
+
+/// Mean, sample standard deviation and 95 % interval of the mean.
+pub fn mean_interval(xs: &[f64]) -> (f64, f64, f64, f64) {
+    let n = xs.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+    }
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    if n == 1 {
+        return (mean, f64::NAN, f64::NAN, f64::NAN);
+    }
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    let std = var.sqrt();
+    let half = t95(n - 1) * std / (n as f64).sqrt();
+    (mean, std, mean - half, mean + half)
+}
+
+/// Per parameter point: its values and the figures of its finished runs.
+pub type PointFigures = Vec<(Vec<String>, Vec<RunFigures>)>;
+
+/// Reads the finished runs of `specs` under `out`, by parameter point.
+pub fn collect(specs: &[RunSpec], out: &Path) -> PointFigures {
+    let mut points: PointFigures = Vec::new();
+    for r in specs {
+        if points.len() <= r.point {
+            points.push((r.values.clone(), Vec::new()));
+        }
+        if let Some(f) = RunFigures::read(&out.join(&r.dir)) {
+            points[r.point].1.push(f);
+        }
+    }
+    points
+}
+
+/// Rewrites `sweep.csv` and `sweep_summary.csv` from the run directories.
+pub fn write_tables(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), OutputError> {
+    let keys: Vec<&str> = sweep.vary.iter().map(|v| v.0.as_str()).collect();
+    let g = |x: f64| format!("{x:.9e}");
+    let mut rows = String::new();
+    let _ = write!(rows, "point,");
+    for k in &keys {
+        let _ = write!(rows, "{k},");
+    }
+    let _ = writeln!(rows, "seed,status,{},wall_seconds", STATS.join(","));
+    for r in specs {
+        let dir = out.join(&r.dir);
+        let _ = write!(rows, "{},", r.point);
+        for v in &r.values {
+            let _ = write!(rows, "{},", csv_field(v));
+        }
+        let _ = write!(rows, "{},", r.seed);
+        match RunFigures::read(&dir) {
+            Some(f) => {
+                let stats: Vec<String> = f.stats().iter().map(|&x| g(x)).collect();
+                let _ = writeln!(rows, "finished,{},{}", stats.join(","), g(f.wall_seconds));
+            }
+            None => {
+                let status = if dir.join("failed.txt").is_file() {
+                    "failed"
+                } else {
+                    "unfinished"
+                };
+                let _ = writeln!(rows, "{status}{}", ",".repeat(STATS.len() + 1));
+            }
+        }
+    }
+    write_atomic(&out.join("sweep.csv"), rows.as_bytes())?;
+
+    let mut sum = String::from("point,");
+    for k in &keys {
+        let _ = write!(sum, "{k},");
+    }
+    let _ = write!(sum, "runs");
+    for s in STATS {
+        let _ = write!(sum, ",{s}_mean,{s}_std,{s}_ci95_low,{s}_ci95_high");
+    }
+    sum.push('\n');
+    for (k, (values, figs)) in collect(specs, out).iter().enumerate() {
+        let _ = write!(sum, "{k},");
+        for v in values {
+            let _ = write!(sum, "{},", csv_field(v));
+        }
+        let _ = write!(sum, "{}", figs.len());
+        for i in 0..STATS.len() {
+            let xs: Vec<f64> = figs.iter().map(|f| f.stats()[i]).collect();
+            let (m, s, lo, hi) = mean_interval(&xs);
+            let _ = write!(sum, ",{},{},{},{}", g(m), g(s), g(lo), g(hi));
+        }
+        sum.push('\n');
+    }
+    write_atomic(&out.join("sweep_summary.csv"), sum.as_bytes())
+}
+
+fn csv_field(v: &str) -> String {
+    if v.contains([',', '"', '\n']) {
+        format!("\"{}\"", v.replace('"', "\"\""))
+    } else {
+        v.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vary_lists_split_outside_brackets() {
+        let (k, v) = parse_vary("a.b=1e4, 3e4,[1,2],{ x = 1, y = 2 },\"p,q\"").expect("valid");
+        assert_eq!(k, "a.b");
+        assert_eq!(v, vec!["1e4", "3e4", "[1,2]", "{ x = 1, y = 2 }", "\"p,q\""]);
+        assert!(parse_vary("novalue").is_err());
+        assert!(parse_vary("=1,2").is_err());
+        assert!(parse_vary("a=1,,2").is_err());
+        assert!(parse_vary("seed=1,2").is_err());
+    }
+
+    #[test]
+    fn interval_of_known_samples() {
+        let (m, s, lo, hi) = mean_interval(&[1.0, 2.0, 3.0]);
+        assert_eq!(m, 2.0);
+        assert!((s - 1.0).abs() < 1e-15);
+        // t(0.975, 2) = 4.303: half width 4.303 / sqrt(3).
+        assert!((hi - m - 4.303 / 3f64.sqrt()).abs() < 1e-12 && (m - lo - (hi - m)).abs() < 1e-12);
+    }
+}
