@@ -281,6 +281,93 @@ pub struct FragmentSummary {
     /// For an annulus: their arc lengths (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub arc_lengths: Option<Vec<f64>>,
+    /// Rayleigh and Weibull fits of the sizes (arc lengths for an
+    /// annulus), with at least 3 pieces.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub size_fits: Option<SizeFits>,
+}
+
+/// Maximum-likelihood fits of a size sample and their Kolmogorov-Smirnov
+/// distances to the empirical distribution.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SizeFits {
+    /// Rayleigh `F = 1 - exp(-s^2 / (2 sigma^2))`: sigma (m).
+    pub rayleigh_sigma: f64,
+    /// KS distance of the Rayleigh fit.
+    pub rayleigh_ks: f64,
+    /// Weibull `F = 1 - exp(-(s/scale)^shape)`: shape.
+    pub weibull_shape: f64,
+    /// Weibull scale (m).
+    pub weibull_scale: f64,
+    /// KS distance of the Weibull fit.
+    pub weibull_ks: f64,
+}
+
+impl SizeFits {
+    /// Rayleigh CDF of the fit.
+    pub fn rayleigh(&self, s: f64) -> f64 {
+        1.0 - (-s * s / (2.0 * self.rayleigh_sigma.powi(2))).exp()
+    }
+
+    /// Weibull CDF of the fit.
+    pub fn weibull(&self, s: f64) -> f64 {
+        1.0 - (-(s / self.weibull_scale).powf(self.weibull_shape)).exp()
+    }
+
+    /// Fits of positive sizes (`None` with fewer than 3).
+    pub fn of(sizes: &[f64]) -> Option<Self> {
+        let mut xs: Vec<f64> = sizes.iter().copied().filter(|x| *x > 0.0 && x.is_finite()).collect();
+        if xs.len() < 3 {
+            return None;
+        }
+        xs.sort_by(f64::total_cmp);
+        let n = xs.len() as f64;
+        let rayleigh_sigma = (xs.iter().map(|x| x * x).sum::<f64>() / (2.0 * n)).sqrt();
+        // Weibull shape k solves sum x^k ln x / sum x^k - 1/k - mean ln x = 0
+        // (increasing in k); sizes scaled by the largest for range.
+        let top = xs[xs.len() - 1];
+        let ln: Vec<f64> = xs.iter().map(|x| (x / top).ln()).collect();
+        let mean_ln = ln.iter().sum::<f64>() / n;
+        let g = |k: f64| {
+            let (mut a, mut b) = (0.0, 0.0);
+            for l in &ln {
+                let w = (k * l).exp();
+                a += w * l;
+                b += w;
+            }
+            a / b - 1.0 / k - mean_ln
+        };
+        let (mut lo, mut hi) = (0.01_f64, 100.0_f64);
+        for _ in 0..200 {
+            let mid = (lo * hi).sqrt();
+            if g(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let k = (lo * hi).sqrt();
+        let scale = top * (ln.iter().map(|l| (k * l).exp()).sum::<f64>() / n).powf(1.0 / k);
+        let mut f = SizeFits {
+            rayleigh_sigma,
+            rayleigh_ks: 0.0,
+            weibull_shape: k,
+            weibull_scale: scale,
+            weibull_ks: 0.0,
+        };
+        let ks = |cdf: &dyn Fn(f64) -> f64| {
+            xs.iter()
+                .enumerate()
+                .map(|(i, &x)| {
+                    let c = cdf(x);
+                    (c - i as f64 / n).abs().max((c - (i + 1) as f64 / n).abs())
+                })
+                .fold(0.0, f64::max)
+        };
+        f.rayleigh_ks = ks(&|s| f.rayleigh(s));
+        f.weibull_ks = ks(&|s| f.weibull(s));
+        Some(f)
+    }
 }
 
 impl Fragmentation {
@@ -292,6 +379,7 @@ impl Fragmentation {
         let arc_lengths: Option<Vec<f64>> = kept.iter().map(|f| f.arc_length).collect();
         let mut sizes = in_order.clone();
         sizes.sort_by(f64::total_cmp);
+        let in_order_for_fits = in_order.clone();
         let total: f64 = self.fragments.iter().map(|f| f.mass).sum();
         let largest = self.fragments.iter().map(|f| f.mass).fold(0.0, f64::max);
         let median = match sizes.len() {
@@ -311,6 +399,7 @@ impl Fragmentation {
             largest_mass_fraction: if total > 0.0 { largest / total } else { 0.0 },
             sizes: in_order,
             masses,
+            size_fits: SizeFits::of(arc_lengths.as_deref().unwrap_or(&in_order_for_fits)),
             mean_arc_length: arc_lengths.as_ref().map(|a| {
                 if a.is_empty() {
                     0.0
@@ -345,5 +434,32 @@ impl Fragmentation {
             ));
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod fit_tests {
+    use super::SizeFits;
+
+    /// Quantiles of known distributions are fitted back.
+    #[test]
+    fn fits_recover_rayleigh_and_weibull_samples() {
+        let n = 2000;
+        let u = |i: usize| (i as f64 + 0.5) / n as f64;
+        let ray: Vec<f64> = (0..n).map(|i| 2e-4 * (-2.0 * (1.0 - u(i)).ln()).sqrt()).collect();
+        let f = SizeFits::of(&ray).expect("fits");
+        assert!((f.rayleigh_sigma / 2e-4 - 1.0).abs() < 0.01, "{f:?}");
+        assert!(f.rayleigh_ks < 0.01, "{f:?}");
+        // A Rayleigh law is a Weibull of shape 2, scale sigma sqrt(2).
+        assert!((f.weibull_shape - 2.0).abs() < 0.05, "{f:?}");
+        assert!((f.weibull_scale / (2e-4 * 2f64.sqrt()) - 1.0).abs() < 0.01, "{f:?}");
+        let wei: Vec<f64> = (0..n).map(|i| 3e-4 * (-(1.0 - u(i)).ln()).powf(1.0 / 5.0)).collect();
+        let g = SizeFits::of(&wei).expect("fits");
+        assert!(
+            (g.weibull_shape - 5.0).abs() < 0.1 && (g.weibull_scale / 3e-4 - 1.0).abs() < 0.01,
+            "{g:?}"
+        );
+        assert!(g.rayleigh_ks > 0.1, "a shape-5 sample is not Rayleigh: {g:?}");
+        assert!(SizeFits::of(&[1.0, 2.0]).is_none());
     }
 }

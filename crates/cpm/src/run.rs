@@ -581,6 +581,12 @@ pub fn run_from(
         path: out.join("summary.json"),
         source: std::io::Error::other(e),
     })?;
+    let frag = match snaps.last.take() {
+        Some(f) => f,
+        None => identify(model, &state),
+    };
+    crate::output::report::write(model, &state, &frag, &summary, out)?;
+    // The summary last: its presence marks a finished run.
     write_atomic(&out.join("summary.json"), &json)?;
     Ok(summary)
 }

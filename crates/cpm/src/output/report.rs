@@ -1,0 +1,143 @@
+//! `report.md` of a run: the figures of `summary.json` as tables beside
+//! the pictures, and the pictures themselves (`final_state.png`,
+//! `fragment_sizes.png`).
+
+use super::pictures;
+use super::summary::Summary;
+use super::{write_atomic, OutputError};
+use crate::fragments::Fragmentation;
+use crate::model::Model;
+use crate::solver::State;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Picture of the final state.
+pub const FINAL_STATE_PNG: &str = "final_state.png";
+/// Picture of the fragment size distribution.
+pub const SIZES_PNG: &str = "fragment_sizes.png";
+
+/// Writes the pictures and `report.md` of a finished run into `out`.
+pub fn write(
+    model: &Model<2>,
+    s: &State<2>,
+    frag: &Fragmentation,
+    summary: &Summary,
+    out: &Path,
+) -> Result<(), OutputError> {
+    let min = model.fracture.as_ref().map_or(1, |f| f.min_particles);
+    let png = pictures::final_state(model, s, frag, min, &summary.case);
+    write_atomic(&out.join(FINAL_STATE_PNG), &png)?;
+    let sizes = summary
+        .fragments
+        .as_ref()
+        .and_then(|f| pictures::size_distribution(f, &format!("{}: fragment sizes", summary.case)));
+    if let Some(png) = &sizes {
+        write_atomic(&out.join(SIZES_PNG), png)?;
+    }
+    let g = |x: f64| format!("{x:.4e}");
+    let mut r = String::new();
+    let _ = writeln!(r, "# Run `{}`\n", summary.case);
+    let _ = writeln!(
+        r,
+        "{} particles, {} quadrature points, {} steps of {} s to t = {} s; {:.2} s wall time on {} thread(s) ({:.3e} particle-steps/s).\n",
+        summary.particles,
+        summary.quadrature_points,
+        summary.steps,
+        g(summary.dt),
+        g(summary.time),
+        summary.wall_seconds,
+        summary.threads,
+        summary.particle_steps_per_second
+    );
+    let _ = writeln!(r, "![final state]({FINAL_STATE_PNG})\n");
+    let e = &summary.energy;
+    let _ = writeln!(r, "## Energy (J per m of thickness)\n");
+    let _ = writeln!(
+        r,
+        "| kinetic | strain | external work | dissipated (cohesive) | dissipated (damage) | balance error |"
+    );
+    let _ = writeln!(r, "|---|---|---|---|---|---|");
+    let _ = writeln!(
+        r,
+        "| {} | {} | {} | {} | {} | {:.2e} |\n",
+        g(e.kinetic),
+        g(e.strain),
+        g(e.external_work),
+        g(e.dissipated_cohesive),
+        g(e.dissipated_damage),
+        e.balance_error
+    );
+    if let Some(c) = &summary.cracks {
+        let _ = writeln!(r, "## Cracks\n");
+        let _ = writeln!(
+            r,
+            "| cracked particles | nucleations | propagations | fully open pieces | crack length (m) |"
+        );
+        let _ = writeln!(r, "|---|---|---|---|---|");
+        let _ = writeln!(
+            r,
+            "| {} | {} | {} | {} | {} |\n",
+            c.cracked_particles,
+            c.nucleations,
+            c.propagations,
+            c.fully_open_segments,
+            g(c.crack_length)
+        );
+    }
+    if let Some(f) = &summary.fragments {
+        let _ = writeln!(r, "## Fragments\n");
+        let _ = writeln!(r, "| pieces | with >= {min} particles | mean size (m) | median size (m) | mean arc length (m) | largest mass fraction |");
+        let _ = writeln!(r, "|---|---|---|---|---|---|");
+        let _ = writeln!(
+            r,
+            "| {} | {} | {} | {} | {} | {:.3} |\n",
+            f.count,
+            f.count_min_particles,
+            g(f.mean_size),
+            g(f.median_size),
+            f.mean_arc_length.map_or("-".into(), g),
+            f.largest_mass_fraction
+        );
+        if let Some(fit) = &f.size_fits {
+            let _ = writeln!(
+                r,
+                "Size fits (maximum likelihood; KS = Kolmogorov-Smirnov distance): Rayleigh sigma {} m (KS {:.3}); Weibull shape {:.3}, scale {} m (KS {:.3}).\n",
+                g(fit.rayleigh_sigma),
+                fit.rayleigh_ks,
+                fit.weibull_shape,
+                g(fit.weibull_scale),
+                fit.weibull_ks
+            );
+        }
+        if sizes.is_some() {
+            let _ = writeln!(r, "![fragment sizes]({SIZES_PNG})\n");
+        }
+    }
+    if let Some(l) = &summary.laws {
+        let _ = writeln!(r, "## Analytic laws\n");
+        let _ = writeln!(
+            r,
+            "Strain rate {} /s, normalised rate e = {:.3}, s0 = {} m.\n",
+            g(l.strain_rate),
+            l.normalised_rate,
+            g(l.s0)
+        );
+        let n = |s: f64| l.length.map_or("-".to_string(), |len| format!("{:.0}", len / s));
+        let _ = writeln!(r, "| | mean size (m) | fragments |");
+        let _ = writeln!(r, "|---|---|---|");
+        let count = summary.fragments.as_ref().map_or(0, |f| f.count_min_particles);
+        let _ = writeln!(r, "| simulated | {} | {count} |", g(l.simulated_mean_size));
+        for (name, s) in [
+            ("Zhou-Molinari-Ramesh", Some(l.zhou_molinari_ramesh)),
+            ("Glenn-Chudnovsky", Some(l.glenn_chudnovsky)),
+            ("Grady", Some(l.grady)),
+            ("Mott (obscuration)", l.mott),
+        ] {
+            if let Some(s) = s {
+                let _ = writeln!(r, "| {name} | {} | {} |", g(s), n(s));
+            }
+        }
+        r.push('\n');
+    }
+    write_atomic(&out.join("report.md"), r.as_bytes())
+}
