@@ -362,6 +362,10 @@ pub struct RunFigures {
     pub zhou_molinari_ramesh: f64,
     /// Wall-clock seconds of the time loop.
     pub wall_seconds: f64,
+    /// The laws' sizes: Glenn-Chudnovsky, Grady, Mott (NaN when absent) (m).
+    pub other_laws: [f64; 3],
+    /// Ring circumference, NaN for other bodies (m).
+    pub length: f64,
 }
 
 /// Statistics reported per run, in column order (wall time apart).
@@ -409,6 +413,12 @@ impl RunFigures {
             crack_length: num(&["cracks", "crack_length"]).unwrap_or(nan),
             zhou_molinari_ramesh: num(&["laws", "zhou_molinari_ramesh"]).unwrap_or(nan),
             wall_seconds: num(&["wall_seconds"]).unwrap_or(nan),
+            other_laws: [
+                num(&["laws", "glenn_chudnovsky"]).unwrap_or(nan),
+                num(&["laws", "grady"]).unwrap_or(nan),
+                num(&["laws", "mott"]).unwrap_or(nan),
+            ],
+            length: num(&["laws", "length"]).unwrap_or(nan),
         })
     }
 
@@ -533,7 +543,153 @@ pub fn write_tables(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), 
         }
         sum.push('\n');
     }
-    write_atomic(&out.join("sweep_summary.csv"), sum.as_bytes())
+    write_atomic(&out.join("sweep_summary.csv"), sum.as_bytes())?;
+    write_report(sweep, specs, out)
+}
+
+/// Picture of a sweep.
+pub const SWEEP_PNG: &str = "sweep.png";
+
+/// `sweep.png` (mean size and count against the first varied key, one
+/// series per combination of the others, laws as curves) and `report.md`.
+fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), OutputError> {
+    use crate::output::pictures::{Curve, Series};
+    let points = collect(specs, out);
+    let Some((x_key, _)) = sweep.vary.first() else {
+        return Ok(());
+    };
+    let xs: Vec<Option<f64>> = points.iter().map(|(v, _)| v[0].parse::<f64>().ok()).collect();
+    let numeric = xs.iter().all(Option::is_some);
+    let log = numeric && xs.iter().all(|x| x.is_some_and(|x| x > 0.0));
+    let x_of = |k: usize| if numeric { xs[k].unwrap_or(k as f64) } else { k as f64 };
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for (k, (values, _)) in points.iter().enumerate() {
+        let key = sweep
+            .vary
+            .iter()
+            .skip(1)
+            .zip(values.iter().skip(1))
+            .map(|((name, _), v)| format!("{name} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        match groups.iter_mut().find(|g| g.0 == key) {
+            Some(g) => g.1.push(k),
+            None => groups.push((key, vec![k])),
+        }
+    }
+    let stat = |k: usize, f: &dyn Fn(&RunFigures) -> f64| {
+        let v: Vec<f64> = points[k].1.iter().map(f).collect();
+        let (m, _, lo, hi) = mean_interval(&v);
+        (
+            x_of(k),
+            m,
+            if lo.is_finite() { lo } else { m },
+            if hi.is_finite() { hi } else { m },
+        )
+    };
+    let series = |f: &dyn Fn(&RunFigures) -> f64| -> Vec<Series> {
+        groups
+            .iter()
+            .map(|(name, ks)| Series {
+                name: if name.is_empty() {
+                    "simulated (95 % interval)".into()
+                } else {
+                    name.clone()
+                },
+                points: ks
+                    .iter()
+                    .filter(|&&k| !points[k].1.is_empty())
+                    .map(|&k| stat(k, f))
+                    .collect(),
+            })
+            .collect()
+    };
+    let size = series(&|r: &RunFigures| r.mean_size);
+    let count = series(&|r: &RunFigures| r.fragments);
+    // Laws along the first group (the other keys at their first values).
+    let first = groups.first().map(|g| g.1.clone()).unwrap_or_default();
+    let law = |f: &dyn Fn(&RunFigures) -> f64| -> Vec<(f64, f64)> {
+        let mut v: Vec<(f64, f64)> = first
+            .iter()
+            .filter_map(|&k| points[k].1.first().map(|r| (x_of(k), f(r))))
+            .filter(|p| p.1.is_finite())
+            .collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        v
+    };
+    let names: [(&str, &dyn Fn(&RunFigures) -> f64); 4] = [
+        ("Zhou-Molinari-Ramesh", &|r| r.zhou_molinari_ramesh),
+        ("Glenn-Chudnovsky", &|r| r.other_laws[0]),
+        ("Grady", &|r| r.other_laws[1]),
+        ("Mott (obscuration)", &|r| r.other_laws[2]),
+    ];
+    let mut size_laws = Vec::new();
+    let mut count_laws = Vec::new();
+    for (name, f) in names {
+        let pts = law(f);
+        if pts.is_empty() {
+            continue;
+        }
+        let counts = law(&|r: &RunFigures| r.length / f(r));
+        size_laws.push(Curve {
+            name: name.into(),
+            points: pts,
+        });
+        if !counts.is_empty() {
+            count_laws.push(Curve {
+                name: name.into(),
+                points: counts,
+            });
+        }
+    }
+    let x_title = if numeric {
+        x_key.clone()
+    } else {
+        format!("{x_key} (point index)")
+    };
+    let png = crate::output::pictures::sweep(&x_title, &size, &count, &size_laws, &count_laws, log);
+    write_atomic(&out.join(SWEEP_PNG), &png)?;
+
+    let g = |x: f64| if x.is_finite() { format!("{x:.4e}") } else { "-".into() };
+    let mut r = String::new();
+    let _ = writeln!(r, "# Sweep of `{}`\n", sweep.case_name);
+    let _ = writeln!(
+        r,
+        "{} seed(s) per point; overrides: {}. Tables: `sweep.csv` (one row per run), `sweep_summary.csv` (per point: mean, standard deviation, 95 % interval).\n",
+        sweep.seeds,
+        if sweep.sets.is_empty() { "none".to_string() } else { format!("`{}`", sweep.sets.join("`, `")) }
+    );
+    let _ = writeln!(r, "![sweep]({SWEEP_PNG})\n");
+    let head: Vec<&str> = sweep.vary.iter().map(|v| v.0.as_str()).collect();
+    let _ = writeln!(
+        r,
+        "| {} | runs | fragments (mean +- std) | 95 % interval | mean size (m) | 95 % interval (m) | nucleations | ZMR size (m) |",
+        head.join(" | ")
+    );
+    let _ = writeln!(r, "|{}", "---|".repeat(head.len() + 7));
+    for (values, figs) in &points {
+        let pick = |f: &dyn Fn(&RunFigures) -> f64| mean_interval(&figs.iter().map(f).collect::<Vec<_>>());
+        let (n, ns, nlo, nhi) = pick(&|r| r.fragments);
+        let (s, _, slo, shi) = pick(&|r| r.mean_size);
+        let (nu, _, _, _) = pick(&|r| r.nucleations);
+        let (z, _, _, _) = pick(&|r| r.zhou_molinari_ramesh);
+        let _ = writeln!(
+            r,
+            "| {} | {} | {:.1} +- {:.1} | [{:.1}, {:.1}] | {} | [{}, {}] | {:.1} | {} |",
+            values.join(" | "),
+            figs.len(),
+            n,
+            ns,
+            nlo,
+            nhi,
+            g(s),
+            g(slo),
+            g(shi),
+            nu,
+            g(z)
+        );
+    }
+    write_atomic(&out.join("report.md"), r.as_bytes())
 }
 
 fn csv_field(v: &str) -> String {
