@@ -547,6 +547,9 @@ pub fn write_tables(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), 
     write_report(sweep, specs, out)
 }
 
+/// A figure read from a run.
+type Stat = dyn Fn(&RunFigures) -> f64;
+
 /// Picture of a sweep.
 pub const SWEEP_PNG: &str = "sweep.png";
 
@@ -617,7 +620,7 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         v
     };
-    let names: [(&str, &dyn Fn(&RunFigures) -> f64); 4] = [
+    let names: [(&str, &Stat); 4] = [
         ("Zhou-Molinari-Ramesh", &|r| r.zhou_molinari_ramesh),
         ("Glenn-Chudnovsky", &|r| r.other_laws[0]),
         ("Grady", &|r| r.other_laws[1]),
