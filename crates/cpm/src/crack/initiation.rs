@@ -147,21 +147,28 @@ pub fn candidates<const D: usize>(
         .collect()
 }
 
+/// A candidate accepted by the rules: the candidate, its kind, and the
+/// point its crack line passes through.
+pub type Accepted<const D: usize> = (Candidate<D>, CrackKind, SVector<f64, D>);
+
 /// Applies the cracking rules to the candidates, in order, and returns the
-/// accepted ones with their kind. A candidate is refused when it lies on
-/// the line of a cracked neighbour with a near-parallel normal (closer than
-/// half a spacing): that crack already crosses its support. It propagates
-/// a crack when a cracked particle is within its support, else nucleates,
+/// accepted ones with their kind and line. A candidate is refused when it
+/// lies on the line of a cracked neighbour with a near-parallel normal
+/// (closer than half a spacing): that crack already crosses its support.
+/// A candidate within a support radius of such a line continues that crack
+/// on its line (the nearest one), so that a crack grows as one straight
+/// line instead of a staggered set of parallel pieces. It propagates a
+/// crack when a cracked particle is within its support, else nucleates,
 /// unless it lies in an obscuration zone at time `t` (MODEL.md 5).
 pub fn apply_rules<const D: usize>(
     model: &Model<D>,
     cracks: &Cracks<D>,
     candidates: Vec<Candidate<D>>,
     t: f64,
-) -> Vec<(Candidate<D>, CrackKind)> {
+) -> Vec<Accepted<D>> {
     let zones = model.fracture.as_ref().and_then(|f| f.obscuration);
     let mut centres = None;
-    let mut accepted: Vec<(Candidate<D>, CrackKind)> = Vec::new();
+    let mut accepted: Vec<Accepted<D>> = Vec::new();
     let mut near = Vec::new();
     let tol = 0.5 * model.spacing;
     for cand in candidates {
@@ -171,6 +178,8 @@ pub fn apply_rules<const D: usize>(
         model.cells.query(&x, h, &mut near);
         let mut neighbour_cracked = false;
         let mut covered = false;
+        // The nearest near-parallel line within the support: (distance, point, normal).
+        let mut snap: Option<(f64, SVector<f64, D>, SVector<f64, D>)> = None;
         for &j in &near {
             let j = j as usize;
             if j == i || (model.particles.position[j] - x).norm() >= h {
@@ -182,31 +191,44 @@ pub fn apply_rules<const D: usize>(
                 let k = &cracks.list[c as usize];
                 Some((k.point, k.normal))
             } else {
-                new_here.map(|a| (model.particles.position[a.0 .0], a.0 .1))
+                new_here.map(|a| (a.2, a.0 .1))
             };
             if let Some((p, m)) = line {
                 neighbour_cracked = true;
-                if m.dot(&n).abs() > super::PARALLEL_COS && (x - p).dot(&m).abs() < tol {
-                    covered = true;
-                    break;
-                }
-            }
-        }
-        if !covered {
-            let kind = if neighbour_cracked {
-                CrackKind::Propagation
-            } else {
-                CrackKind::Nucleation
-            };
-            if kind == CrackKind::Nucleation {
-                if let Some(z) = &zones {
-                    let c = centres.get_or_insert_with(|| Zones::centres(cracks));
-                    if z.covers(c, &x, t) {
-                        continue;
+                if m.dot(&n).abs() > super::PARALLEL_COS {
+                    let d = (x - p).dot(&m).abs();
+                    if d < tol {
+                        covered = true;
+                        break;
+                    }
+                    if d < h && snap.is_none_or(|s| d < s.0) {
+                        snap = Some((d, p, m));
                     }
                 }
             }
-            accepted.push((cand, kind));
+        }
+        if covered {
+            continue;
+        }
+        let kind = if neighbour_cracked {
+            CrackKind::Propagation
+        } else {
+            CrackKind::Nucleation
+        };
+        if kind == CrackKind::Nucleation {
+            if let Some(z) = &zones {
+                let c = centres.get_or_insert_with(|| Zones::centres(cracks));
+                if z.covers(c, &x, t) {
+                    continue;
+                }
+            }
+        }
+        match snap {
+            Some((_, p, m)) => {
+                let point = x - m * (x - p).dot(&m);
+                accepted.push(((i, m, cand.2), kind, point));
+            }
+            None => accepted.push((cand, kind, x)),
         }
     }
     accepted

@@ -245,9 +245,10 @@ fn tangent_of<const D: usize>(normal: &SVector<f64, D>) -> SVector<f64, D> {
     t
 }
 
-/// Adds a crack at `particle` with unit `normal` at `time`: enriches the
-/// particle and every particle whose support its segment `[x - h t, x + h t]`
-/// cuts, and places cohesive points (carrying `initial_traction` until the
+/// Adds a crack at `particle` with unit `normal` at `time`, its line
+/// through `point` (the particle's position, or its projection on the line
+/// of the crack it continues): enriches the particle and every particle
+/// whose support its segment `[x - h t, x + h t]` (`x = point`) cuts, and places cohesive points (carrying `initial_traction` until the
 /// crack opens; cohesive strength `strength`, fracture energy
 /// `fracture_energy`) on the part of the line where the enrichment makes the
 /// displacement jump (the chords of the enriched supports) that collinear
@@ -256,6 +257,7 @@ pub fn insert<const D: usize>(
     model: &Model<D>,
     cracks: &mut Cracks<D>,
     particle: usize,
+    point: SVector<f64, D>,
     normal: SVector<f64, D>,
     time: f64,
     kind: CrackKind,
@@ -268,7 +270,7 @@ pub fn insert<const D: usize>(
         cracks.can_crack(particle),
         "a particle cracks once, with room for the enrichment"
     );
-    let x = model.particles.position[particle];
+    let x = point;
     let h = model.particles.support[particle];
     let id = cracks.list.len() as u32;
     let tangent = tangent_of(&normal);

@@ -463,7 +463,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 if !found.is_empty() {
                     let accepted = apply_rules(model, &s.cracks, found, s.time);
                     if !accepted.is_empty() {
-                        for ((i, n, traction), kind) in accepted {
+                        for ((i, n, traction), kind, point) in accepted {
                             // An earlier crack of this step may have cut its support.
                             if s.cracks.can_crack(i) {
                                 // The law starts from the stress on the plane, at most the strength.
@@ -471,7 +471,18 @@ impl<'m, const D: usize> Stepper<'m, D> {
                                 // have softened: start from the traction then.)
                                 let sc = fr.strength[i].min(traction.norm()).max(0.1 * fr.strength[i]);
                                 let t = traction * (sc / traction.norm().max(sc));
-                                insert(model, &mut s.cracks, i, n, s.time, kind, sc, fr.fracture_energy[i], t);
+                                insert(
+                                    model,
+                                    &mut s.cracks,
+                                    i,
+                                    point,
+                                    n,
+                                    s.time,
+                                    kind,
+                                    sc,
+                                    fr.fracture_energy[i],
+                                    t,
+                                );
                             }
                         }
                         self.enrichment = Enrichment::build(model, &s.cracks);
