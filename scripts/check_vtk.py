@@ -5,12 +5,14 @@ and checks them against the run's summary.json.
 Usage: check_vtk.py RUN_DIR            (the built-in default case)
        check_vtk.py --fracture RUN_DIR (a run with cracks)
 
-Checks, for the built-in default case (the breathing ring):
+Checks, for the built-in default case (the fragmenting ring):
 - the PVD collection (XML) lists the snapshots and VTK's XML reader reads each one;
 - every snapshot has `particles` points (summary.json);
 - at t = 0 the displacement is zero and the velocity is the initial radial
   field v = strain_rate * X (to 1e-12 relative);
-- the `mass` field sums to density * ring area (to 1e-12 relative).
+- the `mass` field sums to density * ring area (to 1e-12 relative);
+- the fracture fields (damage, crack, fragment, obscured, the sampled
+  properties) are present, and the fracture checks below hold.
 """
 import json
 import math
@@ -66,7 +68,7 @@ def main():
     # The PVD reader is ParaView's (not in the vtk wheel): the collection is
     # plain XML, so it is parsed here and VTK reads every file it lists.
     entries = ET.parse(os.path.join(run, "particles.pvd")).getroot().find("Collection")
-    files = [(float(d.get("timestep")), d.get("file")) for d in entries]
+    files = [(float(d.get("timestep")), d.get("file")) for d in entries if d.get("part") == "0"]
     if len(files) < 2:
         fail("fewer than two snapshots")
     first = None
@@ -86,21 +88,27 @@ def main():
     m = vtk_to_numpy(pd.GetArray("mass"))
     if abs(u).max() != 0.0:
         fail(f"displacement at t = 0 is not zero: {abs(u).max()}")
-    rate = 1e4
+    rate = 1e5
     err = abs(v[:, :2] - rate * pts[:, :2]).max() / (rate * abs(pts).max())
     if err > 1e-12:
         fail(f"initial velocity differs from the radial field by {err:.2e}")
-    area = math.pi * (8.458e-3**2 - 7.458e-3**2)
+    area = math.pi * (8.008e-3**2 - 7.908e-3**2)
     merr = abs(m.sum() - 2750.0 * area) / (2750.0 * area)
     if merr > 1e-12:
         fail(f"mass sums to {m.sum()}, expected {2750.0 * area} (relative {merr:.2e})")
-    for name in ["stress", "strain", "strain_energy_density", "volume"]:
+    for name in ["stress", "strain", "strain_energy_density", "volume", "damage", "cracked",
+                 "crack_normal", "fragment", "obscured", "youngs_modulus", "strength",
+                 "fracture_energy", "eps0"]:
         if pd.GetArray(name) is None:
             fail(f"field {name} missing")
+    strength = vtk_to_numpy(pd.GetArray("strength"))
+    if not (strength.std() > 0.01 * strength.mean()):
+        fail("the Weibull strengths do not scatter")
     print(
         f"check_vtk: ok: {len(files)} snapshots of {n} points read by VTK; "
         f"initial velocity error {err:.1e}, mass error {merr:.1e}"
     )
+    check_fracture(run)
 
 
 if __name__ == "__main__":

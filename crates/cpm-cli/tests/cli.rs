@@ -133,9 +133,11 @@ fn bad_command_line_and_missing_file_exit_2() {
 #[test]
 fn a_blow_up_exits_1_naming_step_and_cause() {
     let d = temp_dir("blowup");
+    let ring = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/breathing-ring.toml");
     // Ten times the critical step.
     let o = cpm(&[
         "run",
+        ring.to_str().unwrap(),
         "--set",
         "time.dt=3e-7",
         "--set",
@@ -205,8 +207,48 @@ fn default_run_writes_summary_history_and_snapshots() {
     ] {
         assert!(summary["energy"].get(key).is_some(), "summary.json energy lacks {key}");
     }
-    assert_eq!(summary["particles"], 1000);
+    assert_eq!(summary["particles"], 10000);
     assert!(summary["energy"]["balance_error"].as_f64().unwrap() < 0.005);
+    // The default case fragments, and says so beside the laws.
+    let n = summary["fragments"]["count_min_particles"].as_u64().unwrap();
+    assert!(n > 10, "{n} fragments");
+    assert!(summary["cracks"]["nucleations"].as_u64().unwrap() > 10);
+    assert!(summary["laws"]["zhou_molinari_ramesh"].as_f64().unwrap() > 0.0);
+    assert!(summary["laws"]["mott"].as_f64().unwrap() > 0.0);
+    assert_eq!(summary["fragments"]["arc_lengths"].as_array().unwrap().len() as u64, n);
+    let said = String::from_utf8_lossy(&o.stdout);
+    for w in [
+        "fragments",
+        "Zhou-Molinari-Ramesh",
+        "Glenn-Chudnovsky",
+        "Grady",
+        "Mott (obscuration)",
+    ] {
+        assert!(said.contains(w), "cpm run does not print {w}: {said}");
+    }
+    for f in [
+        "final_state.png",
+        "fragment_sizes.png",
+        "report.md",
+        "nucleations.csv",
+        "fragments.csv",
+    ] {
+        assert!(d.join(f).is_file(), "{f} missing");
+    }
+    let report = std::fs::read_to_string(d.join("report.md")).unwrap();
+    assert!(
+        report.contains("](final_state.png)") && report.contains("| Zhou-Molinari-Ramesh |"),
+        "{report}"
+    );
+    let nucleations = std::fs::read_to_string(d.join("nucleations.csv")).unwrap();
+    assert_eq!(
+        nucleations.lines().count() as u64 - 1,
+        summary["cracks"]["nucleations"].as_u64().unwrap()
+    );
+    assert!(
+        nucleations.lines().nth(1).unwrap().ends_with(",1"),
+        "obscuration opens zones"
+    );
     let history = std::fs::read_to_string(d.join("history.csv")).unwrap();
     let header = history.lines().next().unwrap();
     assert!(
@@ -223,7 +265,11 @@ fn default_run_writes_summary_history_and_snapshots() {
         .skip(1)
         .map(|s| s.split('"').next().unwrap())
         .collect();
-    assert_eq!(files.len(), 11, "snapshots every 1 us over 10 us: {pvd}");
+    assert_eq!(
+        files.len(),
+        22,
+        "snapshots and crack files every 22 ns over 220 ns: {pvd}"
+    );
     for f in files {
         assert!(d.join(f).is_file(), "{f} listed but missing");
     }

@@ -132,8 +132,8 @@ end = {}
 
 #[test]
 fn breathing_ring_conserves_energy_and_momentum() {
-    let (drift, dp, steps) = conservation(cpm::case::DEFAULT_CASE, None);
-    println!("B2 breathing ring (default case, {steps} steps): energy deviation {drift:.2e}, momentum drift {dp:.2e}");
+    let (drift, dp, steps) = conservation(include_str!("../../../examples/breathing-ring.toml"), None);
+    println!("B2 breathing ring (examples/breathing-ring.toml, {steps} steps): energy deviation {drift:.2e}, momentum drift {dp:.2e}");
     assert!(drift < 0.005, "energy drifted by {:.3} %", 100.0 * drift);
     assert!(dp < 1e-12, "momentum changed by {dp:e} of sum m|v|");
 }

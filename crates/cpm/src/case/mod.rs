@@ -1384,10 +1384,15 @@ mod tests {
 
     #[test]
     fn stability_without_damage_is_refused() {
-        let text = format!("{DEFAULT_CASE}\n[cohesive]\nstrength = 3e8\nfracture_energy = 100.0\n[initiation]\ncriterion = \"stability\"\n");
+        let ring = include_str!("../../../../examples/breathing-ring.toml");
+        let text = format!(
+            "{ring}\n[cohesive]\nstrength = 3e8\nfracture_energy = 100.0\n[initiation]\ncriterion = \"stability\"\n"
+        );
         let msg = errors(&text);
         assert!(msg.contains("needs a softening bulk"), "{msg}");
-        let ok = format!("{DEFAULT_CASE}\n[cohesive]\nstrength = 3e8\nfracture_energy = 100.0\n[initiation]\ncriterion = \"rankine\"\n");
+        let ok = format!(
+            "{ring}\n[cohesive]\nstrength = 3e8\nfracture_energy = 100.0\n[initiation]\ncriterion = \"rankine\"\n"
+        );
         let case = Case::from_text("t.toml", &ok, &[]).unwrap();
         assert_eq!(
             case.time.step,

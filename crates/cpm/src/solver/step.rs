@@ -138,6 +138,10 @@ pub struct Stepper<'m, const D: usize> {
     wants: (bool, bool),
     /// Enrichment rows of the current cracks.
     enrichment: Enrichment<D>,
+    /// Quadrature points whose bulk damage no longer grows: those with a
+    /// particle enriched by a crack (not a notch) in their row. Once a
+    /// crack has formed, it carries the further softening there.
+    frozen: Vec<bool>,
 }
 
 /// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
@@ -198,7 +202,25 @@ impl<'m, const D: usize> Stepper<'m, D> {
             strain: buffer(stability || damage),
             wants: (checks, stability),
             enrichment: Enrichment::default(),
+            frozen: Vec::new(),
         }
+    }
+
+    /// Rebuilds the rows derived from the cracks.
+    fn rebuild(&mut self, cracks: &crate::crack::Cracks<D>) {
+        self.enrichment = Enrichment::build(self.model, cracks);
+        let e = &self.enrichment;
+        let n = self.model.quadrature.len();
+        self.frozen = if e.point_offsets.is_empty() {
+            vec![false; n]
+        } else {
+            (0..n)
+                .map(|q| {
+                    (e.point_offsets[q] as usize..e.point_offsets[q + 1] as usize)
+                        .any(|k| cracks.list[e.point_crack[k] as usize].kind != crate::crack::CrackKind::Notch)
+                })
+                .collect()
+        };
     }
 
     /// The model.
@@ -223,7 +245,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
         if s.step == 0 && s.cracks.list.is_empty() && self.model.fracture.is_some() {
             seed_notches(self.model, &mut s.cracks);
         }
-        self.enrichment = Enrichment::build(self.model, &s.cracks);
+        self.rebuild(&s.cracks);
         for k in 0..self.model.prescribed.len() {
             let p = self.model.prescribed[k];
             s.v[p.particle as usize][p.component as usize] = self.prescribed_velocity(k, s.time);
@@ -237,7 +259,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// rows (derived from the cracks). The State carries its forces, so the
     /// next step continues bitwise as if never interrupted.
     pub fn resume(&mut self, s: &mut State<D>) {
-        self.enrichment = Enrichment::build(self.model, &s.cracks);
+        self.rebuild(&s.cracks);
     }
 
     /// Pass 2 on the state's displacements; with `update`, the damage
@@ -251,6 +273,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
             _ => None,
         };
         let point_eps0 = model.fracture.as_ref().map_or(&[][..], |f| f.point_eps0.as_slice());
+        let frozen = &self.frozen;
         let Some(law) = mazars else {
             stress_pass(
                 model,
@@ -293,7 +316,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 let (eff, _) = law.effective(&e);
                 let scale = model.stiffness_at(q);
                 let y = mat.energy_density(&e) * scale;
-                if eff > *k {
+                if eff > *k && !frozen[q] {
                     *k = eff;
                     let dn = law.damage(eff);
                     if dn > *d {
@@ -485,7 +508,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                                 );
                             }
                         }
-                        self.enrichment = Enrichment::build(model, &s.cracks);
+                        self.rebuild(&s.cracks);
                     }
                 }
             }
