@@ -89,7 +89,30 @@ pub enum SweepError {
     },
 }
 
-/// Splits `key=v1,v2,...` (commas inside brackets, braces or quotes do not split).
+/// Splits `s` at `sep` outside brackets, braces and quotes.
+fn split_outside(s: &str, sep: char) -> Vec<String> {
+    let mut out = Vec::new();
+    let (mut depth, mut quote, mut cur) = (0i32, false, String::new());
+    for ch in s.chars() {
+        match ch {
+            '"' => quote = !quote,
+            '[' | '{' if !quote => depth += 1,
+            ']' | '}' if !quote => depth -= 1,
+            c if c == sep && !quote && depth == 0 => {
+                out.push(std::mem::take(&mut cur).trim().to_string());
+                continue;
+            }
+            _ => {}
+        }
+        cur.push(ch);
+    }
+    out.push(cur.trim().to_string());
+    out
+}
+
+/// Splits `key=v1,v2,...` (commas inside brackets, braces or quotes do not
+/// split). Keys varied together are joined by `&`, and so are their values:
+/// `cohesive.strength.modulus&damage.eps0.modulus=5&5,40&40`.
 pub fn parse_vary(arg: &str) -> Result<(String, Vec<String>), SweepError> {
     let bad = |why: &str| SweepError::Vary {
         arg: arg.to_string(),
@@ -102,29 +125,28 @@ pub fn parse_vary(arg: &str) -> Result<(String, Vec<String>), SweepError> {
     if key.is_empty() {
         return Err(bad("the key before `=` is empty"));
     }
-    let mut values = Vec::new();
-    let (mut depth, mut quote, mut cur) = (0i32, false, String::new());
-    for ch in list.chars() {
-        match ch {
-            '"' => quote = !quote,
-            '[' | '{' if !quote => depth += 1,
-            ']' | '}' if !quote => depth -= 1,
-            ',' if !quote && depth == 0 => {
-                values.push(std::mem::take(&mut cur).trim().to_string());
-                continue;
-            }
-            _ => {}
-        }
-        cur.push(ch);
-    }
-    values.push(cur.trim().to_string());
+    let values = split_outside(list, ',');
     if values.iter().any(String::is_empty) {
         return Err(bad("an empty value in the list"));
     }
-    if key == "seed" {
+    let keys: Vec<&str> = key.split('&').map(str::trim).collect();
+    if keys.iter().any(|k| k.is_empty()) {
+        return Err(bad("an empty key in the `&` list"));
+    }
+    if keys.contains(&"seed") {
         return Err(bad("vary the seed with --seeds N"));
     }
-    Ok((key.to_string(), values))
+    for v in &values {
+        let parts = split_outside(v, '&');
+        if parts.len() != keys.len() || parts.iter().any(String::is_empty) {
+            return Err(bad(&format!(
+                "value `{v}` has {} `&`-separated parts for {} keys",
+                parts.len(),
+                keys.len()
+            )));
+        }
+    }
+    Ok((keys.join("&"), values))
 }
 
 impl Sweep {
@@ -163,7 +185,9 @@ impl Sweep {
                 let seed = base + s;
                 let mut sets = self.sets.clone();
                 for ((key, _), v) in self.vary.iter().zip(&values) {
-                    sets.push(format!("{key}={v}"));
+                    for (k, x) in key.split('&').zip(split_outside(v, '&')) {
+                        sets.push(format!("{k}={x}"));
+                    }
                 }
                 sets.push(format!("seed={seed}"));
                 out.push(RunSpec {
@@ -358,6 +382,8 @@ pub struct RunFigures {
     pub balance_error: f64,
     /// Crack length (m).
     pub crack_length: f64,
+    /// Fully open crack length (m).
+    pub open_length: f64,
     /// ZMR size for the run's rate, if it has one (m).
     pub zhou_molinari_ramesh: f64,
     /// Wall-clock seconds of the time loop.
@@ -369,7 +395,7 @@ pub struct RunFigures {
 }
 
 /// Statistics reported per run, in column order (wall time apart).
-const STATS: [&str; 12] = [
+const STATS: [&str; 13] = [
     "fragments",
     "pieces",
     "mean_size",
@@ -381,6 +407,7 @@ const STATS: [&str; 12] = [
     "dissipated_damage",
     "balance_error",
     "crack_length",
+    "open_length",
     "zhou_molinari_ramesh",
 ];
 
@@ -411,6 +438,7 @@ impl RunFigures {
             dissipated_damage: num(&["energy", "dissipated_damage"]).unwrap_or(nan),
             balance_error: num(&["energy", "balance_error"]).unwrap_or(nan),
             crack_length: num(&["cracks", "crack_length"]).unwrap_or(nan),
+            open_length: num(&["cracks", "open_length"]).unwrap_or(nan),
             zhou_molinari_ramesh: num(&["laws", "zhou_molinari_ramesh"]).unwrap_or(nan),
             wall_seconds: num(&["wall_seconds"]).unwrap_or(nan),
             other_laws: [
@@ -423,7 +451,7 @@ impl RunFigures {
     }
 
     /// The statistics in [`STATS`] order.
-    pub fn stats(&self) -> [f64; 12] {
+    pub fn stats(&self) -> [f64; 13] {
         [
             self.fragments,
             self.pieces,
@@ -436,6 +464,7 @@ impl RunFigures {
             self.dissipated_damage,
             self.balance_error,
             self.crack_length,
+            self.open_length,
             self.zhou_molinari_ramesh,
         ]
     }
@@ -561,7 +590,12 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
     let Some((x_key, _)) = sweep.vary.first() else {
         return Ok(());
     };
-    let xs: Vec<Option<f64>> = points.iter().map(|(v, _)| v[0].parse::<f64>().ok()).collect();
+    // Tied keys: the first one's values make the axis.
+    let x_key = x_key.split('&').next().unwrap_or(x_key).to_string();
+    let xs: Vec<Option<f64>> = points
+        .iter()
+        .map(|(v, _)| split_outside(&v[0], '&')[0].parse::<f64>().ok())
+        .collect();
     let numeric = xs.iter().all(Option::is_some);
     let log = numeric && xs.iter().all(|x| x.is_some_and(|x| x > 0.0));
     let x_of = |k: usize| if numeric { xs[k].unwrap_or(k as f64) } else { k as f64 };
@@ -716,6 +750,12 @@ mod tests {
         assert!(parse_vary("=1,2").is_err());
         assert!(parse_vary("a=1,,2").is_err());
         assert!(parse_vary("seed=1,2").is_err());
+        let (k, v) = parse_vary("a.m&b.m=5&5,40&{ x = 1 }").expect("tied keys");
+        assert_eq!(
+            (k.as_str(), v),
+            ("a.m&b.m", vec!["5&5".to_string(), "40&{ x = 1 }".to_string()])
+        );
+        assert!(parse_vary("a&b=1,2&3").is_err(), "a value with too few parts");
     }
 
     #[test]

@@ -143,3 +143,41 @@ fn one_and_two_threads_give_identical_bits_with_damage_the_stability_criterion_a
     let first = a.iter().zip(&b).position(|(x, y)| x != y);
     assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());
 }
+
+/// Fragments of the default case (the paper's model on the ring: damage,
+/// stability cracks, obscuration, Weibull strength) with `threads` threads
+/// and `seed`: the fragment of every particle and each fragment's mass bits.
+fn ring_fragments(threads: usize, seed: u64) -> (Vec<usize>, Vec<u64>) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| {
+        let sets = [format!("seed={seed}"), "discretization.spacing=0.04e-3".into()];
+        let case = Case::default_case(&sets).unwrap_or_else(|e| panic!("{e}"));
+        let model = build(&case).unwrap_or_else(|e| panic!("{e}"));
+        let p = plan(&case, &model, threads);
+        let mut state = State::initial(&model);
+        let mut stepper = Stepper::new(&model, p.dt);
+        stepper.initialize(&mut state);
+        for _ in 0..p.steps {
+            stepper.step(&mut state);
+        }
+        let f = cpm::fragments::identify(&model, &state);
+        let masses = f.fragments.iter().map(|x| x.mass.to_bits()).collect();
+        (f.of_particle, masses)
+    })
+}
+
+#[test]
+fn the_same_seed_gives_the_same_fragments_for_any_thread_count_and_another_seed_others() {
+    let (ids1, m1) = ring_fragments(1, 1);
+    let (ids2, m2) = ring_fragments(2, 1);
+    println!("default ring, seed 1: {} fragments", m1.len());
+    assert!(m1.len() > 10, "the ring fragments: {} pieces", m1.len());
+    assert_eq!(ids1, ids2, "fragment ids differ between 1 and 2 threads");
+    assert_eq!(m1, m2, "fragment masses differ between 1 and 2 threads");
+    let (ids3, m3) = ring_fragments(2, 2);
+    println!("default ring, seed 2: {} fragments", m3.len());
+    assert!(ids3 != ids1, "another seed gives the same fragments");
+}

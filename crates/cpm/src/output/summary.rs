@@ -62,6 +62,9 @@ pub struct CrackSummary {
     pub fully_open_segments: usize,
     /// Length integrated by the cohesive points (m).
     pub crack_length: f64,
+    /// Length of the fully open cohesive pieces (m): the cracks that
+    /// separate (`G_f x open_length` is what a clean fragmentation dissipates).
+    pub open_length: f64,
 }
 
 impl CrackSummary {
@@ -74,6 +77,7 @@ impl CrackSummary {
             propagations: c.list.iter().filter(|k| k.kind == CrackKind::Propagation).count(),
             fully_open_segments: c.fully_open(law),
             crack_length: c.points.iter().map(|p| p.weight).sum(),
+            open_length: c.points.iter().filter(|p| p.is_open(law)).map(|p| p.weight).sum(),
         }
     }
 }
