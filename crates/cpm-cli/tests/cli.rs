@@ -669,3 +669,29 @@ fn a_killed_sweep_reruns_to_the_same_table() {
     assert_eq!(said.matches("already finished").count(), before, "{said}");
     assert_eq!(sweep_rows(&reference), sweep_rows(&dir));
 }
+
+/// A full disk (writes to /dev/full fail with ENOSPC) stops the run with
+/// exit 1 and a message naming the file and the cause, never a panic.
+#[test]
+fn a_full_disk_fails_with_the_file_and_the_cause() {
+    if !Path::new("/dev/full").exists() {
+        println!("no /dev/full on this system: skipped");
+        return;
+    }
+    let d = temp_dir("disk-full");
+    std::os::unix::fs::symlink("/dev/full", d.join("history.csv")).unwrap();
+    let ring = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/breathing-ring.toml");
+    let o = cpm(&[
+        "run",
+        ring.to_str().unwrap(),
+        "--set",
+        "time.end=1e-7",
+        "--force",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("history.csv") && e.contains("No space left on device"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
