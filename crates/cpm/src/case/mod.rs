@@ -597,12 +597,16 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                     });
                     let b = t.number(r, "B", None, "Mazars exponent", positive);
                     let eps0 = property(r, &mut t, "eps0", "damage threshold strain");
-                    Some(Damage::Mazars {
-                        a: a?,
-                        b: b?,
-                        eps0: eps0?.nominal(),
-                        eps0_distribution: eps0?,
-                    })
+                    // Not `?` here: that would leave the tables after this one unread.
+                    match (a, b, eps0) {
+                        (Some(a), Some(b), Some(e)) => Some(Damage::Mazars {
+                            a,
+                            b,
+                            eps0: e.nominal(),
+                            eps0_distribution: e,
+                        }),
+                        _ => None,
+                    }
                 }
                 None => None,
             };
