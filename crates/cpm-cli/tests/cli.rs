@@ -692,6 +692,9 @@ fn a_full_disk_fails_with_the_file_and_the_cause() {
     ]);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
-    assert!(e.contains("history.csv") && e.contains("No space left on device"), "{e}");
+    assert!(
+        e.contains("history.csv") && e.contains("No space left on device"),
+        "{e}"
+    );
     assert!(!e.contains("panicked"), "{e}");
 }

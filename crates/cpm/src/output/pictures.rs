@@ -43,28 +43,45 @@ pub fn final_state(model: &Model<2>, s: &State<2>, frag: &Fragmentation, min_par
     };
     let r = (0.45 * model.spacing * scale).clamp(0.6, 6.0);
     let big: Vec<bool> = frag.fragments.iter().map(|f| f.particles >= min_particles).collect();
-    for (i, p) in pos.iter().enumerate() {
-        let k = frag.of_particle[i];
-        let colour = if big[k] { fragment_colour(k) } else { GREY };
-        let (x, y) = to_px(p.0, p.1);
-        c.disc(x, y, r, colour);
-    }
-    if let Some(f) = &model.fracture {
-        for p in &s.cracks.points {
-            // Move each piece with the mean displacement of the particles
-            // that own its crack line.
-            let owner = s.cracks.list[p.crack as usize].particle as usize;
-            let u = shown[owner];
-            let [a, b] = p.piece;
-            let (ax, ay) = to_px(a.x + u.x, a.y + u.y);
-            let (bx, by) = to_px(b.x + u.x, b.y + u.y);
-            let open = p.is_open(&f.law);
-            if open {
-                c.line(ax, ay, bx, by, 1.5, BLACK);
-            } else if p.delta_max > 0.0 {
-                c.line(ax, ay, bx, by, 1.0, [110, 110, 110]);
-            }
+    draw_particles_and_cracks(&mut c, model, s, frag, &big, &pos, &shown, &to_px, r, None);
+    // A thin ring is hard to read whole: magnify its top arc in the middle.
+    if matches!(model.shape, crate::geometry::Shape::Annulus { .. }) {
+        let top = pos.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let cx = 0.5 * (lo.0 + hi.0);
+        let half = span / 24.0;
+        let (box_lo, box_hi) = (250.0, 650.0);
+        let zoom = (box_hi - box_lo) / (2.0 * half);
+        let window = (cx - half, top - 1.6 * half, cx + half, top + 0.4 * half);
+        let inset = |x: f64, y: f64| (box_lo + (x - window.0) * zoom, box_lo + (window.3 - y) * zoom);
+        c.rect(box_lo, box_lo, box_hi, box_hi, WHITE);
+        let ri = (0.45 * model.spacing * zoom).clamp(0.6, 8.0);
+        draw_particles_and_cracks(
+            &mut c,
+            model,
+            s,
+            frag,
+            &big,
+            &pos,
+            &shown,
+            &inset,
+            ri,
+            Some((box_lo, box_hi)),
+        );
+        for (a, b, cc, d) in [
+            (box_lo, box_lo, box_hi, box_lo),
+            (box_lo, box_hi, box_hi, box_hi),
+            (box_lo, box_lo, box_lo, box_hi),
+            (box_hi, box_lo, box_hi, box_hi),
+        ] {
+            c.line(a, b, cc, d, 1.0, BLACK);
         }
+        c.text(
+            box_lo,
+            box_hi + 6.0,
+            &format!("top arc, x{:.0} ({} m wide)", zoom / scale, label(2.0 * half)),
+            1,
+            BLACK,
+        );
     }
     c.text(20.0, 16.0, title, 2, BLACK);
     let n = big.iter().filter(|b| **b).count();
@@ -80,6 +97,50 @@ pub fn final_state(model: &Model<2>, s: &State<2>, frag: &Fragmentation, min_par
     c.line(x0, y0, x0 + bar * scale, y0, 2.0, BLACK);
     c.text(x0, y0 - 14.0, &format!("{} m", label(bar)), 1, BLACK);
     c.png()
+}
+
+/// Particles (coloured by fragment, debris grey) and crack pieces through
+/// the map `to_px`; with `clip`, only what falls in that square (pixels).
+#[allow(clippy::too_many_arguments)]
+fn draw_particles_and_cracks(
+    c: &mut Canvas,
+    model: &Model<2>,
+    s: &State<2>,
+    frag: &Fragmentation,
+    big: &[bool],
+    pos: &[(f64, f64)],
+    shown: &[nalgebra::Vector2<f64>],
+    to_px: &dyn Fn(f64, f64) -> (f64, f64),
+    r: f64,
+    clip: Option<(f64, f64)>,
+) {
+    let inside = |x: f64, y: f64| clip.is_none_or(|(a, b)| x >= a + r && x <= b - r && y >= a + r && y <= b - r);
+    for (i, p) in pos.iter().enumerate() {
+        let k = frag.of_particle[i];
+        let colour = if big[k] { fragment_colour(k) } else { GREY };
+        let (x, y) = to_px(p.0, p.1);
+        if inside(x, y) {
+            c.disc(x, y, r, colour);
+        }
+    }
+    if let Some(f) = &model.fracture {
+        for p in &s.cracks.points {
+            // Each piece moves with the particle that owns its line.
+            let owner = s.cracks.list[p.crack as usize].particle as usize;
+            let u = shown[owner];
+            let [a, b] = p.piece;
+            let (ax, ay) = to_px(a.x + u.x, a.y + u.y);
+            let (bx, by) = to_px(b.x + u.x, b.y + u.y);
+            if !(inside(ax, ay) && inside(bx, by)) {
+                continue;
+            }
+            if p.is_open(&f.law) {
+                c.line(ax, ay, bx, by, 1.5, BLACK);
+            } else if p.delta_max > 0.0 {
+                c.line(ax, ay, bx, by, 1.0, [110, 110, 110]);
+            }
+        }
+    }
 }
 
 /// The cumulative distribution of fragment sizes (arc lengths for a ring)
