@@ -606,7 +606,12 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
             .iter()
             .skip(1)
             .zip(values.iter().skip(1))
-            .map(|((name, _), v)| format!("{name} = {v}"))
+            .map(|((name, _), v)| {
+                // Tied keys: the first one, by its last component.
+                let first = name.split('&').next().unwrap_or(name);
+                let short = first.rsplit('.').next().unwrap_or(first);
+                format!("{short} = {}", split_outside(v, '&')[0])
+            })
             .collect::<Vec<_>>()
             .join(", ");
         match groups.iter_mut().find(|g| g.0 == key) {

@@ -124,7 +124,7 @@ fn spacing_for(rate: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "fails: the mean arc length is 2.3 (1e5 /s) to more than 3 times ZMR and grows with refinement; many cracks nucleate (one per ~3 spacings) but few open fully by 20 t_c. See docs/fragmentation.md"]
+#[ignore = "fails: mean arc length 1.89, 1.91, 4.13 x ZMR at 1e5, 3e5, 1e6 /s, slope 0.00 (N saturates near 365), dissipation 1.3-2 x G_c x open length; many cracks nucleate (one per ~3 spacings) and most arrest part-open. See docs/fragmentation.md"]
 fn b5_mean_fragment_size_follows_zhou_molinari_ramesh() {
     let rates = [1e5, 3e5, 1e6];
     let mut means = Vec::new();
@@ -240,7 +240,7 @@ fn b6_obscuration_blocks_nucleations_and_n_is_monotone_in_k() {
 /// B10: N at 1e5 /s at four spacings; converged when the two finest differ
 /// by less than 10 %.
 #[test]
-#[ignore = "fails: N falls with refinement (see docs/fragmentation.md for the figures)"]
+#[ignore = "fails: N = 200, 225, 156, 53 at 0.06, 0.045, 0.03, 0.02 mm (falls with refinement as the nucleations grow); see docs/fragmentation.md"]
 fn b10_fragment_count_converges_with_spacing() {
     let rate = 1e5;
     let mut ns = Vec::new();

@@ -275,13 +275,16 @@ fn panel(
     };
     ax.draw(c, title, x_title, y_title);
     let mut legend: Vec<(Rgb, String)> = Vec::new();
+    // Laws and simulated series in disjoint colours.
+    const LAWS: [usize; 4] = [3, 4, 5, 6];
+    const SERIES: [usize; 6] = [0, 1, 2, 9, 8, 7];
     for (k, l) in laws.iter().enumerate() {
-        let colour = PALETTE[(k + 3) % PALETTE.len()];
+        let colour = PALETTE[LAWS[k % LAWS.len()]];
         ax.curve(c, &l.points, 2.0, colour);
         legend.push((colour, l.name.clone()));
     }
     for (k, s) in series.iter().enumerate() {
-        let colour = PALETTE[k % 3];
+        let colour = PALETTE[SERIES[k % SERIES.len()]];
         ax.markers(c, &s.points, colour);
         legend.push((colour, s.name.clone()));
     }
