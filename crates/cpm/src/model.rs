@@ -289,7 +289,17 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
         .map(|x| match &case.initial_velocity {
             InitialVelocity::None => P2::zeros(),
             InitialVelocity::Uniform(v) => P2::new(v[0], v[1]),
-            InitialVelocity::Radial { strain_rate, center } => (x - P2::new(center[0], center[1])) * *strain_rate,
+            InitialVelocity::Radial {
+                strain_rate,
+                center,
+                radius,
+            } => {
+                let d = x - P2::new(center[0], center[1]);
+                match radius {
+                    Some(r) if d.norm() > 0.0 => d * (*strain_rate * r / d.norm()),
+                    _ => d * *strain_rate,
+                }
+            }
             InitialVelocity::Linear {
                 strain_rate,
                 axis,

@@ -305,12 +305,16 @@ pub enum InitialVelocity {
     None,
     /// The same velocity everywhere (m/s).
     Uniform([f64; 2]),
-    /// `v = strain_rate (X - center)`.
+    /// `v = strain_rate (X - center)`, or with a `radius` the same radial
+    /// speed `strain_rate radius` everywhere (pure hoop stretching of a thin
+    /// ring, without the radial stretching of a uniform dilation).
     Radial {
         /// 1/s.
         strain_rate: f64,
         /// m.
         center: [f64; 2],
+        /// Radius whose speed every particle gets (m), if any.
+        radius: Option<f64>,
     },
     /// `v_axis = strain_rate (X_axis - center_axis)`, the other component 0.
     Linear {
@@ -1060,10 +1064,16 @@ fn read_initial_velocity(r: &mut Reader, mut t: Table<'_>) -> Option<InitialVelo
         2 => {
             let rate = t.number(r, "strain_rate", None, "1/s", finite);
             let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
-            Some(InitialVelocity::Radial {
-                strain_rate: rate?,
-                center: center?,
-            })
+            let radius = t.opt_number(r, "radius", "m: every particle gets the radial speed strain_rate x radius", positive);
+            let bad = t.has("radius") && radius.is_none();
+            match (rate, center, bad) {
+                (Some(strain_rate), Some(center), false) => Some(InitialVelocity::Radial {
+                    strain_rate,
+                    center,
+                    radius,
+                }),
+                _ => None,
+            }
         }
         _ => {
             let rate = t.number(r, "strain_rate", None, "1/s", finite);
