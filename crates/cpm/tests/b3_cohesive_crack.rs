@@ -87,3 +87,34 @@ fn separated_halves_carry_no_strain_energy() {
     println!("B4 strain energy left {:.2} % of peak", 100.0 * o.strain_left);
     assert!(o.strain_left < 0.01);
 }
+
+/// The snapshot fields see the enriched strain: after the strip has split,
+/// the strain energy density carried to the particles, integrated with
+/// their volumes, matches the solver's strain energy (a field built from
+/// the standard degrees of freedom alone would count the opening as strain,
+/// orders of magnitude more).
+#[test]
+fn snapshot_strain_energy_matches_the_solver_across_an_open_crack() {
+    let case = cpm::Case::from_text("b3.toml", CASE, &["discretization.spacing=2e-4".into()])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
+    let plan = cpm::run::plan(&case, &model, 1);
+    let mut s = State::initial(&model);
+    let mut st = Stepper::new(&model, plan.dt);
+    st.initialize(&mut s);
+    for _ in 0..plan.steps {
+        st.step(&mut s);
+    }
+    assert_eq!(identify(&model, &s).fragments.len(), 2, "the strip has split");
+    let fields = ["strain_energy_density".to_string()];
+    let arrays = cpm::output::fields::particle_arrays(&model, &s, &fields, None);
+    let w = &arrays[0].values;
+    let from_fields: f64 = w.iter().zip(&model.particles.volume).map(|(w, v)| w * v).sum();
+    let e = st.energy(&s);
+    let bulk = e.strain - s.cracks.recoverable();
+    println!("B3 split strip: strain energy from the snapshot field {from_fields:.4e} J/m, solver {bulk:.4e} J/m");
+    assert!(
+        from_fields < 2.0 * bulk && from_fields > 0.5 * bulk,
+        "snapshot field {from_fields:e} vs solver {bulk:e}"
+    );
+}

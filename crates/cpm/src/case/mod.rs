@@ -1064,7 +1064,12 @@ fn read_initial_velocity(r: &mut Reader, mut t: Table<'_>) -> Option<InitialVelo
         2 => {
             let rate = t.number(r, "strain_rate", None, "1/s", finite);
             let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
-            let radius = t.opt_number(r, "radius", "m: every particle gets the radial speed strain_rate x radius", positive);
+            let radius = t.opt_number(
+                r,
+                "radius",
+                "m: every particle gets the radial speed strain_rate x radius",
+                positive,
+            );
             let bad = t.has("radius") && radius.is_none();
             match (rate, center, bad) {
                 (Some(strain_rate), Some(center), false) => Some(InitialVelocity::Radial {

@@ -10,14 +10,19 @@ use rayon::prelude::*;
 
 /// Cauchy stress, Green-Lagrange strain and strain energy density at each
 /// quadrature point of a 2D model.
+/// The strain includes the enriched part (the same gather as the step).
 fn point_quantities(model: &Model<2>, s: &State<2>) -> Vec<(Matrix2<f64>, Matrix2<f64>, f64)> {
     let mat = model.material;
+    let enrichment = (!s.cracks.list.is_empty()).then(|| crate::crack::enrichment::Enrichment::build(model, &s.cracks));
     (0..model.quadrature.len())
         .into_par_iter()
         .map(|q| {
-            let h = displacement_gradient(model, &s.u, q);
+            let mut h = displacement_gradient(model, &s.u, q);
+            if let Some(en) = &enrichment {
+                h += en.gradient(&s.cracks.u, q);
+            }
             let e = green_lagrange(&h);
-            let keep = 1.0 - s.damage[q];
+            let keep = (1.0 - s.damage[q]) * model.stiffness_at(q);
             let pk2 = mat.stress(&e) * keep;
             let f = Matrix2::identity() + h;
             let j = f.determinant();
