@@ -296,10 +296,11 @@ fn every_example_is_a_valid_case() {
 #[test]
 fn check_warns_when_the_step_does_not_resolve_the_loading() {
     let ring = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/b5-ring-1e5.toml");
-    let o = cpm(&["check", ring.to_str().unwrap()]);
+    // The example's step resolves the loading; five times that does not.
+    let o = cpm(&["check", ring.to_str().unwrap(), "--set", "time.dt=1e-10"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stderr(&o).contains("warning: the stress rises by"), "{}", stderr(&o));
-    let o = cpm(&["check", ring.to_str().unwrap(), "--set", "time.cfl=0.002"]);
+    let o = cpm(&["check", ring.to_str().unwrap()]);
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 }
 
