@@ -296,3 +296,77 @@ fn b7_reduced_heterogeneity_changes_the_fragment_count_in_the_direction_found() 
     let (n40, _, hi40) = stats(40);
     assert!(n5 > n40 && lo5 > hi40, "m = 5: {n5}, m = 40: {n40}");
 }
+
+/// One crack in a bar stretched at 1e5 /s (the B5 material; strength 1.5 GPa
+/// but 300 MPa on a weak line at the centre, so it cracks alone): its
+/// opening follows the 1D wave solution `delta' = 2 (E eps_dot t - t(delta)) / (rho c)`
+/// from its nucleation at `sigma_c / (E eps_dot)`; the times to full opening
+/// agree within 10 %. (Measured: 21.71 ns after nucleation against 22.64 ns.)
+#[test]
+fn a_single_crack_opens_as_the_one_dimensional_wave_solution_says() {
+    let text = r#"
+name = "one-crack-bar"
+[geometry]
+shape = "rectangle"
+width = 0.01
+height = 0.09e-3
+[discretization]
+spacing = 0.03e-3
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.3
+plane = "stress"
+[initial_velocity]
+kind = "linear"
+axis = "x"
+strain_rate = 1e5
+center = [0.005, 0.0]
+[cohesive]
+strength = 1500e6
+fracture_energy = 100.0
+[initiation]
+criterion = "rankine"
+weak_lines = [{ from = [0.005, -0.001], to = [0.005, 0.001], factor = 0.2 }]
+[time]
+end = 4.0e-8
+dt = 1.818e-11
+"#;
+    let case = cpm::Case::from_text("bar.toml", text, &[]).expect("valid");
+    let model = cpm::build(&case).expect("model");
+    let plan = cpm::run::plan(&case, &model, rayon::current_num_threads());
+    let mut s = cpm::solver::State::initial(&model);
+    let mut st = cpm::solver::Stepper::new(&model, plan.dt);
+    st.initialize(&mut s);
+    let (rho, rate) = (2750.0, 1e5);
+    let delta_c = 2.0 * G_C / SIGMA_C;
+    let mut t_sim = None;
+    for _ in 0..plan.steps {
+        st.step(&mut s);
+        let p = &s.cracks.points;
+        if t_sim.is_none() && !p.is_empty() {
+            let mean = p.iter().map(|q| q.delta_max).sum::<f64>() / p.len() as f64;
+            if mean >= delta_c {
+                t_sim = Some(s.time);
+            }
+        }
+    }
+    assert_eq!(s.cracks.list.iter().filter(|c| c.is_primary()).count(), 1, "one crack");
+    let t_sim = t_sim.expect("the crack opened fully");
+    // The 1D solution, explicit Euler at 1 ps.
+    let z = rho * (E / rho).sqrt();
+    let t_n = SIGMA_C / (E * rate);
+    let (mut t, mut d, h) = (t_n, 0.0f64, 1e-12);
+    while d < delta_c {
+        let traction = SIGMA_C * (1.0 - d / delta_c);
+        d = (d + h * 2.0 * (E * rate * t - traction) / z).max(0.0);
+        t += h;
+    }
+    println!(
+        "single crack: fully open {:.2} ns after nucleation (1D solution {:.2} ns)",
+        1e9 * (t_sim - t_n),
+        1e9 * (t - t_n)
+    );
+    let rel = ((t_sim - t_n) - (t - t_n)).abs() / (t - t_n);
+    assert!(rel < 0.1, "time to full opening differs by {:.1} %", 100.0 * rel);
+}
