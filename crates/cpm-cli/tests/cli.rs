@@ -207,7 +207,7 @@ fn default_run_writes_summary_history_and_snapshots() {
     ] {
         assert!(summary["energy"].get(key).is_some(), "summary.json energy lacks {key}");
     }
-    assert_eq!(summary["particles"], 10000);
+    assert_eq!(summary["particles"], 9232);
     assert!(summary["energy"]["balance_error"].as_f64().unwrap() < 0.005);
     // The default case fragments, and says so beside the laws.
     let n = summary["fragments"]["count_min_particles"].as_u64().unwrap();
