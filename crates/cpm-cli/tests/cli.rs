@@ -94,7 +94,7 @@ fn several_errors_are_all_reported() {
     let text = cpm::case::DEFAULT_CASE
         .replacen("density = 2750.0", "density = -1.0", 1)
         .replacen("poisson_ratio = 0.3", "poisson_ratio = 0.5", 1)
-        .replacen("lattice = \"polar\"", "lattice = \"polr\"", 1);
+        .replacen("lattice = \"hexagonal\"", "lattice = \"hexagnal\"", 1);
     let path = d.join("case.toml");
     std::fs::write(&path, text).unwrap();
     let o = cpm(&["check", path.to_str().unwrap()]);
@@ -104,7 +104,7 @@ fn several_errors_are_all_reported() {
         "`material.density`",
         "`material.poisson_ratio`",
         "`discretization.lattice`",
-        "did you mean \"polar\"?",
+        "did you mean \"hexagonal\"?",
         "3 errors in the case",
     ] {
         assert!(e.contains(key), "missing {key} in: {e}");
@@ -162,7 +162,7 @@ fn check_prints_the_plan_without_running() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     for line in [
-        "particles            1000",
+        "particles            9232\n",
         "dt critical",
         "steps",
         "memory (estimate)",
