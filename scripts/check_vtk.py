@@ -10,7 +10,7 @@ Checks, for the built-in default case (the fragmenting ring):
 - every snapshot has `particles` points (summary.json);
 - at t = 0 the displacement is zero and the velocity is the initial radial
   field v = strain_rate * X (to 1e-12 relative);
-- the `mass` field sums to density * ring area (to 1e-12 relative);
+- the `mass` field sums to density * ring area (to 1e-10 relative: round-off of cut cells);
 - the fracture fields (damage, crack, fragment, obscured, the sampled
   properties) are present, and the fracture checks below hold.
 """
@@ -94,7 +94,9 @@ def main():
         fail(f"initial velocity differs from the radial field by {err:.2e}")
     area = math.pi * (8.008e-3**2 - 7.908e-3**2)
     merr = abs(m.sum() - 2750.0 * area) / (2750.0 * area)
-    if merr > 1e-12:
+    # Round-off: each cut cell is the difference of two disc-box areas of a
+    # ring 1.25 % as thick as its radius (measured 3.4e-12 on the hexagonal lattice).
+    if merr > 1e-10:
         fail(f"mass sums to {m.sum()}, expected {2750.0 * area} (relative {merr:.2e})")
     for name in ["stress", "strain", "strain_energy_density", "volume", "damage", "cracked",
                  "crack_normal", "fragment", "obscured", "youngs_modulus", "strength",
