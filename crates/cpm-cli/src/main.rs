@@ -328,7 +328,7 @@ fn sweep(
     })?;
     let failed = results.iter().filter(|r| matches!(r.1, Outcome::Failed(_))).count();
     say!(
-        "outputs              {}/{{sweep.csv, sweep_summary.csv}}",
+        "outputs              {}/{{sweep.csv, sweep_summary.csv, sweep.png, report.md}}",
         out.display()
     );
     if failed > 0 {
@@ -413,7 +413,7 @@ fn execute(
         );
     }
     say!(
-        "outputs              {}/{{particles.pvd, history.csv, summary.json}}",
+        "outputs              {}/{{particles.pvd, history.csv, summary.json, report.md, final_state.png}}",
         out.display()
     );
     Ok(())
