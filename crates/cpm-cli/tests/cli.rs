@@ -551,6 +551,13 @@ fn a_sweep_runs_the_product_of_values_and_seeds_and_skips_finished_runs() {
     let summary = std::fs::read_to_string(dir.join("sweep_summary.csv")).unwrap();
     assert_eq!(summary.lines().count(), 1 + 4, "{summary}");
     assert!(summary.lines().nth(1).unwrap().starts_with("0,5e4,80,2,"), "{summary}");
+    let png = std::fs::read(dir.join("sweep.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "sweep.png is a PNG");
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("](sweep.png)") && report.contains("| 5e4 | 80 | 2 |"),
+        "{report}"
+    );
     // Rerun: nothing to do.
     let o = cpm(&args);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
