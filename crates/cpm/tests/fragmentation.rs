@@ -16,17 +16,22 @@ const R: f64 = 0.05 / (2.0 * std::f64::consts::PI);
 /// ring), the step keeping the stress rise per step at a sixth of the
 /// scatter's half-width, end at 20 t_c. `extra` is appended (more tables).
 fn ring(rate: f64, spacing: f64, seed: u64, extra: &str) -> String {
+    ring_until(rate, spacing, seed, extra, 20.0)
+}
+
+/// The B5 ring ending at `t_end` t_c.
+fn ring_until(rate: f64, spacing: f64, seed: u64, extra: &str, t_end: f64) -> String {
     let uniform = format!(
         "{{ distribution = \"uniform\", min = {:e}, max = {:e} }}",
         0.99 * SIGMA_C,
         1.01 * SIGMA_C
     );
     let dt = 0.01 * SIGMA_C / 6.0 / (E * rate);
-    ring_with(rate, spacing, seed, &uniform, &format!("dt = {dt:e}"), extra)
+    ring_with(rate, spacing, seed, &uniform, &format!("dt = {dt:e}"), extra, t_end)
 }
 
 /// The ring with a given strength (a TOML value) and time step line.
-fn ring_with(rate: f64, spacing: f64, seed: u64, strength: &str, step: &str, extra: &str) -> String {
+fn ring_with(rate: f64, spacing: f64, seed: u64, strength: &str, step: &str, extra: &str, t_end: f64) -> String {
     let t_c = SIGMA_C / (E * rate);
     let (ri, ro) = (R - 1.5 * spacing, R + 1.5 * spacing);
     format!(
@@ -60,7 +65,7 @@ end = {end:e}
 interval = 0
 {extra}
 "#,
-        end = 20.0 * t_c,
+        end = t_end * t_c,
     )
 }
 
@@ -139,6 +144,36 @@ fn b5_at_1e5_the_mean_fragment_size_is_within_the_zmr_band() {
         "mean size {:.2} of ZMR",
         size / zmr
     );
+}
+
+/// B5's size and slope criteria with the fragments counted at 40 t_c,
+/// when the count has stopped growing (at 1e6 /s it rises until about
+/// 35 t_c; BENCHMARKS.md asks for about 20 t_c, where 1e6 /s fails: see
+/// the ignored test below). Seed 1. Measured: 1.24, 1.37, 1.41 x ZMR,
+/// slope -0.62 (about 4 minutes on 2 cores).
+#[test]
+fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
+    let mut sizes = Vec::new();
+    for rate in [1e5, 3e5, 1e6] {
+        let s = run(
+            &ring_until(rate, spacing_for(rate), 1, "", 40.0),
+            &format!("b5-40-{rate}"),
+        );
+        let (n, size, nuc, diss, zmr) = figures(&s);
+        println!(
+            "B5 at 40 t_c, rate {rate:.0e}: N = {n}, {nuc} nucleations, mean arc {size:.4e} m = {:.2} ZMR, dissipated / (G_c open length) {diss:.3}",
+            size / zmr
+        );
+        assert!(
+            (0.67..=1.5).contains(&(size / zmr)),
+            "rate {rate:e}: mean size {:.2} of ZMR",
+            size / zmr
+        );
+        sizes.push(size);
+    }
+    let slope = (sizes[2] / sizes[1]).ln() / (1e6f64 / 3e5).ln();
+    println!("B5 at 40 t_c: slope 3e5 -> 1e6 {slope:.3}");
+    assert!((-0.75..=-0.55).contains(&slope), "slope {slope:.3}");
 }
 
 #[test]
@@ -243,7 +278,7 @@ fn b6_obscuration_on_the_b5_ring() {
 fn b6_obscuration_blocks_nucleations_and_n_is_monotone_in_k() {
     let weibull = format!("{{ distribution = \"weibull\", modulus = 10, scale = {SIGMA_C:e} }}");
     let rows = obscuration_rows("Weibull m = 10, 1e4 /s", &[0.0, 0.38, 0.5, 1.0, 3.0], &|extra| {
-        ring_with(1e4, 0.06e-3, 1, &weibull, "cfl = 0.4", extra)
+        ring_with(1e4, 0.06e-3, 1, &weibull, "cfl = 0.4", extra, 20.0)
     });
     for w in rows.windows(2) {
         assert!(w[1].2 <= w[0].2, "nucleations grow with k: {:?} then {:?}", w[0], w[1]);
