@@ -428,17 +428,10 @@ fn print_laws(l: &cpm::laws::Comparison, count: usize) {
         l.s0,
         if l.length.is_some() { " over the ring" } else { "" }
     );
-    let n = |s: f64| l.length.map_or(String::new(), |len| format!(" ({:.0})", len / s));
     say!("  simulated          {:.4e} m ({count})", l.simulated_mean_size);
-    for (name, s) in [
-        ("Zhou-Molinari-Ramesh", l.zhou_molinari_ramesh),
-        ("Glenn-Chudnovsky", l.glenn_chudnovsky),
-        ("Grady", l.grady),
-    ] {
-        say!("  {name:<18} {s:.4e} m{}", n(s));
-    }
-    if let Some(m) = l.mott {
-        say!("  {:<18} {m:.4e} m{}", "Mott (obscuration)", n(m));
+    for (name, s) in l.sizes() {
+        let n = l.count(s).map_or(String::new(), |n| format!(" ({n:.0})"));
+        say!("  {name:<18} {s:.4e} m{n}");
     }
 }
 

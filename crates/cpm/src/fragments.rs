@@ -379,7 +379,14 @@ impl Fragmentation {
         let arc_lengths: Option<Vec<f64>> = kept.iter().map(|f| f.arc_length).collect();
         let mut sizes = in_order.clone();
         sizes.sort_by(f64::total_cmp);
-        let in_order_for_fits = in_order.clone();
+        let size_fits = SizeFits::of(arc_lengths.as_deref().unwrap_or(&in_order));
+        let mean = |x: &[f64]| {
+            if x.is_empty() {
+                0.0
+            } else {
+                x.iter().sum::<f64>() / x.len() as f64
+            }
+        };
         let total: f64 = self.fragments.iter().map(|f| f.mass).sum();
         let largest = self.fragments.iter().map(|f| f.mass).fold(0.0, f64::max);
         let median = match sizes.len() {
@@ -390,23 +397,13 @@ impl Fragmentation {
         FragmentSummary {
             count: self.fragments.len(),
             count_min_particles: sizes.len(),
-            mean_size: if sizes.is_empty() {
-                0.0
-            } else {
-                sizes.iter().sum::<f64>() / sizes.len() as f64
-            },
+            mean_size: mean(&sizes),
             median_size: median,
             largest_mass_fraction: if total > 0.0 { largest / total } else { 0.0 },
             sizes: in_order,
             masses,
-            size_fits: SizeFits::of(arc_lengths.as_deref().unwrap_or(&in_order_for_fits)),
-            mean_arc_length: arc_lengths.as_ref().map(|a| {
-                if a.is_empty() {
-                    0.0
-                } else {
-                    a.iter().sum::<f64>() / a.len() as f64
-                }
-            }),
+            size_fits,
+            mean_arc_length: arc_lengths.as_deref().map(mean),
             arc_lengths,
         }
     }

@@ -222,6 +222,25 @@ pub struct Comparison {
 }
 
 impl Comparison {
+    /// The laws' sizes by name, in the order they are reported (Mott only
+    /// when it applies) (m).
+    pub fn sizes(&self) -> Vec<(&'static str, f64)> {
+        let mut v = vec![
+            ("Zhou-Molinari-Ramesh", self.zhou_molinari_ramesh),
+            ("Glenn-Chudnovsky", self.glenn_chudnovsky),
+            ("Grady", self.grady),
+        ];
+        if let Some(m) = self.mott {
+            v.push(("Mott (obscuration)", m));
+        }
+        v
+    }
+
+    /// The fragment count a size means over a ring's circumference.
+    pub fn count(&self, size: f64) -> Option<f64> {
+        self.length.map(|l| l / size)
+    }
+
     /// The laws for a case with fracture and a strain-rate initial velocity,
     /// with the simulated statistics `fragments`; `None` otherwise.
     pub fn of(
@@ -229,15 +248,8 @@ impl Comparison {
         model: &crate::Model<2>,
         fragments: &crate::fragments::FragmentSummary,
     ) -> Option<Self> {
-        use crate::case::InitialVelocity;
         let f = case.fracture.as_ref()?;
-        let strain_rate = match case.initial_velocity {
-            InitialVelocity::Radial { strain_rate, .. } | InitialVelocity::Linear { strain_rate, .. } => strain_rate,
-            _ => return None,
-        };
-        if strain_rate <= 0.0 {
-            return None;
-        }
+        let strain_rate = case.initial_velocity.strain_rate().filter(|r| *r > 0.0)?;
         let p = Problem {
             youngs_modulus: case.material.youngs_modulus,
             density: case.material.density,

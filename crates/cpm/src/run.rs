@@ -92,12 +92,10 @@ pub fn holds_a_run(dir: &Path) -> Option<PathBuf> {
 /// strength scatter, or cracks nucleate in bunches and the fragment count
 /// depends on dt (BENCHMARKS.md B5; docs/fracture.md measured it on the ring).
 fn resolution_warnings(case: &Case, dt: f64) -> Vec<String> {
-    use crate::case::InitialVelocity;
     use crate::stochastic::Distribution;
     let Some(f) = &case.fracture else { return Vec::new() };
-    let rate = match case.initial_velocity {
-        InitialVelocity::Radial { strain_rate, .. } | InitialVelocity::Linear { strain_rate, .. } => strain_rate.abs(),
-        _ => return Vec::new(),
+    let Some(rate) = case.initial_velocity.strain_rate().map(f64::abs) else {
+        return Vec::new();
     };
     let scatter = match f.cohesive.strength_distribution {
         Distribution::Constant(_) => return Vec::new(),
@@ -300,7 +298,8 @@ fn nucleations_csv(model: &Model<2>, s: &State<2>) -> String {
 }
 
 impl Snapshots<'_> {
-    fn write(&mut self, model: &Model<2>, s: &State<2>) -> Result<(), OutputError> {
+    fn write(&mut self, stepper: &Stepper<'_, 2>, s: &State<2>) -> Result<(), OutputError> {
+        let model = stepper.model();
         let file = format!(
             "particles_{:06}.vtu",
             self.entries.iter().filter(|e| e.part == 0).count()
@@ -315,7 +314,7 @@ impl Snapshots<'_> {
             .collect();
         let index = self.entries.iter().filter(|e| e.part == 0).count();
         let frag = model.fracture.as_ref().map(|_| identify(model, s));
-        let arrays = particle_arrays(model, s, self.fields, frag.as_ref().map(|f| f.of_particle.as_slice()));
+        let arrays = particle_arrays(stepper, s, self.fields, frag.as_ref().map(|f| f.of_particle.as_slice()));
         write_atomic(&self.dir.join(&file), &vtu_bytes(&points, &arrays))?;
         self.entries.push(PvdEntry {
             time: s.time,
@@ -485,7 +484,7 @@ pub fn run_from(
             if let Err(e) = record(&stepper, &state, &mut history, &mut frag_cache) {
                 // Keep the blown-up state for inspection (best effort).
                 if matches!(e, RunError::NonFinite { .. }) {
-                    let _ = snaps.write(model, &state);
+                    let _ = snaps.write(&stepper, &state);
                 }
                 return Err(e);
             }
@@ -494,12 +493,12 @@ pub fn run_from(
             }
         }
         if t >= next_snap - 1e-12 * snap_every || (last && snap_every == 0.0) {
-            snaps.write(model, &state)?;
+            snaps.write(&stepper, &state)?;
             while next_snap <= t + 1e-12 * snap_every {
                 next_snap += snap_every;
             }
         } else if last && snaps.entries.last().is_none_or(|e| e.time < t) {
-            snaps.write(model, &state)?;
+            snaps.write(&stepper, &state)?;
         }
         if last {
             break;

@@ -702,35 +702,38 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
         if sweep.sets.is_empty() { "none".to_string() } else { format!("`{}`", sweep.sets.join("`, `")) }
     );
     let _ = writeln!(r, "![sweep]({SWEEP_PNG})\n");
-    let head: Vec<&str> = sweep.vary.iter().map(|v| v.0.as_str()).collect();
-    let _ = writeln!(
-        r,
-        "| {} | runs | fragments (mean +- std) | 95 % interval | mean size (m) | 95 % interval (m) | nucleations | ZMR size (m) |",
-        head.join(" | ")
-    );
-    let _ = writeln!(r, "|{}", "---|".repeat(head.len() + 7));
-    for (values, figs) in &points {
-        let pick = |f: &dyn Fn(&RunFigures) -> f64| mean_interval(&figs.iter().map(f).collect::<Vec<_>>());
-        let (n, ns, nlo, nhi) = pick(&|r| r.fragments);
-        let (s, _, slo, shi) = pick(&|r| r.mean_size);
-        let (nu, _, _, _) = pick(&|r| r.nucleations);
-        let (z, _, _, _) = pick(&|r| r.zhou_molinari_ramesh);
-        let _ = writeln!(
-            r,
-            "| {} | {} | {:.1} +- {:.1} | [{:.1}, {:.1}] | {} | [{}, {}] | {:.1} | {} |",
-            values.join(" | "),
-            figs.len(),
-            n,
-            ns,
-            nlo,
-            nhi,
-            g(s),
-            g(slo),
-            g(shi),
-            nu,
-            g(z)
-        );
-    }
+    let mut head: Vec<&str> = sweep.vary.iter().map(|v| v.0.as_str()).collect();
+    head.extend([
+        "runs",
+        "fragments (mean +- std)",
+        "95 % interval",
+        "mean size (m)",
+        "95 % interval (m)",
+        "nucleations",
+        "ZMR size (m)",
+    ]);
+    let rows: Vec<Vec<String>> = points
+        .iter()
+        .map(|(values, figs)| {
+            let pick = |f: &dyn Fn(&RunFigures) -> f64| mean_interval(&figs.iter().map(f).collect::<Vec<_>>());
+            let (n, ns, nlo, nhi) = pick(&|r| r.fragments);
+            let (s, _, slo, shi) = pick(&|r| r.mean_size);
+            let (nu, _, _, _) = pick(&|r| r.nucleations);
+            let (z, _, _, _) = pick(&|r| r.zhou_molinari_ramesh);
+            let mut row = values.clone();
+            row.extend([
+                figs.len().to_string(),
+                format!("{n:.1} +- {ns:.1}"),
+                format!("[{nlo:.1}, {nhi:.1}]"),
+                g(s),
+                format!("[{}, {}]", g(slo), g(shi)),
+                format!("{nu:.1}"),
+                g(z),
+            ]);
+            row
+        })
+        .collect();
+    crate::output::report::table(&mut r, &head, &rows);
     write_atomic(&out.join("report.md"), r.as_bytes())
 }
 

@@ -99,15 +99,10 @@ fn snapshot_strain_energy_matches_the_solver_across_an_open_crack() {
         .unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
     let plan = cpm::run::plan(&case, &model, 1);
-    let mut s = State::initial(&model);
-    let mut st = Stepper::new(&model, plan.dt);
-    st.initialize(&mut s);
-    for _ in 0..plan.steps {
-        st.step(&mut s);
-    }
+    let (s, st) = common::run_to_end(&model, &plan);
     assert_eq!(identify(&model, &s).fragments.len(), 2, "the strip has split");
     let fields = ["strain_energy_density".to_string()];
-    let arrays = cpm::output::fields::particle_arrays(&model, &s, &fields, None);
+    let arrays = cpm::output::fields::particle_arrays(&st, &s, &fields, None);
     let w = &arrays[0].values;
     let from_fields: f64 = w.iter().zip(&model.particles.volume).map(|(w, v)| w * v).sum();
     let e = st.energy(&s);

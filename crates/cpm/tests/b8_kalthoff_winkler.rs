@@ -3,7 +3,8 @@
 //! from the cracked particles near the tip.
 
 use cpm::crack::CrackKind;
-use cpm::solver::{State, Stepper};
+mod common;
+
 use nalgebra::Vector2;
 
 const CASE: &str = include_str!("../../../examples/b8-kalthoff-winkler.toml");
@@ -27,12 +28,7 @@ fn crack_leaves_the_notch_tip_at_sixty_to_seventy_five_degrees() {
     let case = cpm::Case::from_text("b8.toml", CASE, &[]).unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
     let plan = cpm::run::plan(&case, &model, 1);
-    let mut s = State::initial(&model);
-    let mut st = Stepper::new(&model, plan.dt);
-    st.initialize(&mut s);
-    for _ in 0..plan.steps {
-        st.step(&mut s);
-    }
+    let (s, st) = common::run_to_end(&model, &plan);
     let tip = Vector2::new(0.05, 0.025);
     let near: Vec<Vector2<f64>> = s
         .cracks

@@ -5,7 +5,7 @@
 mod common;
 
 use cpm::run::plan;
-use cpm::solver::{State, Stepper};
+use cpm::solver::State;
 use cpm::{build, Case};
 
 const CASE: &str = r#"
@@ -89,12 +89,7 @@ fn run_with(threads: usize, text: &str, sets: &[String]) -> (Vec<u64>, u64, Vec<
             "the model must be large enough to split across threads"
         );
         let p = plan(&case, &model, threads);
-        let mut state = State::initial(&model);
-        let mut stepper = Stepper::new(&model, p.dt);
-        stepper.initialize(&mut state);
-        for _ in 0..p.steps {
-            stepper.step(&mut state);
-        }
+        let (state, stepper) = common::run_to_end(&model, &p);
         let e = stepper.energy(&state);
         let build_bits: Vec<u64> = model
             .particles
@@ -157,12 +152,7 @@ fn ring_fragments(threads: usize, seed: u64) -> (Vec<usize>, Vec<u64>) {
         let case = Case::default_case(&sets).unwrap_or_else(|e| panic!("{e}"));
         let model = build(&case).unwrap_or_else(|e| panic!("{e}"));
         let p = plan(&case, &model, threads);
-        let mut state = State::initial(&model);
-        let mut stepper = Stepper::new(&model, p.dt);
-        stepper.initialize(&mut state);
-        for _ in 0..p.steps {
-            stepper.step(&mut state);
-        }
+        let (state, _) = common::run_to_end(&model, &p);
         let f = cpm::fragments::identify(&model, &state);
         let masses = f.fragments.iter().map(|x| x.mass.to_bits()).collect();
         (f.of_particle, masses)

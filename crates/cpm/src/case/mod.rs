@@ -327,6 +327,18 @@ pub enum InitialVelocity {
     },
 }
 
+impl InitialVelocity {
+    /// The strain rate of a radial or linear field (1/s), `None` otherwise.
+    pub fn strain_rate(&self) -> Option<f64> {
+        match self {
+            InitialVelocity::Radial { strain_rate, .. } | InitialVelocity::Linear { strain_rate, .. } => {
+                Some(*strain_rate)
+            }
+            InitialVelocity::None | InitialVelocity::Uniform(_) => None,
+        }
+    }
+}
+
 /// Where a boundary condition acts.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Region {

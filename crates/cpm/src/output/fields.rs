@@ -2,25 +2,21 @@
 //! to particles by the kernel-weighted average of MODEL.md eq. 14.
 
 use super::vtk::Array;
-use crate::model::Model;
-use crate::solver::step::{displacement_gradient, green_lagrange};
-use crate::solver::State;
+use crate::solver::step::green_lagrange;
+use crate::solver::{State, Stepper};
 use nalgebra::{Matrix2, Vector2};
 use rayon::prelude::*;
 
 /// Cauchy stress, Green-Lagrange strain and strain energy density at each
-/// quadrature point of a 2D model.
-/// The strain includes the enriched part (the same gather as the step).
-fn point_quantities(model: &Model<2>, s: &State<2>) -> Vec<(Matrix2<f64>, Matrix2<f64>, f64)> {
+/// quadrature point of a 2D model, from the stepper's gradient (enriched
+/// part included).
+fn point_quantities(stepper: &Stepper<'_, 2>, s: &State<2>) -> Vec<(Matrix2<f64>, Matrix2<f64>, f64)> {
+    let model = stepper.model();
     let mat = model.material;
-    let enrichment = (!s.cracks.list.is_empty()).then(|| crate::crack::enrichment::Enrichment::build(model, &s.cracks));
     (0..model.quadrature.len())
         .into_par_iter()
         .map(|q| {
-            let mut h = displacement_gradient(model, &s.u, q);
-            if let Some(en) = &enrichment {
-                h += en.gradient(&s.cracks.u, q);
-            }
+            let h = stepper.gradient(s, q);
             let e = green_lagrange(&h);
             let keep = (1.0 - s.damage[q]) * model.stiffness_at(q);
             let pk2 = mat.stress(&e) * keep;
@@ -40,18 +36,20 @@ fn vec3(v: &Vector2<f64>) -> [f64; 3] {
     [v.x, v.y, 0.0]
 }
 
-/// The requested snapshot arrays (names from [`crate::case::FIELDS`]);
-/// fracture fields only with a fracture model (`fragment` ids given).
+/// The requested snapshot arrays (names from [`crate::case::FIELDS`]) of
+/// the state `s` that `stepper` advances; fracture fields only with a
+/// fracture model (`fragment` ids given).
 pub fn particle_arrays<'a>(
-    model: &Model<2>,
+    stepper: &Stepper<'_, 2>,
     s: &State<2>,
     fields: &'a [String],
     fragment: Option<&[usize]>,
 ) -> Vec<Array<'a>> {
+    let model = stepper.model();
     let want = |n: &str| fields.iter().any(|f| f == n);
     let needs_points = ["stress", "strain", "strain_energy_density"].iter().any(|n| want(n));
     let averaged: Vec<(Matrix2<f64>, Matrix2<f64>, f64)> = if needs_points {
-        let pq = point_quantities(model, s);
+        let pq = point_quantities(stepper, s);
         let t = &model.quadrature.by_particle;
         let w = &model.quadrature.kernel_by_particle;
         (0..model.particles.len())

@@ -16,6 +16,16 @@ pub const FINAL_STATE_PNG: &str = "final_state.png";
 /// Picture of the fragment size distribution.
 pub const SIZES_PNG: &str = "fragment_sizes.png";
 
+/// Appends a Markdown table (header, rule, rows) and a blank line.
+pub fn table(r: &mut String, head: &[&str], rows: &[Vec<String>]) {
+    let _ = writeln!(r, "| {} |", head.join(" | "));
+    let _ = writeln!(r, "|{}", "---|".repeat(head.len()));
+    for row in rows {
+        let _ = writeln!(r, "| {} |", row.join(" | "));
+    }
+    r.push('\n');
+}
+
 /// Writes the pictures and `report.md` of a finished run into `out`.
 pub fn write(
     model: &Model<2>,
@@ -52,51 +62,66 @@ pub fn write(
     let _ = writeln!(r, "![final state]({FINAL_STATE_PNG})\n");
     let e = &summary.energy;
     let _ = writeln!(r, "## Energy (J per m of thickness)\n");
-    let _ = writeln!(
-        r,
-        "| kinetic | strain | external work | dissipated (cohesive) | dissipated (damage) | balance error |"
-    );
-    let _ = writeln!(r, "|---|---|---|---|---|---|");
-    let _ = writeln!(
-        r,
-        "| {} | {} | {} | {} | {} | {:.2e} |\n",
-        g(e.kinetic),
-        g(e.strain),
-        g(e.external_work),
-        g(e.dissipated_cohesive),
-        g(e.dissipated_damage),
-        e.balance_error
+    table(
+        &mut r,
+        &[
+            "kinetic",
+            "strain",
+            "external work",
+            "dissipated (cohesive)",
+            "dissipated (damage)",
+            "balance error",
+        ],
+        &[vec![
+            g(e.kinetic),
+            g(e.strain),
+            g(e.external_work),
+            g(e.dissipated_cohesive),
+            g(e.dissipated_damage),
+            format!("{:.2e}", e.balance_error),
+        ]],
     );
     if let Some(c) = &summary.cracks {
         let _ = writeln!(r, "## Cracks\n");
-        let _ = writeln!(
-            r,
-            "| cracked particles | nucleations | propagations | fully open pieces | crack length (m) |"
-        );
-        let _ = writeln!(r, "|---|---|---|---|---|");
-        let _ = writeln!(
-            r,
-            "| {} | {} | {} | {} | {} |\n",
-            c.cracked_particles,
-            c.nucleations,
-            c.propagations,
-            c.fully_open_segments,
-            g(c.crack_length)
+        table(
+            &mut r,
+            &[
+                "cracked particles",
+                "nucleations",
+                "propagations",
+                "fully open pieces",
+                "crack length (m)",
+            ],
+            &[vec![
+                c.cracked_particles.to_string(),
+                c.nucleations.to_string(),
+                c.propagations.to_string(),
+                c.fully_open_segments.to_string(),
+                g(c.crack_length),
+            ]],
         );
     }
     if let Some(f) = &summary.fragments {
         let _ = writeln!(r, "## Fragments\n");
-        let _ = writeln!(r, "| pieces | with >= {min} particles | mean size (m) | median size (m) | mean arc length (m) | largest mass fraction |");
-        let _ = writeln!(r, "|---|---|---|---|---|---|");
-        let _ = writeln!(
-            r,
-            "| {} | {} | {} | {} | {} | {:.3} |\n",
-            f.count,
-            f.count_min_particles,
-            g(f.mean_size),
-            g(f.median_size),
-            f.mean_arc_length.map_or("-".into(), g),
-            f.largest_mass_fraction
+        let with_min = format!("with >= {min} particles");
+        table(
+            &mut r,
+            &[
+                "pieces",
+                &with_min,
+                "mean size (m)",
+                "median size (m)",
+                "mean arc length (m)",
+                "largest mass fraction",
+            ],
+            &[vec![
+                f.count.to_string(),
+                f.count_min_particles.to_string(),
+                g(f.mean_size),
+                g(f.median_size),
+                f.mean_arc_length.map_or("-".into(), g),
+                format!("{:.3}", f.largest_mass_fraction),
+            ]],
         );
         if let Some(fit) = &f.size_fits {
             let _ = writeln!(
@@ -122,22 +147,17 @@ pub fn write(
             l.normalised_rate,
             g(l.s0)
         );
-        let n = |s: f64| l.length.map_or("-".to_string(), |len| format!("{:.0}", len / s));
-        let _ = writeln!(r, "| | mean size (m) | fragments |");
-        let _ = writeln!(r, "|---|---|---|");
         let count = summary.fragments.as_ref().map_or(0, |f| f.count_min_particles);
-        let _ = writeln!(r, "| simulated | {} | {count} |", g(l.simulated_mean_size));
-        for (name, s) in [
-            ("Zhou-Molinari-Ramesh", Some(l.zhou_molinari_ramesh)),
-            ("Glenn-Chudnovsky", Some(l.glenn_chudnovsky)),
-            ("Grady", Some(l.grady)),
-            ("Mott (obscuration)", l.mott),
-        ] {
-            if let Some(s) = s {
-                let _ = writeln!(r, "| {name} | {} | {} |", g(s), n(s));
-            }
+        let mut rows = vec![vec![
+            "simulated".to_string(),
+            g(l.simulated_mean_size),
+            count.to_string(),
+        ]];
+        for (name, s) in l.sizes() {
+            let n = l.count(s).map_or("-".to_string(), |n| format!("{n:.0}"));
+            rows.push(vec![name.to_string(), g(s), n]);
         }
-        r.push('\n');
+        table(&mut r, &["", "mean size (m)", "fragments"], &rows);
     }
     write_atomic(&out.join("report.md"), r.as_bytes())
 }

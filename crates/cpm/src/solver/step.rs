@@ -515,6 +515,17 @@ impl<'m, const D: usize> Stepper<'m, D> {
         }
     }
 
+    /// Displacement gradient at point `q`, enriched part included (the
+    /// state's cracks must be those of the current enrichment rows).
+    #[inline]
+    pub fn gradient(&self, s: &State<D>, q: usize) -> SMatrix<f64, D, D> {
+        let mut h = displacement_gradient(self.model, &s.u, q);
+        if !s.cracks.list.is_empty() {
+            h += self.enrichment.gradient(&s.cracks.u, q);
+        }
+        h
+    }
+
     /// Energies of the state (an extra pass over the quadrature points).
     /// The strain energy includes the recoverable part of the cohesive
     /// tractions; `dissipated` is the rest of the cohesive work.
@@ -527,13 +538,8 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 .map(|k| 0.5 * mass[c.list[k].particle as usize] * c.v[k].norm_squared())
                 .sum::<f64>();
         let q = &model.quadrature;
-        let enriched = !c.list.is_empty();
         let bulk = deterministic_sum(q.len(), |k| {
-            let mut h = displacement_gradient(model, &s.u, k);
-            if enriched {
-                h += self.enrichment.gradient(&c.u, k);
-            }
-            let e = green_lagrange(&h);
+            let e = green_lagrange(&self.gradient(s, k));
             q.weight[k] * (1.0 - s.damage[k]) * model.stiffness_at(k) * model.material.energy_density(&e)
         });
         let recoverable = c.recoverable();

@@ -19,3 +19,15 @@ pub fn model(text: &str) -> (Case, Model<2>, Plan) {
     let p = plan(&c, &m, 1);
     (c, m, p)
 }
+
+/// A fresh state of `model`, initialised and stepped to the end of `plan`,
+/// with its stepper.
+pub fn run_to_end<'m>(model: &'m Model<2>, plan: &Plan) -> (cpm::solver::State<2>, cpm::solver::Stepper<'m, 2>) {
+    let mut s = cpm::solver::State::initial(model);
+    let mut st = cpm::solver::Stepper::new(model, plan.dt);
+    st.initialize(&mut s);
+    for _ in 0..plan.steps {
+        st.step(&mut s);
+    }
+    (s, st)
+}
