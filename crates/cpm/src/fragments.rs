@@ -212,6 +212,10 @@ pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmenta
     }
     let mut acc = vec![(0usize, 0.0, 0.0, [0.0; 2], [0.0; 2], 0.0); count];
     let mass = &model.particles.mass;
+    // Each particle moves with its own side of its cracks (the enriched
+    // degrees of freedom included), as the snapshots show it.
+    let u = state.cracks.displayed(&state.u, pos);
+    let v = state.cracks.displayed_velocity(&state.v, pos);
     for i in 0..n {
         let a = &mut acc[of_particle[i]];
         let m = mass[i];
@@ -219,10 +223,10 @@ pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmenta
         a.1 += m;
         a.2 += model.particles.volume[i];
         for k in 0..2 {
-            a.3[k] += m * (pos[i][k] + state.u[i][k]);
-            a.4[k] += m * state.v[i][k];
+            a.3[k] += m * (pos[i][k] + u[i][k]);
+            a.4[k] += m * v[i][k];
         }
-        a.5 += 0.5 * m * state.v[i].norm_squared();
+        a.5 += 0.5 * m * v[i].norm_squared();
     }
     let arcs: Option<Vec<f64>> = match model.shape {
         crate::geometry::Shape::Annulus {

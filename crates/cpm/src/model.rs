@@ -217,6 +217,7 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
         disc.spacing,
         disc.lattice,
         disc.quadrature,
+        case.cell_division(),
         disc.jitter,
         case.seed,
     );

@@ -104,17 +104,19 @@ fn resolution_warnings(case: &Case, dt: f64) -> Vec<String> {
         Distribution::Weibull { modulus, scale, .. } => 1.28 * scale / modulus,
     };
     let rise = case.material.youngs_modulus * rate * dt;
-    if rise > scatter / 6.0 {
+    // A step set exactly at the limit (dt = scatter / (6 E eps_dot)) passes.
+    if rise > scatter / 6.0 * (1.0 + 1e-9) {
+        let limit = dt * scatter / 6.0 / rise;
+        let fix = match case.time.step {
+            TimeStep::Cfl(c) => format!(
+                "set [time] cfl <= {:.2e} (or dt <= {limit:.3e} s)",
+                c * scatter / 6.0 / rise
+            ),
+            TimeStep::Fixed(_) => format!("set [time] dt <= {limit:.3e} s"),
+        };
         vec![format!(
-            "the stress rises by {:.3e} Pa per step under the initial strain rate {rate:.3e} /s, more than a sixth of the strength scatter ({:.3e} Pa): \
-             cracks will nucleate in bunches and the fragment count depends on dt; set [time] cfl <= {:.2e} (or dt <= {:.3e} s)",
-            rise,
-            scatter,
-            match case.time.step {
-                TimeStep::Cfl(c) => c * scatter / 6.0 / rise,
-                TimeStep::Fixed(_) => f64::NAN,
-            },
-            dt * scatter / 6.0 / rise
+            "the stress rises by {rise:.3e} Pa per step under the initial strain rate {rate:.3e} /s, more than a sixth of the strength scatter ({scatter:.3e} Pa): \
+             cracks will nucleate in bunches and the fragment count depends on dt; {fix}"
         )]
     } else {
         Vec::new()

@@ -128,22 +128,19 @@ fn spacing_for(rate: f64) -> f64 {
     (p.s0() / 4.0).min(p.zhou_molinari_ramesh() / 4.0)
 }
 
-/// The part of B5 that passes, in CI: at 1e5 /s (e = 2.8) the mean arc
-/// length is within [0.67, 1.5] of ZMR (seed 1; measured 1.27).
-#[test]
-fn b5_at_1e5_the_mean_fragment_size_is_within_the_zmr_band() {
-    let rate = 1e5;
-    let s = run(&ring(rate, spacing_for(rate), 1, ""), "b5-ci");
-    let (n, size, nuc, diss, zmr) = figures(&s);
-    println!(
-        "B5 1e5 /s seed 1: N = {n}, {nuc} nucleations, mean arc {size:.4e} m = {:.2} ZMR, dissipation / (G_c open length) {diss:.3}",
-        size / zmr
-    );
-    assert!(
-        (0.67..=1.5).contains(&(size / zmr)),
-        "mean size {:.2} of ZMR",
-        size / zmr
-    );
+/// Spacing at which N has converged (B10): at most s0/4, and the ZMR
+/// fragment at least 9 spacings (the cracking particles need more than the
+/// 4 elements of cohesive codes: a crack excludes parallel ones within a
+/// support radius).
+fn fine_spacing(rate: f64) -> f64 {
+    let p = cpm::laws::Problem {
+        youngs_modulus: E,
+        density: 2750.0,
+        strength: SIGMA_C,
+        fracture_energy: G_C,
+        strain_rate: rate,
+    };
+    (p.s0() / 4.0).min(p.zhou_molinari_ramesh() / 9.0)
 }
 
 /// B5's size and slope criteria with the fragments counted at 40 t_c,
@@ -290,29 +287,39 @@ fn b6_obscuration_blocks_nucleations_and_n_is_monotone_in_k() {
     assert!(last.2 < rows[0].2, "k = 3 removes no nucleation: {rows:?}");
 }
 
-/// B10: N at 1e5 /s at four spacings; converged when the two finest differ
-/// by less than 10 %. (Measured on the hexagonal lattice: 218, 238, 259,
-/// 262; on the polar lattice it fell to 53 at 0.02 mm.)
+/// B10: N at 1e5 /s at three spacings, converged when the two finest differ
+/// by less than 10 %; and B5's size criterion at 1e5 /s (e = 2.8) on the
+/// finest. Measured (hexagonal lattice, 2 x 2 quadrature cells per
+/// background cell, seed 1): N = 281, 313, 323 at 0.03, 0.02, 0.0154 mm
+/// (320 at 0.01 mm, outside CI); 1.09 x ZMR on the finest. With one point
+/// per cell (the old default, whose enriched regions have spurious
+/// zero-energy modes) N seemed to settle at 262, 1.3 x ZMR.
 #[test]
-fn b10_fragment_count_converges_with_spacing() {
+fn b10_fragment_count_converges_with_spacing_and_b5_at_1e5_is_in_the_zmr_band() {
     let rate = 1e5;
     let mut ns = Vec::new();
-    for h in [0.06e-3, 0.045e-3, 0.03e-3, 0.02e-3] {
+    let mut finest = 0.0;
+    for h in [0.03e-3, 0.02e-3, fine_spacing(rate)] {
         let s = run(&ring(rate, h, 1, ""), &format!("b10-{h}"));
-        let (n, size, nuc, _, zmr) = figures(&s);
+        let (n, size, nuc, diss, zmr) = figures(&s);
         println!(
-            "B10 spacing {h:.3e}: N = {n}, nucleations {nuc}, mean arc {size:.4e} m ({:.2} ZMR), {} particles, {:.3e} particle-steps/s",
+            "B10 spacing {h:.3e}: N = {n}, nucleations {nuc}, mean arc {size:.4e} m ({:.2} ZMR), dissipated / (G_c open length) {diss:.3}, {} particles, {:.3e} particle-steps/s",
             size / zmr,
             s.particles,
             s.particle_steps_per_second
         );
         ns.push(n);
+        finest = size / zmr;
     }
-    let change = (ns[3] - ns[2]).abs() / ns[2];
+    let change = (ns[2] - ns[1]).abs() / ns[1];
     assert!(
         change < 0.1,
         "N changes by {:.1} % between the two finest spacings: {ns:?}",
         100.0 * change
+    );
+    assert!(
+        (0.67..=1.5).contains(&finest),
+        "B5 at 1e5 /s: mean size {finest:.2} of ZMR"
     );
 }
 

@@ -271,6 +271,9 @@ pub struct Discretization {
     pub jitter: f64,
     /// Quadrature rule per background cell.
     pub quadrature: QuadratureRule,
+    /// Each background cell is split into `n x n` quadrature cells; `None`
+    /// takes the default of [`Case::cell_division`].
+    pub cell_division: Option<usize>,
 }
 
 /// 2D kinematic assumption.
@@ -479,6 +482,18 @@ pub struct Output {
 }
 
 impl Case {
+    /// Quadrature cells per background cell and direction: as given, else 2
+    /// for a case that can crack and 1 otherwise. One point per cell with
+    /// the cell-mean gradient gives 3 strain constraints per cell, while a
+    /// region where every particle is enriched has 4 degrees of freedom per
+    /// cell: the enriched body then has spurious zero-energy modes
+    /// (docs/decisions.md). Split cells remove them.
+    pub fn cell_division(&self) -> usize {
+        self.discretization
+            .cell_division
+            .unwrap_or(if self.fracture.is_some() { 2 } else { 1 })
+    }
+
     /// Reads a case from text; `file` names it in messages; `sets` are
     /// `key.path=value` overrides applied before reading.
     pub fn from_text(file: &str, text: &str, sets: &[String]) -> Result<Case, CaseErrors> {
@@ -1007,6 +1022,30 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
                 QuadratureRule::Gauss3,
             ][i]
         });
+    let cell_division = if t.get("cell_division").is_none() {
+        Some(None)
+    } else {
+        t.unsigned(
+            r,
+            "cell_division",
+            None,
+            "quadrature cells per background cell and direction",
+        )
+        .and_then(|n| {
+            if (1..=4).contains(&n) {
+                Some(Some(n as usize))
+            } else {
+                let span = t.get("cell_division").map_or(t.span, |n| n.span);
+                r.error(
+                    &t.key_path("cell_division"),
+                    span,
+                    format!("expected an integer in [1, 4], found {n}"),
+                    None,
+                );
+                None
+            }
+        })
+    };
     if let (Some(s), Some(g)) = (spacing, geometry) {
         let ext = g.shape.smallest_extent();
         let need = if matches!(g.shape, Shape::Annulus { .. }) {
@@ -1042,6 +1081,7 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
         lattice: lattice?,
         jitter: jitter?,
         quadrature: quadrature?,
+        cell_division: cell_division?,
     })
 }
 

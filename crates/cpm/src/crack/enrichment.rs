@@ -36,6 +36,10 @@ pub struct Enrichment<const D: usize> {
     pub jump_crack: Vec<u32>,
     /// Jump coefficient of each entry.
     pub jump_coef: Vec<f64>,
+    /// Momentum coefficient of each enrichment, `int rho psi N_I dV` over
+    /// the quadrature points (kg per m in 2D): the enriched degrees of
+    /// freedom's share of the body's momentum is `sum_c m_c v~_c`.
+    pub momentum_mass: Vec<f64>,
 }
 
 impl<const D: usize> Enrichment<D> {
@@ -55,14 +59,23 @@ impl<const D: usize> Enrichment<D> {
         e.crack_offsets.push(0);
         let mut per_point = vec![0u32; q.len() + 1];
         for c in &cracks.list {
-            for k in t.range(c.particle as usize) {
+            let i = c.particle as usize;
+            let mut psi_volume = 0.0;
+            for k in t.range(i) {
                 let qi = t.index[k];
                 let psi = c.psi(&q.position[qi as usize]);
                 e.crack_point.push(qi);
                 e.crack_grad.push(t.grad[k] * psi);
                 per_point[qi as usize + 1] += 1;
+                let row = q.rows.range(qi as usize);
+                if let Some(at) = row.clone().find(|&r| q.rows.index[r] as usize == i) {
+                    psi_volume += psi * q.weight[qi as usize] * q.values[at];
+                }
             }
             e.crack_offsets.push(e.crack_point.len() as u32);
+            // Row-sum masses: m_I = rho V_I, so rho = m_I / V_I.
+            e.momentum_mass
+                .push(psi_volume * model.particles.mass[i] / model.particles.volume[i]);
         }
         // Point-major by counting sort (cracks ascending within a point).
         for i in 0..q.len() {

@@ -198,12 +198,13 @@ impl<const D: usize> Cracks<D> {
     /// freedom plus its enrichments on the particle's own side,
     /// `u_I + sum psi(X_I) u~_I` (the coefficient of the side it sits on).
     pub fn displayed(&self, u: &[SVector<f64, D>], x: &[SVector<f64, D>]) -> Vec<SVector<f64, D>> {
-        let mut out = u.to_vec();
-        for (k, c) in self.list.iter().enumerate() {
-            let i = c.particle as usize;
-            out[i] += self.u[k] * c.psi(&x[i]);
-        }
-        out
+        own_side(u, &self.u, &self.list, x)
+    }
+
+    /// Velocities of the particles on their own side, `v_I + sum psi(X_I) v~_I`
+    /// (as [`Cracks::displayed`] for the displacements).
+    pub fn displayed_velocity(&self, v: &[SVector<f64, D>], x: &[SVector<f64, D>]) -> Vec<SVector<f64, D>> {
+        own_side(v, &self.v, &self.list, x)
     }
 
     /// Whether particle `i` may still crack: no own crack and room for one
@@ -216,6 +217,21 @@ impl<const D: usize> Cracks<D> {
     pub fn fully_open(&self, law: &cohesive::Law) -> usize {
         self.points.iter().filter(|p| p.is_open(law)).count()
     }
+}
+
+/// `a_I + sum psi(X_I) e_I` over the enrichments of each particle.
+fn own_side<const D: usize>(
+    a: &[SVector<f64, D>],
+    e: &[SVector<f64, D>],
+    list: &[Crack<D>],
+    x: &[SVector<f64, D>],
+) -> Vec<SVector<f64, D>> {
+    let mut out = a.to_vec();
+    for (k, c) in list.iter().enumerate() {
+        let i = c.particle as usize;
+        out[i] += e[k] * c.psi(&x[i]);
+    }
+    out
 }
 
 /// Parameter intervals of `[lo, hi]` not covered by `covered`.

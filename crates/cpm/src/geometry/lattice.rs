@@ -65,7 +65,8 @@ pub struct Cloud {
     pub spacing: f64,
 }
 
-/// Generates particles and quadrature points.
+/// Generates particles and quadrature points; each background cell is
+/// split into `division x division` quadrature cells.
 ///
 /// `jitter` moves each particle by up to `jitter * spacing / 2` per
 /// component (seeded); a moved particle that would leave the body stays put.
@@ -74,12 +75,13 @@ pub fn discretize(
     spacing: f64,
     lattice: Lattice,
     rule: QuadratureRule,
+    division: usize,
     jitter: f64,
     seed: u64,
 ) -> Cloud {
     let mut cloud = match lattice {
-        Lattice::Polar => polar(shape, spacing, rule),
-        Lattice::Square | Lattice::Hexagonal => rows(shape, spacing, lattice, rule),
+        Lattice::Polar => polar(shape, spacing, rule, division),
+        Lattice::Square | Lattice::Hexagonal => rows(shape, spacing, lattice, rule, division),
     };
     if jitter > 0.0 {
         let s = cloud.spacing;
@@ -97,7 +99,7 @@ pub fn discretize(
 }
 
 /// Square and hexagonal lattices with a rectangular background grid.
-fn rows(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule) -> Cloud {
+fn rows(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule, division: usize) -> Cloud {
     let (lo, hi) = shape.bbox();
     let ext = hi - lo;
     let row_factor = if lattice == Lattice::Hexagonal {
@@ -134,11 +136,12 @@ fn rows(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule) -> 
     let mut points = Vec::new();
     let mut weights = Vec::new();
     let mut cells = Vec::new();
-    for j in 0..ny {
-        for i in 0..nx {
+    let k = division as f64;
+    for j in 0..ny * division {
+        for i in 0..nx * division {
             // Both neighbours of an edge compute its coordinates the same way.
-            let (x0, x1) = (lo.x + i as f64 * sx, lo.x + (i + 1) as f64 * sx);
-            let (y0, y1) = (lo.y + j as f64 * sy, lo.y + (j + 1) as f64 * sy);
+            let (x0, x1) = (lo.x + i as f64 * sx / k, lo.x + (i + 1) as f64 * sx / k);
+            let (y0, y1) = (lo.y + j as f64 * sy / k, lo.y + (j + 1) as f64 * sy / k);
             cell_points(shape, rule, x0, x1, y0, y1, &mut points, &mut weights, &mut cells);
         }
     }
@@ -240,7 +243,7 @@ fn inside_centroid(shape: &Shape, x0: f64, x1: f64, y0: f64, y1: f64) -> P2 {
 
 /// Polar lattice: particles on concentric circles with equal arc spacing,
 /// background cells are annular sectors (exact areas).
-fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule) -> Cloud {
+fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule, division: usize) -> Cloud {
     let (center, r_in, r_out) = match shape {
         Shape::Annulus {
             center,
@@ -270,11 +273,15 @@ fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule) -> Cloud {
     let mut points = Vec::new();
     let mut weights = Vec::new();
     let mut cells = Vec::new();
-    let radius = |i: usize| r_in + i as f64 * dr;
+    // Quadrature bands: each particle band split into `division` bands of
+    // `division` times its sectors.
+    let radius = |i: usize| r_in + i as f64 * dr / division as f64;
     let sectors = |i: usize| {
-        let (ra, rb) = (radius(i), radius(i + 1));
-        ((PI * (ra + rb) / spacing).round() as usize).max(if ra == 0.0 { 4 } else { 6 })
+        let b = i / division;
+        let (ra, rb) = (r_in + b as f64 * dr, r_in + (b + 1) as f64 * dr);
+        division * ((PI * (ra + rb) / spacing).round() as usize).max(if ra == 0.0 { 4 } else { 6 })
     };
+    let nr = nr * division;
     for i in 0..nr {
         let (ra, rb) = (radius(i), radius(i + 1));
         let m = sectors(i);
@@ -331,14 +338,16 @@ mod tests {
     use super::*;
 
     fn check_total(shape: Shape, lattice: Lattice, rule: QuadratureRule) {
-        let c = discretize(&shape, 0.1, lattice, rule, 0.0, 1);
-        let total: f64 = c.weights.iter().sum();
-        let area = shape.area();
-        assert!(
-            (total - area).abs() <= 1e-12 * area,
-            "{lattice:?} {rule:?}: {total} vs {area}"
-        );
-        assert!(c.particles.iter().all(|p| shape.contains(p, 1e-9)));
+        for division in [1, 2, 3] {
+            let c = discretize(&shape, 0.1, lattice, rule, division, 0.0, 1);
+            let total: f64 = c.weights.iter().sum();
+            let area = shape.area();
+            assert!(
+                (total - area).abs() <= 1e-12 * area,
+                "{lattice:?} {rule:?} division {division}: {total} vs {area}"
+            );
+            assert!(c.particles.iter().all(|p| shape.contains(p, 1e-9)));
+        }
     }
 
     #[test]

@@ -184,7 +184,12 @@ pub fn particle_arrays<'a>(
                 .iter()
                 .flat_map(vec3)
                 .collect(),
-            "velocity" => s.v.iter().flat_map(vec3).collect(),
+            "velocity" => s
+                .cracks
+                .displayed_velocity(&s.v, &model.particles.position)
+                .iter()
+                .flat_map(vec3)
+                .collect(),
             "stress" => averaged.iter().flat_map(|x| tensor9(&x.0)).collect(),
             "strain" => averaged.iter().flat_map(|x| tensor9(&x.1)).collect(),
             "strain_energy_density" => averaged.iter().map(|x| x.2).collect(),

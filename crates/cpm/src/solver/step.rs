@@ -564,8 +564,21 @@ impl<'m, const D: usize> Stepper<'m, D> {
         }
     }
 
-    /// Linear momentum `sum_I m_I v_I` (kg m/s per m in 2D).
+    /// Linear momentum of the velocity field, `int rho v dV = sum_I m_I v_I
+    /// + sum_c m_c v~_c` with the enriched degrees of freedom's momentum
+    /// coefficients `m_c = int rho psi_c N_I dV` (kg m/s per m in 2D). The
+    /// lumped scheme conserves the first sum exactly (the gradients sum to
+    /// zero); the second is what the lumping of the enriched mass leaves out
+    /// of that balance (see [`Stepper::standard_momentum`]).
     pub fn momentum(&self, s: &State<D>) -> SVector<f64, D> {
+        let m = &self.enrichment.momentum_mass;
+        let enriched = (0..s.cracks.v.len().min(m.len())).fold(SVector::zeros(), |acc, k| acc + s.cracks.v[k] * m[k]);
+        self.standard_momentum(s) + enriched
+    }
+
+    /// `sum_I m_I v_I` over the standard degrees of freedom (kg m/s per m in
+    /// 2D): conserved to round-off without external forces.
+    pub fn standard_momentum(&self, s: &State<D>) -> SVector<f64, D> {
         let mass = &self.model.particles.mass;
         deterministic_vector_sum(mass.len(), |i| s.v[i] * mass[i])
     }
