@@ -1,6 +1,7 @@
-//! BENCHMARKS.md B9: dynamic crack branching. The crack branches (two
-//! fully open paths at once, separated across the mid-line), and the tip
-//! never runs faster than the Rayleigh speed. Reports where it branches.
+//! BENCHMARKS.md B9: dynamic crack branching. The crack branches (the fully
+//! open network joined to the notch tip reaches more than 2 mm to both
+//! sides of the mid-line at the same x), and the tip never runs faster than
+//! the Rayleigh speed. Reports where it branches.
 
 use cpm::crack::CrackKind;
 use cpm::solver::{State, Stepper};
@@ -9,7 +10,7 @@ const CASE: &str = include_str!("../../../examples/b9-branching.toml");
 const RAYLEIGH: f64 = 2119.0;
 
 #[test]
-#[ignore = "fails: at 0.5 mm spacing with the Rankine criterion the crack runs along the mid-line at up to 0.66 c_R with diffuse partial cracking around it, but no two fully open branches more than 2 mm off the mid-line (docs/fracture.md)"]
+#[ignore = "fails: no branch at sigma_c = 3.08 MPa (a diffuse cloud of partly open cracks around the notch tip; the open network joined to the tip reaches x = 55 mm; peak 0.43 c_R); of 6, 8, 10, 12, 15 MPa only 12 forks (at x = 78 mm), so no robust branching (docs/fracture.md)"]
 fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
     let case = cpm::Case::from_text("b9.toml", CASE, &[]).unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
@@ -40,14 +41,52 @@ fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
         let v = (w[5].1 - w[0].1) / (w[5].0 - w[0].0);
         peak = peak.max(v);
     }
-    // Branching: at some x, fully open pieces on both sides of the
-    // mid-line, more than 2 mm from it.
-    let open: Vec<(f64, f64)> = s
+    // Branching: the fully open crack network connected to the notch tip
+    // (pieces within a spacing of each other, end to segment) has, at some x,
+    // pieces on both sides of the mid-line more than 2 mm from it.
+    // Scattered open pieces that do not join the tip are not a branch.
+    let pieces: Vec<[(f64, f64); 2]> = s
         .cracks
         .points
         .iter()
         .filter(|p| p.is_open(law))
-        .map(|p| (p.position.x, p.position.y - 0.02))
+        .map(|p| [(p.piece[0].x, p.piece[0].y), (p.piece[1].x, p.piece[1].y)])
+        .collect();
+    // One spacing: where one crack segment meets the next, its last two
+    // pieces (half a spacing each) may stay partly open.
+    let tol = model.spacing;
+    // Distance from point p to segment q.
+    let to_segment = |p: (f64, f64), q: &[(f64, f64); 2]| {
+        let (d, e) = ((q[1].0 - q[0].0, q[1].1 - q[0].1), (p.0 - q[0].0, p.1 - q[0].1));
+        let t = ((e.0 * d.0 + e.1 * d.1) / (d.0 * d.0 + d.1 * d.1).max(1e-300)).clamp(0.0, 1.0);
+        (e.0 - t * d.0).hypot(e.1 - t * d.1)
+    };
+    let touch = |a: &[(f64, f64); 2], b: &[(f64, f64); 2]| {
+        a.iter().any(|&p| to_segment(p, b) <= tol) || b.iter().any(|&p| to_segment(p, a) <= tol)
+    };
+    let tip0 = (0.05, 0.02);
+    let mut joined: Vec<bool> = pieces.iter().map(|q| q.iter().any(|&e| (e.0 - tip0.0).hypot(e.1 - tip0.1) <= 2.0 * model.spacing)).collect();
+    loop {
+        let mut grew = false;
+        for i in 0..pieces.len() {
+            if joined[i] {
+                continue;
+            }
+            let touches = (0..pieces.len()).any(|j| joined[j] && touch(&pieces[i], &pieces[j]));
+            if touches {
+                joined[i] = true;
+                grew = true;
+            }
+        }
+        if !grew {
+            break;
+        }
+    }
+    let open: Vec<(f64, f64)> = pieces
+        .iter()
+        .zip(&joined)
+        .filter(|(_, &j)| j)
+        .map(|(q, _)| (0.5 * (q[0].0 + q[1].0), 0.5 * (q[0].1 + q[1].1) - 0.02))
         .collect();
     let mut branch_at = None;
     for bin in 0..25 {
@@ -58,12 +97,15 @@ fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
             break;
         }
     }
+    let reach = open.iter().map(|p| p.0).fold(0.05, f64::max);
     let nucleations = s.cracks.list.iter().filter(|c| c.kind == CrackKind::Nucleation).count();
     println!(
-        "B9 peak tip speed {peak:.0} m/s = {:.2} c_R; branches at x = {} mm; {} fully open pieces, {nucleations} nucleations",
+        "B9 peak tip speed {peak:.0} m/s = {:.2} c_R; branches at x = {} mm; {} fully open pieces, {} of them joined to the notch tip (reaching x = {:.1} mm), {nucleations} nucleations",
         peak / RAYLEIGH,
         branch_at.map_or("none".to_string(), |x| format!("{:.0}", x * 1e3)),
-        open.len()
+        pieces.len(),
+        open.len(),
+        reach * 1e3
     );
     assert!(peak <= RAYLEIGH, "tip speed {peak:.0} m/s exceeds c_R");
     assert!(branch_at.is_some(), "the crack does not branch");

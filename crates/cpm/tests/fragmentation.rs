@@ -173,6 +173,9 @@ fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
     assert!((-0.75..=-0.55).contains(&slope), "slope {slope:.3}");
 }
 
+/// B5 as specified: 3 rates, 3 seeds, counted at 20 t_c, on the spacing
+/// at which N has converged (about 9 spacings per ZMR fragment; 48 000
+/// particles at 1e6 /s: about 30 minutes on 2 cores for the whole test).
 #[test]
 #[ignore = "fails: mean arc length 1.31, 1.41, 1.85 x ZMR at 1e5, 3e5, 1e6 /s (1e6 outside [0.67, 1.5]), slope 3e5 -> 1e6 -0.42 (band [-0.75, -0.55]), dissipation 1.23-1.48 x G_c x open length (band 10 %). See docs/fragmentation.md"]
 fn b5_mean_fragment_size_follows_zhou_molinari_ramesh() {
@@ -180,7 +183,7 @@ fn b5_mean_fragment_size_follows_zhou_molinari_ramesh() {
     let mut means = Vec::new();
     let mut failures = Vec::new();
     for rate in rates {
-        let h = spacing_for(rate);
+        let h = fine_spacing(rate);
         let mut sizes = Vec::new();
         for seed in 1..=3 {
             let s = run(&ring(rate, h, seed, ""), &format!("b5-{rate}-{seed}"));
