@@ -65,7 +65,13 @@ fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
         a.iter().any(|&p| to_segment(p, b) <= tol) || b.iter().any(|&p| to_segment(p, a) <= tol)
     };
     let tip0 = (0.05, 0.02);
-    let mut joined: Vec<bool> = pieces.iter().map(|q| q.iter().any(|&e| (e.0 - tip0.0).hypot(e.1 - tip0.1) <= 2.0 * model.spacing)).collect();
+    let mut joined: Vec<bool> = pieces
+        .iter()
+        .map(|q| {
+            q.iter()
+                .any(|&e| (e.0 - tip0.0).hypot(e.1 - tip0.1) <= 2.0 * model.spacing)
+        })
+        .collect();
     loop {
         let mut grew = false;
         for i in 0..pieces.len() {

@@ -143,11 +143,11 @@ fn fine_spacing(rate: f64) -> f64 {
     (p.s0() / 4.0).min(p.zhou_molinari_ramesh() / 9.0)
 }
 
-/// B5's size and slope criteria with the fragments counted at 40 t_c,
-/// when the count has stopped growing (at 1e6 /s it rises until about
-/// 35 t_c; BENCHMARKS.md asks for about 20 t_c, where 1e6 /s fails: see
-/// the ignored test below). Seed 1. Measured: 1.24, 1.37, 1.41 x ZMR,
-/// slope -0.62 (about 4 minutes on 2 cores).
+/// B5's size and slope criteria with the fragments counted at 40 t_c, at
+/// the benchmark's spacing rule (coarser than converged, to fit CI; at
+/// 20 t_c 1e6 /s fails: see the ignored test below). Seed 1. Measured with
+/// 2 x 2 quadrature cells: 1.31, 1.40, 1.43 x ZMR, slope -0.625 (about 4
+/// minutes on 2 cores).
 #[test]
 fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
     let mut sizes = Vec::new();
