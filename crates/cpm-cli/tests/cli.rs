@@ -342,7 +342,7 @@ fn every_bad_case_exits_2_with_its_message() {
 fn a_run_refuses_a_directory_holding_another_run_unless_forced() {
     let d = temp_dir("rundir");
     let out = d.to_str().unwrap();
-    let short = ["--set", "time.end=1e-6"];
+    let short = ["--set", "time.end=1e-8"];
     let first = cpm(&[&["run", "--out", out][..], &short[..]].concat());
     assert_eq!(first.status.code(), Some(0), "{}", stderr(&first));
     let again = cpm(&[&["run", "--out", out][..], &short[..]].concat());
