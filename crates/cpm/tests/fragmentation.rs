@@ -293,8 +293,9 @@ fn b6_obscuration_blocks_nucleations_and_n_is_monotone_in_k() {
 /// B10: N at 1e5 /s at three spacings, converged when the two finest differ
 /// by less than 10 %; and B5's size criterion at 1e5 /s (e = 2.8) on the
 /// finest. Measured (hexagonal lattice, 2 x 2 quadrature cells per
-/// background cell, seed 1): N = 281, 313, 323 at 0.03, 0.02, 0.0154 mm
-/// (320 at 0.01 mm, outside CI); 1.09 x ZMR on the finest. With one point
+/// background cell, seed 1): N = 281, 313, 313 at 0.03, 0.02, 0.0154 mm
+/// (323 and 320 at 0.015 and 0.01 mm with `cpm run`, outside CI); 1.12 x
+/// ZMR on the finest. With one point
 /// per cell (the old default, whose enriched regions have spurious
 /// zero-energy modes) N seemed to settle at 262, 1.3 x ZMR.
 #[test]
