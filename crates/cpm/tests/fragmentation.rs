@@ -252,7 +252,7 @@ fn obscuration_rows(tag: &str, ks: &[f64], case: &dyn Fn(&str) -> String) -> Vec
 
 /// B6 as specified: the B5 ring (strength +- 1 %) at 1e5 /s.
 #[test]
-#[ignore = "fails: no effect at all (hexagonal lattice: N = 259 and 239 nucleations at k = 0, 0.38, 0.5, 1); the resolved release waves already keep nucleations out of the zones. See docs/fragmentation.md"]
+#[ignore = "fails: no effect at all (hexagonal lattice, 2 x 2 quadrature cells: N = 281 and 245 nucleations at k = 0, 0.38, 0.5, 1, nucleations within 1.05e-8 to 1.18e-8 s); the resolved release waves already keep nucleations out of the zones. See docs/fragmentation.md"]
 fn b6_obscuration_on_the_b5_ring() {
     let rows = obscuration_rows("uniform 1 %, 1e5 /s", &[0.0, 0.38, 0.5, 1.0], &|extra| {
         ring(1e5, 0.03e-3, 1, extra)
