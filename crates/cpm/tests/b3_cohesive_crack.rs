@@ -6,7 +6,6 @@
 mod common;
 
 use cpm::fragments::identify;
-use cpm::solver::{State, Stepper};
 
 const CASE: &str = include_str!("../../../examples/b3-cohesive-strip.toml");
 const G_F: f64 = 100.0;
@@ -32,16 +31,7 @@ fn run(law: &str, spacing: f64) -> Outcome {
     .unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
     let plan = cpm::run::plan(&case, &model, 1);
-    let mut s = State::initial(&model);
-    let mut st = Stepper::new(&model, plan.dt);
-    st.initialize(&mut s);
-    let mut peak: f64 = 0.0;
-    for k in 0..plan.steps {
-        st.step(&mut s);
-        if k % 20 == 0 {
-            peak = peak.max(st.energy(&s).strain);
-        }
-    }
+    let (s, st, peak) = common::run_tracking_peak(&model, &plan, |st, s| st.energy(s).strain);
     let e = st.energy(&s);
     Outcome {
         ratio: e.dissipated_cohesive / (G_F * H),
@@ -122,16 +112,7 @@ fn separate(spacing: f64) -> Separation {
         .unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
     let plan = cpm::run::plan(&case, &model, 1);
-    let mut s = State::initial(&model);
-    let mut st = Stepper::new(&model, plan.dt);
-    st.initialize(&mut s);
-    let mut peak: f64 = 0.0;
-    for k in 0..plan.steps {
-        st.step(&mut s);
-        if k % 20 == 0 {
-            peak = peak.max(st.energy(&s).strain - s.cracks.recoverable());
-        }
-    }
+    let (s, st, peak) = common::run_tracking_peak(&model, &plan, |st, s| st.energy(s).strain - s.cracks.recoverable());
     let e = st.energy(&s);
     let bulk = e.strain - s.cracks.recoverable();
     let frag = identify(&model, &s);

@@ -116,8 +116,8 @@ fn figures(s: &Summary) -> (f64, f64, f64, f64, f64) {
     )
 }
 
-/// Spacing by the B5 rule: at most s0/4, and the ZMR fragment at least 4 spacings.
-fn spacing_for(rate: f64) -> f64 {
+/// At most s0/4, and the ZMR fragment at least `per_fragment` spacings.
+fn spacing_with(rate: f64, per_fragment: f64) -> f64 {
     let p = cpm::laws::Problem {
         youngs_modulus: E,
         density: 2750.0,
@@ -125,22 +125,19 @@ fn spacing_for(rate: f64) -> f64 {
         fracture_energy: G_C,
         strain_rate: rate,
     };
-    (p.s0() / 4.0).min(p.zhou_molinari_ramesh() / 4.0)
+    (p.s0() / 4.0).min(p.zhou_molinari_ramesh() / per_fragment)
 }
 
-/// Spacing at which N has converged (B10): at most s0/4, and the ZMR
-/// fragment at least 9 spacings (the cracking particles need more than the
-/// 4 elements of cohesive codes: a crack excludes parallel ones within a
-/// support radius).
+/// Spacing by the B5 rule: the ZMR fragment at least 4 spacings.
+fn spacing_for(rate: f64) -> f64 {
+    spacing_with(rate, 4.0)
+}
+
+/// Spacing at which N has converged (B10): the ZMR fragment at least 9
+/// spacings (the cracking particles need more than the 4 elements of
+/// cohesive codes: a crack excludes parallel ones within a support radius).
 fn fine_spacing(rate: f64) -> f64 {
-    let p = cpm::laws::Problem {
-        youngs_modulus: E,
-        density: 2750.0,
-        strength: SIGMA_C,
-        fracture_energy: G_C,
-        strain_rate: rate,
-    };
-    (p.s0() / 4.0).min(p.zhou_molinari_ramesh() / 9.0)
+    spacing_with(rate, 9.0)
 }
 
 /// B5's size and slope criteria with the fragments counted at 40 t_c, at

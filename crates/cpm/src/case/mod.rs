@@ -876,10 +876,9 @@ fn read_geometry(r: &mut Reader, mut t: Table<'_>) -> Option<Geometry> {
             let center = t.point::<2>(r, "center", Some([0.0, 0.0]), "m");
             if let (Some(a), Some(b)) = (inner, outer) {
                 if a >= b {
-                    let span = t.get("outer_radius").map_or(t.span, |n| n.span);
-                    r.error(
-                        &t.key_path("outer_radius"),
-                        span,
+                    t.key_error(
+                        r,
+                        "outer_radius",
                         format!("expected outer_radius > inner_radius = {a}, found {b}"),
                         None,
                     );
@@ -1022,7 +1021,7 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
                 QuadratureRule::Gauss3,
             ][i]
         });
-    let cell_division = if t.get("cell_division").is_none() {
+    let cell_division = if !t.has("cell_division") {
         Some(None)
     } else {
         t.unsigned(
@@ -1035,10 +1034,9 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
             if (1..=4).contains(&n) {
                 Some(Some(n as usize))
             } else {
-                let span = t.get("cell_division").map_or(t.span, |n| n.span);
-                r.error(
-                    &t.key_path("cell_division"),
-                    span,
+                t.key_error(
+                    r,
+                    "cell_division",
                     format!("expected an integer in [1, 4], found {n}"),
                     None,
                 );
@@ -1054,10 +1052,9 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
             2.0
         };
         if s * need > ext * (1.0 + 1e-9) {
-            let span = t.get("spacing").map_or(t.span, |n| n.span);
-            r.error(
-                &t.key_path("spacing"),
-                span,
+            t.key_error(
+                r,
+                "spacing",
                 format!("expected a spacing of at most {:.4e} m ({need} spacing(s) across the body's smallest extent {ext:.4e} m), found {s}", ext / need),
                 None,
             );
@@ -1065,10 +1062,9 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
     }
     if let (Some(Lattice::Polar), Some(g)) = (lattice, geometry) {
         if !matches!(g.shape, Shape::Annulus { .. } | Shape::Disc { .. }) {
-            let span = t.get("lattice").map_or(t.span, |n| n.span);
-            r.error(
-                &t.key_path("lattice"),
-                span,
+            t.key_error(
+                r,
+                "lattice",
                 "the polar lattice needs shape = \"annulus\" or \"disc\"",
                 Some("use \"square\" or \"hexagonal\"".into()),
             );
@@ -1330,9 +1326,8 @@ fn read_time(r: &mut Reader, mut t: Table<'_>) -> Option<Time> {
     let end = t.number(r, "end", None, "end time, s", positive);
     let step = match (t.has("cfl"), t.has("dt")) {
         (true, true) => {
-            let span = t.get("dt").map_or(t.span, |n| n.span);
             t.get("cfl");
-            r.error(&t.key_path("dt"), span, "give `cfl` or `dt`, not both", None);
+            t.key_error(r, "dt", "give `cfl` or `dt`, not both", None);
             None
         }
         (false, true) => t.number(r, "dt", None, "s", positive).map(TimeStep::Fixed),

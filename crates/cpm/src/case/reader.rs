@@ -108,6 +108,13 @@ impl<'a> Table<'a> {
         self.entries.iter().any(|e| e.key == key)
     }
 
+    /// Reports an error at the value of `key` (at the table when the key is
+    /// absent), marking it used.
+    pub fn key_error(&mut self, r: &mut Reader, key: &str, message: impl Into<String>, help: Option<String>) {
+        let span = self.get(key).map_or(self.span, |n| n.span);
+        r.error(&self.key_path(key), span, message, help);
+    }
+
     /// The raw node of `key`, marking it used.
     pub fn get(&mut self, key: &str) -> Option<&'a Node> {
         self.asked.push(key.to_string());

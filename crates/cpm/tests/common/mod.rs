@@ -23,11 +23,26 @@ pub fn model(text: &str) -> (Case, Model<2>, Plan) {
 /// A fresh state of `model`, initialised and stepped to the end of `plan`,
 /// with its stepper.
 pub fn run_to_end<'m>(model: &'m Model<2>, plan: &Plan) -> (cpm::solver::State<2>, cpm::solver::Stepper<'m, 2>) {
+    let (s, st, _) = run_tracking_peak(model, plan, |_, _| 0.0);
+    (s, st)
+}
+
+/// As [`run_to_end`], also returning the largest value of `f` sampled
+/// every 20 steps (a peak energy, say).
+pub fn run_tracking_peak<'m>(
+    model: &'m Model<2>,
+    plan: &Plan,
+    f: impl Fn(&cpm::solver::Stepper<'m, 2>, &cpm::solver::State<2>) -> f64,
+) -> (cpm::solver::State<2>, cpm::solver::Stepper<'m, 2>, f64) {
     let mut s = cpm::solver::State::initial(model);
     let mut st = cpm::solver::Stepper::new(model, plan.dt);
     st.initialize(&mut s);
-    for _ in 0..plan.steps {
+    let mut peak = f64::NEG_INFINITY;
+    for k in 0..plan.steps {
         st.step(&mut s);
+        if k % 20 == 0 {
+            peak = peak.max(f(&st, &s));
+        }
     }
-    (s, st)
+    (s, st, peak)
 }
