@@ -18,15 +18,18 @@ pub struct Fragment {
     pub id: usize,
     /// Particles.
     pub particles: usize,
-    /// Mass (kg per m in 2D).
+    /// Mass (kg per m in 2D): its particles' masses, an enriched particle
+    /// beside one of its open cracks counting half on each side (see
+    /// `sides`: the split under which a free fragment's momentum is
+    /// conserved).
     pub mass: f64,
-    /// Area (m^2).
+    /// Area (m^2): its particles' volumes.
     pub area: f64,
-    /// Centroid, current configuration (m).
+    /// Centroid of that mass, current configuration (m).
     pub centroid: [f64; 2],
-    /// Velocity of the centre of mass (m/s).
+    /// Velocity of the centre of mass (m/s): constant for a free fragment.
     pub velocity: [f64; 2],
-    /// Kinetic energy (J per m).
+    /// Kinetic energy (J per m); the fragments' add up to the body's.
     pub kinetic: f64,
     /// Equivalent size `sqrt(4 A / pi)` (m).
     pub size: f64,
@@ -138,6 +141,85 @@ fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f6
     out
 }
 
+/// The inertia of the particles by fragment: `(fragment, mass, position,
+/// velocity)` of each particle's sides. The lumped enriched mass equals the
+/// standard one (`m_I`), so the kinetic energy of an enriched particle is
+/// `m_I/2 |v_I + v~_I|^2 / 2 + m_I/2 |v_I - v~_I|^2 / 2`: half its mass
+/// moves with each side of its crack line, and that half belongs to the
+/// fragment on that side (the nearest particle across the line within its
+/// support; its own fragment when there is none). Split this way, a free
+/// fragment's momentum is constant once its cracks are open, and the
+/// fragments' kinetic energies add up to the body's; a particle's own side
+/// alone with its whole mass (as the snapshots show it) would lend each
+/// fragment the other side's share. A particle with more than one
+/// enrichment (not made today: [`crate::crack::MAX_ENRICHMENTS`] is 1)
+/// would move with its own side whole.
+fn sides<const D: usize>(
+    model: &Model<D>,
+    state: &State<D>,
+    of_particle: &[usize],
+) -> Vec<(usize, f64, SVector<f64, D>, SVector<f64, D>)> {
+    let pos = &model.particles.position;
+    let cracks = &state.cracks;
+    let mut out = Vec::with_capacity(pos.len());
+    let mut near = Vec::new();
+    for i in 0..pos.len() {
+        let m = model.particles.mass[i];
+        let (x, v) = (pos[i] + state.u[i], state.v[i]);
+        let k = cracks.of_particle[i];
+        if k == crate::crack::NONE || cracks.count[i] != 1 {
+            let shown = cracks.list.iter().enumerate().filter(|(_, c)| c.particle as usize == i);
+            let (mut xs, mut vs) = (x, v);
+            for (k, c) in shown {
+                let s = c.psi(&pos[i]);
+                xs += cracks.u[k] * s;
+                vs += cracks.v[k] * s;
+            }
+            out.push((of_particle[i], m, xs, vs));
+            continue;
+        }
+        let k = k as usize;
+        let c = &cracks.list[k];
+        // A particle on the line (to round-off) is on neither side.
+        let tol = 1e-6 * model.spacing;
+        let side = |j: usize| {
+            let d = (pos[j] - c.point).dot(&c.normal);
+            if d > tol {
+                1.0
+            } else if d < -tol {
+                -1.0
+            } else {
+                0.0
+            }
+        };
+        model
+            .cells
+            .query_unsorted(&pos[i], model.particles.support[i], &mut near);
+        // Side s goes to the particle's own fragment when the particle is
+        // on it, else to the nearest particle on it (lowest index on ties).
+        let fragment_of = |s: f64| {
+            if side(i) == s {
+                return of_particle[i];
+            }
+            near.iter()
+                .map(|&j| j as usize)
+                .filter(|&j| side(j) == s)
+                .min_by(|&a, &b| {
+                    (pos[a] - pos[i])
+                        .norm()
+                        .total_cmp(&(pos[b] - pos[i]).norm())
+                        .then(a.cmp(&b))
+                })
+                .map_or(of_particle[i], |j| of_particle[j])
+        };
+        // psi is +1 on the normal's side.
+        let (du, dv) = (cracks.u[k], cracks.v[k]);
+        out.push((fragment_of(1.0), 0.5 * m, x + du, v + dv));
+        out.push((fragment_of(-1.0), 0.5 * m, x - du, v - dv));
+    }
+    out
+}
+
 /// Identifies the fragments of a state.
 pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmentation {
     let n = model.particles.len();
@@ -211,22 +293,19 @@ pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmenta
         of_particle[i] = id_of_root[r];
     }
     let mut acc = vec![(0usize, 0.0, 0.0, [0.0; 2], [0.0; 2], 0.0); count];
-    let mass = &model.particles.mass;
-    // Each particle moves with its own side of its cracks (the enriched
-    // degrees of freedom included), as the snapshots show it.
-    let u = state.cracks.displayed(&state.u, pos);
-    let v = state.cracks.displayed_velocity(&state.v, pos);
     for i in 0..n {
         let a = &mut acc[of_particle[i]];
-        let m = mass[i];
         a.0 += 1;
-        a.1 += m;
         a.2 += model.particles.volume[i];
+    }
+    for (f, m, x, v) in sides(model, state, &of_particle) {
+        let a = &mut acc[f];
+        a.1 += m;
         for k in 0..2 {
-            a.3[k] += m * (pos[i][k] + u[i][k]);
-            a.4[k] += m * v[i][k];
+            a.3[k] += m * x[k];
+            a.4[k] += m * v[k];
         }
-        a.5 += 0.5 * m * v[i].norm_squared();
+        a.5 += 0.5 * m * v.norm_squared();
     }
     let arcs: Option<Vec<f64>> = match model.shape {
         crate::geometry::Shape::Annulus {

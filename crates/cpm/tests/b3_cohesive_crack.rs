@@ -204,3 +204,104 @@ fn snapshot_strain_energy_matches_the_solver_across_an_open_crack() {
         "snapshot field {from_fields:e} vs solver {bulk:e}"
     );
 }
+
+/// B4's "velocities of free rigid bodies" on halves that are free: the B3
+/// strip with no boundary conditions, stretched by its initial velocity
+/// alone (2180 /s, ends at +-10.9 m/s), with a line at half the strength
+/// so that it cracks (at 0.25 us) before the release waves from the free
+/// ends reach the middle; G_f = 100 J/m^2, so the halves fly apart at about
+/// 2.6 m/s. After the crack is fully open nothing may change a half's
+/// momentum: its mean velocity, as `fragments.csv` reports it, must stay
+/// constant.
+const B4_FREE: &str = r#"
+name = "b4-free-halves"
+[geometry]
+shape = "rectangle"
+width = 0.01
+height = 0.002
+[discretization]
+spacing = 1e-4
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.0
+plane = "stress"
+[initial_velocity]
+kind = "linear"
+axis = "x"
+strain_rate = 2180.0
+center = [0.005, 0.0]
+[cohesive]
+law = "linear"
+strength = 300e6
+fracture_energy = 100.0
+[initiation]
+criterion = "rankine"
+weak_lines = [{ from = [0.005, -0.001], to = [0.005, 0.003], factor = 0.5 }]
+[time]
+end = 4e-6
+"#;
+
+/// Per half, once the crack is fully open: its mean reported velocity
+/// (x) and the relative spread (max - min over the mean) of the velocity
+/// sampled every 4 steps to the end; and the number of samples. Checks on
+/// the way that the halves' kinetic energies add up to the body's.
+fn free_halves() -> (Vec<(f64, f64)>, usize) {
+    let (_, model, plan) = common::model(B4_FREE);
+    let mut s = cpm::solver::State::initial(&model);
+    let mut st = cpm::solver::Stepper::new(&model, plan.dt);
+    st.initialize(&mut s);
+    let mut track: Vec<Vec<f64>> = vec![Vec::new(); 2];
+    for k in 0..plan.steps {
+        st.step(&mut s);
+        let open = !s.cracks.points.is_empty() && s.cracks.points.iter().all(|p| p.traction.norm() == 0.0);
+        if k % 4 != 0 || !open {
+            continue;
+        }
+        let f = identify(&model, &s);
+        assert_eq!(f.fragments.len(), 2, "the strip splits into two halves only");
+        let (kf, ke) = (
+            f.fragments.iter().map(|f| f.kinetic).sum::<f64>(),
+            st.energy(&s).kinetic,
+        );
+        assert!(
+            (kf - ke).abs() <= 1e-12 * ke,
+            "fragments' kinetic energy {kf:e} vs the body's {ke:e}"
+        );
+        for (h, fr) in f.fragments.iter().enumerate() {
+            track[h].push(fr.velocity[0]);
+        }
+    }
+    let halves = track
+        .iter()
+        .map(|v| {
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let (lo, hi) = v.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+            (mean, (hi - lo) / mean.abs())
+        })
+        .collect();
+    (halves, track[0].len())
+}
+
+/// B4, free halves: once the crack is open each half keeps its velocity
+/// (relative spread below 1 %; measured 6e-15 and 8e-15 over 3.5 us, seven
+/// transits of a half, while the momentum of the standard degrees of
+/// freedom alone on each side swings by +-12 % with the halves' ringing).
+/// Fails when a fragment's velocity is taken from each particle's own side
+/// with its whole mass (4.6 % and 7.4 %: each enriched particle lends the
+/// half of its mass that moves with its other side to the wrong fragment).
+#[test]
+fn b4_free_halves_keep_their_velocities() {
+    let (halves, samples) = free_halves();
+    println!(
+        "B4 free halves, {samples} samples after the crack opened (mean velocity m/s, relative spread): {halves:?}"
+    );
+    assert!(samples > 100, "the halves separate early ({samples} samples)");
+    assert!(
+        halves[0].0 < -1.0 && halves[1].0 > 1.0,
+        "the halves fly apart: {halves:?}"
+    );
+    for (v, spread) in halves {
+        assert!(spread < 0.01, "half at {v:.4} m/s: relative spread {spread:.3e}");
+    }
+}
