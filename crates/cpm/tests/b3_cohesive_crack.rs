@@ -1,7 +1,9 @@
 //! BENCHMARKS.md B3 and B4: one straight cohesive crack across a strip
 //! dissipates `G_f x H`, at three spacings and for both laws; afterwards the
 //! strip is two fragments, and (B4, on a stably softening variant) the
-//! halves carry no stress and move as rigid bodies.
+//! halves carry no stress, and (on a free variant) they keep their
+//! velocities as free bodies. Also: a line pieced from two offset collinear
+//! cracks measures its opening at every cohesive point.
 
 mod common;
 
@@ -304,4 +306,91 @@ fn b4_free_halves_keep_their_velocities() {
     for (v, spread) in halves {
         assert!(spread < 0.01, "half at {v:.4} m/s: relative spread {spread:.3e}");
     }
+}
+
+/// A straight line pieced from two cracks that are collinear but not
+/// exactly (the second 0.04 spacings off the first's line and turned by
+/// 0.3 degrees, as a crack continued from a tip along a ray is): the
+/// cohesive points measure a uniform opening `delta` of the line as
+/// `delta` wherever every particle of their row is enriched. The particles
+/// that the second crack's segment cuts but that already carry the first
+/// crack's line are not enriched again, so the first crack's points near
+/// the second must take the second's enrichments into their jump (before
+/// 2026-12-15 they did not, and a ring 6 spacings thick stayed in one piece
+/// under the crack-tip rule).
+#[test]
+fn a_line_of_two_offset_collinear_cracks_opens_uniformly() {
+    let case = cpm::Case::from_text("b3.toml", CASE, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
+    let mut s = cpm::solver::State::initial(&model);
+    let near = |x: f64, y: f64| {
+        let p = &model.particles.position;
+        (0..p.len())
+            .min_by(|&a, &b| {
+                let d = |i: usize| (p[i].x - x).hypot(p[i].y - y);
+                d(a).total_cmp(&d(b))
+            })
+            .expect("particles")
+    };
+    let (sp, h) = (model.spacing, model.particles.support[0]);
+    let first = near(0.005, 0.0006);
+    let crack = |cracks: &mut cpm::crack::Cracks<2>, i: usize, offset: f64, angle: f64| {
+        let x = model.particles.position[i] + nalgebra::Vector2::new(offset, 0.0);
+        let n = nalgebra::Vector2::new(angle.cos(), angle.sin());
+        cpm::crack::insert(
+            &model,
+            cracks,
+            i,
+            x,
+            n,
+            0.0,
+            cpm::crack::CrackKind::Nucleation,
+            300e6,
+            100.0,
+            nalgebra::Vector2::zeros(),
+        );
+    };
+    crack(&mut s.cracks, first, 0.0, 0.0);
+    let of_first = s.cracks.list.len();
+    // The first particle up the line that the first crack left unenriched.
+    let second = (1..)
+        .map(|k| near(0.005, 0.0006 + k as f64 * sp))
+        .find(|&i| s.cracks.can_crack(i))
+        .expect("room up the line");
+    println!(
+        "second crack {:.2} support radii up the line",
+        (model.particles.position[second].y - 0.0006) / h
+    );
+    crack(&mut s.cracks, second, 0.04 * sp, 0.3f64.to_radians());
+    let e = cpm::crack::enrichment::Enrichment::build(&model, &s.cracks);
+    // A uniform opening delta along x: u~ = delta/2 on the normal's side.
+    let delta = 1e-7;
+    let ue: Vec<_> = s
+        .cracks
+        .list
+        .iter()
+        .map(|c| nalgebra::Vector2::new(0.5 * delta * c.normal.x.signum(), 0.0))
+        .collect();
+    let enriched = |j: usize| s.cracks.of_particle[j] != cpm::crack::NONE;
+    let (mut checked, mut mixed, mut worst) = (0, 0, 0.0f64);
+    for (p, pt) in s.cracks.points.iter().enumerate() {
+        let row = e.mls_offsets[p] as usize..e.mls_offsets[p + 1] as usize;
+        if !row.clone().all(|k| enriched(e.mls_particle[k] as usize)) {
+            continue;
+        }
+        checked += 1;
+        // A point of the first crack whose row holds the second's enrichments.
+        if (pt.crack as usize) < of_first
+            && row
+                .clone()
+                .any(|k| s.cracks.of_particle[e.mls_particle[k] as usize] as usize >= of_first)
+        {
+            mixed += 1;
+        }
+        let j = e.jump(&ue, p);
+        worst = worst.max(((j.x - delta).abs() + j.y.abs()) / delta);
+    }
+    println!("two collinear cracks: {checked} fully enriched cohesive points ({mixed} of the first crack reaching the second's enrichments), worst relative error of the measured opening {worst:.1e}");
+    assert!(mixed > 0, "the configuration tests nothing");
+    assert!(worst < 1e-9, "opening measured with relative error {worst:e}");
 }

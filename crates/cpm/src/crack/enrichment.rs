@@ -149,6 +149,7 @@ impl<const D: usize> Enrichment<D> {
         self.jump_coef.clear();
         self.jump_offsets.push(0);
         let eps = 1e-6 * model.spacing;
+        let tol = 0.5 * model.spacing;
         let (offsets, ids) = cracks.by_particle();
         for (p, pt) in cracks.points.iter().enumerate() {
             let n = cracks.list[pt.crack as usize].normal;
@@ -157,7 +158,17 @@ impl<const D: usize> Enrichment<D> {
                 let j = self.mls_particle[k] as usize;
                 for &c in &ids[offsets[j] as usize..offsets[j + 1] as usize] {
                     let crack = &cracks.list[c as usize];
-                    let dpsi = crack.psi(&above) - crack.psi(&below);
+                    // An enrichment with a line collinear to the point's
+                    // (near-parallel, within half a spacing) is the same
+                    // crack line, as `insert` treats it: particles enriched
+                    // with it are not enriched again, and the point's piece
+                    // may be the only one there, so it jumps across the
+                    // point whatever the small offset.
+                    let dpsi = if crack.collinear(&pt.position, &n, tol) {
+                        2.0 * crack.normal.dot(&n).signum()
+                    } else {
+                        crack.psi(&above) - crack.psi(&below)
+                    };
                     if dpsi != 0.0 {
                         self.jump_crack.push(c);
                         self.jump_coef.push(self.mls_value[k] * dpsi);
