@@ -326,7 +326,7 @@ pub fn insert<const D: usize>(
         }
         let r = model.particles.position[j] - x;
         let along = r.dot(&tangent).clamp(-h, h);
-        if (r - tangent * along).norm() < model.particles.support[j] {
+        if (r - tangent * along).norm() < model.particles.support[j] * (1.0 - 1e-9) {
             enrich(
                 cracks,
                 j,
