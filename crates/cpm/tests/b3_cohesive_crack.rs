@@ -151,7 +151,7 @@ fn separate(spacing: f64) -> Separation {
 /// B4 on `examples/b4-separated-halves.toml` (its crack softens stably;
 /// B3's releases 16 G_f H within ns and the halves ring): once the crack is
 /// fully open the strip is two fragments and their strain energy is below
-/// 1 % of its peak. Measured 5.5e-4 at 2.5e-4 m.
+/// 1 % of its peak. Measured 1.8e-3 at 2.5e-4 m.
 #[test]
 fn b4_separated_halves_carry_no_strain_energy() {
     for spacing in [5e-4, 2.5e-4] {
@@ -288,7 +288,7 @@ fn free_halves() -> (Vec<(f64, f64)>, usize) {
 }
 
 /// B4, free halves: once the crack is open each half keeps its velocity
-/// (relative spread below 1 %; measured 6e-15 and 8e-15 over 3.5 us, seven
+/// (relative spread below 1 %; measured 9e-15 and 7e-15 over 3.5 us, seven
 /// transits of a half, while the momentum of the standard degrees of
 /// freedom alone on each side swings by +-12 % with the halves' ringing).
 /// Fails when a fragment's velocity is taken from each particle's own side
