@@ -326,6 +326,8 @@ pub fn insert<const D: usize>(
         }
         let r = model.particles.position[j] - x;
         let along = r.dot(&tangent).clamp(-h, h);
+        // A support that only touches the segment (one support radius
+        // away, to round-off) is not cut: its shape function vanishes there.
         if (r - tangent * along).norm() < model.particles.support[j] * (1.0 - 1e-9) {
             enrich(
                 cracks,
