@@ -161,27 +161,28 @@ fn sides<const D: usize>(
 ) -> Vec<(usize, f64, SVector<f64, D>, SVector<f64, D>)> {
     let pos = &model.particles.position;
     let cracks = &state.cracks;
+    let (offsets, ids) = cracks.by_particle();
+    // A particle on a crack line (to round-off) is on neither side.
+    let tol = 1e-6 * model.spacing;
     let mut out = Vec::with_capacity(pos.len());
     let mut near = Vec::new();
     for i in 0..pos.len() {
         let m = model.particles.mass[i];
         let (x, v) = (pos[i] + state.u[i], state.v[i]);
-        let k = cracks.of_particle[i];
-        if k == crate::crack::NONE || cracks.count[i] != 1 {
-            let shown = cracks.list.iter().enumerate().filter(|(_, c)| c.particle as usize == i);
+        let own = &ids[offsets[i] as usize..offsets[i + 1] as usize];
+        if own.len() != 1 {
+            // Unenriched, or (not made today) several lines: its own side whole.
             let (mut xs, mut vs) = (x, v);
-            for (k, c) in shown {
-                let s = c.psi(&pos[i]);
-                xs += cracks.u[k] * s;
-                vs += cracks.v[k] * s;
+            for &k in own {
+                let s = cracks.list[k as usize].psi(&pos[i]);
+                xs += cracks.u[k as usize] * s;
+                vs += cracks.v[k as usize] * s;
             }
             out.push((of_particle[i], m, xs, vs));
             continue;
         }
-        let k = k as usize;
+        let k = own[0] as usize;
         let c = &cracks.list[k];
-        // A particle on the line (to round-off) is on neither side.
-        let tol = 1e-6 * model.spacing;
         let side = |j: usize| {
             let d = (pos[j] - c.point).dot(&c.normal);
             if d > tol {

@@ -325,15 +325,7 @@ fn a_line_of_two_offset_collinear_cracks_opens_uniformly() {
     let case = cpm::Case::from_text("b3.toml", CASE, &[]).unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
     let mut s = cpm::solver::State::initial(&model);
-    let near = |x: f64, y: f64| {
-        let p = &model.particles.position;
-        (0..p.len())
-            .min_by(|&a, &b| {
-                let d = |i: usize| (p[i].x - x).hypot(p[i].y - y);
-                d(a).total_cmp(&d(b))
-            })
-            .expect("particles")
-    };
+    let near = |x: f64, y: f64| common::nearest(&model, x, y);
     let (sp, h) = (model.spacing, model.particles.support[0]);
     let first = near(0.005, 0.0006);
     let crack = |cracks: &mut cpm::crack::Cracks<2>, i: usize, offset: f64, angle: f64| {

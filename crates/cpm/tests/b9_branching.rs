@@ -168,20 +168,6 @@ fn under_the_tip_rule_the_crack_grows_from_the_notch_as_one_line() {
     assert!(o.reach > 0.099, "the crack stops at x = {:.1} mm", o.reach * 1e3);
 }
 
-/// The particle nearest to `(x, y)`.
-fn nearest(model: &cpm::Model<2>, x: f64, y: f64) -> usize {
-    let p = nalgebra::Vector2::new(x, y);
-    (0..model.particles.len())
-        .min_by(|&a, &b| {
-            let (da, db) = (
-                (model.particles.position[a] - p).norm(),
-                (model.particles.position[b] - p).norm(),
-            );
-            da.total_cmp(&db)
-        })
-        .expect("particles")
-}
-
 #[test]
 fn the_tip_map_finds_free_tips_and_flanks() {
     let sets = ["initiation.propagation=tip".to_string()];
@@ -192,22 +178,22 @@ fn the_tip_map_finds_free_tips_and_flanks() {
     let h = model.particles.support[0];
     let (tip, y0) = (0.05, 0.02);
     let tips = Tips::new(&model, &s.cracks);
-    let ahead = nearest(&model, tip + 1.5 * h, y0);
+    let ahead = common::nearest(&model, tip + 1.5 * h, y0);
     let (end, dir) = tips.ahead[ahead].expect("ahead of the notch tip");
     assert!((end.x - tip).abs() < 1e-12 && (end.y - y0).abs() < 1e-12, "{end:?}");
     assert!((dir.x - 1.0).abs() < 1e-12, "{dir:?}");
-    let flank = nearest(&model, 0.03, y0 + 1.5 * h);
+    let flank = common::nearest(&model, 0.03, y0 + 1.5 * h);
     assert!(tips.beside[flank] && tips.ahead[flank].is_none());
-    let far = nearest(&model, 0.03, y0 + 3.0 * h);
+    let far = common::nearest(&model, 0.03, y0 + 3.0 * h);
     assert!(!tips.beside[far] && tips.ahead[far].is_none());
-    let behind = nearest(&model, tip + 0.5 * h, y0 + 1.5 * h);
+    let behind = common::nearest(&model, tip + 0.5 * h, y0 + 1.5 * h);
     assert!(tips.ahead[behind].is_some() && !tips.beside[behind]);
 
     // Continue the notch from its tip: the notch tip is no longer free,
     // the new segment's far end is.
     let normal = nalgebra::Vector2::new(0.0, 1.0);
     let from = nalgebra::Vector2::new(tip + h, y0);
-    let at = nearest(&model, tip + 1.5 * h, y0);
+    let at = common::nearest(&model, tip + 1.5 * h, y0);
     assert!(s.cracks.can_crack(at));
     cpm::crack::insert(
         &model,
@@ -226,7 +212,7 @@ fn the_tip_map_finds_free_tips_and_flanks() {
         tips.ahead[behind].is_none() && tips.beside[behind],
         "beside the new segment now"
     );
-    let next = nearest(&model, tip + 3.0 * h, y0);
+    let next = common::nearest(&model, tip + 3.0 * h, y0);
     let (end, _) = tips.ahead[next].expect("ahead of the new tip");
     assert!((end.x - (tip + 2.0 * h)).abs() < 1e-12, "{end:?}");
 }

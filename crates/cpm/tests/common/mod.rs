@@ -54,3 +54,17 @@ pub fn run_tracking_peak<'m>(
     }
     (s, st, peak)
 }
+
+/// The particle nearest to `(x, y)`.
+pub fn nearest(model: &cpm::Model<2>, x: f64, y: f64) -> usize {
+    let p = nalgebra::Vector2::new(x, y);
+    (0..model.particles.len())
+        .min_by(|&a, &b| {
+            let (da, db) = (
+                (model.particles.position[a] - p).norm(),
+                (model.particles.position[b] - p).norm(),
+            );
+            da.total_cmp(&db)
+        })
+        .expect("particles")
+}
