@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod case;
+pub mod chain;
 pub mod crack;
 pub mod fragments;
 pub mod geometry;

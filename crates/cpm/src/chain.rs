@@ -1,0 +1,269 @@
+//! The one-dimensional cohesive chain: the reference model behind the
+//! Zhou-Molinari-Ramesh law (and the peer code of BENCHMARKS.md B5).
+//!
+//! A periodic bar of length `L` (a ring's circumference, unrolled) made of
+//! `n` linear bar elements, with a cohesive interface at every element
+//! boundary. An interface is rigid until the stress across it reaches its
+//! strength (extrinsic insertion); from then on it carries the linear
+//! cohesive traction `sigma_c (1 - delta / delta_c)`, `delta_c = 2 G_c /
+//! sigma_c`, unloads towards the origin below its largest opening, and
+//! resists closing by a penalty. The bar is stretched at a constant rate:
+//! the velocity starts at `eps_dot x` and the periodic image of the bar
+//! moves away at `eps_dot L`. Lumped masses, explicit time integration
+//! (velocity first, then displacement: the central difference scheme).
+//!
+//! It is what ZMR's law was fitted to, at no cost (a few seconds for the
+//! B5 ring at 1e6 /s), so it answers what an ideal cohesive model gives at
+//! a given time: the count at 20 t_c reproduces the peer figures of B5 at
+//! 1e5 and 3e5 /s, while at 1e6 /s no interface is fully open before
+//! about 23 t_c (docs/fragmentation.md).
+
+use crate::laws::Problem;
+use crate::stochastic::{Distribution, STREAM_STRENGTH};
+
+/// A periodic chain of bar elements with cohesive interfaces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    /// Material and strain rate.
+    pub problem: Problem,
+    /// Length of the bar, its period (m).
+    pub length: f64,
+    /// Number of elements (and of interfaces).
+    pub elements: usize,
+    /// Strength of each interface, drawn from the strength stream of
+    /// `seed` with the interface index as id (Pa).
+    pub strength: Distribution,
+    /// Seed of the strengths.
+    pub seed: u64,
+    /// Cross-section of the bar: an element's volume for the strength
+    /// distribution's size scaling is `area * length / elements` (m^2; the
+    /// ring's thickness in 2D, per metre out of plane).
+    pub area: f64,
+    /// Time step (s).
+    pub dt: f64,
+}
+
+/// The state of the chain at one time.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Sample {
+    /// Time (s).
+    pub time: f64,
+    /// Interfaces that reached their strength.
+    pub inserted: usize,
+    /// Interfaces fully open (largest opening at least `delta_c`): the
+    /// fragment count of the periodic bar (one piece until two are open).
+    pub open: usize,
+    /// Cohesive dissipation per unit cross-section (J/m^2): `G_c
+    /// min(delta_max / delta_c, 1)` summed over the interfaces (the linear
+    /// law unloading to the origin dissipates that share of `G_c`).
+    pub dissipated: f64,
+}
+
+impl Sample {
+    /// Fragments of the bar: the open interfaces (a periodic bar with one
+    /// open interface is still one piece).
+    pub fn fragments(&self) -> usize {
+        self.open.max(1)
+    }
+}
+
+impl Chain {
+    /// The chain for `problem` over `length`, with elements an eighth of
+    /// the Zhou-Molinari-Ramesh size (finer does not change the count at
+    /// 1e6 /s by more than 1.5 %: docs/fragmentation.md) and the time step
+    /// the smaller of a tenth of an element's transit and the step that
+    /// keeps the stress rise per step at a sixth of 1 % of the strength.
+    pub fn new(problem: Problem, length: f64, strength: Distribution, seed: u64, area: f64) -> Chain {
+        let elements = ((8.0 * length / problem.zhou_molinari_ramesh()).ceil() as usize).max(16);
+        let h = length / elements as f64;
+        let rise = 0.01 * problem.strength / 6.0 / (problem.youngs_modulus * problem.strain_rate);
+        Chain {
+            problem,
+            length,
+            elements,
+            strength,
+            seed,
+            area,
+            dt: (0.1 * h / problem.bar_speed()).min(rise),
+        }
+    }
+
+    /// Element-steps a run to `end` takes (its cost).
+    pub fn cost(&self, end: f64) -> f64 {
+        (end / self.dt).ceil() * self.elements as f64
+    }
+
+    /// Runs the chain and samples it at each of `times` (ascending, s): the
+    /// state at the first step at or after each.
+    pub fn run(&self, times: &[f64]) -> Vec<Sample> {
+        let n = self.elements;
+        let p = &self.problem;
+        let h = self.length / n as f64;
+        let (e, rate, dt, g) = (p.youngs_modulus, p.strain_rate, self.dt, p.fracture_energy);
+        let m = 0.5 * p.density * h;
+        let penalty = e / h;
+        let strength: Vec<f64> = (0..n)
+            .map(|i| {
+                self.strength
+                    .sample(self.seed, STREAM_STRENGTH, i as u64, self.area * h)
+            })
+            .collect();
+        let delta_c: Vec<f64> = strength.iter().map(|s| 2.0 * g / s).collect();
+        // Element i runs from interface i (its end a) to interface i + 1
+        // (its end b); interface 0 joins the last element's end b to the
+        // first element's end a across the period.
+        let (mut ua, mut ub) = (vec![0.0; n], vec![0.0; n]);
+        let mut va: Vec<f64> = (0..n).map(|i| rate * h * i as f64).collect();
+        let mut vb: Vec<f64> = (0..n).map(|i| rate * h * (i + 1) as f64).collect();
+        let (mut aa, mut ab) = (vec![0.0; n], vec![0.0; n]);
+        let mut intact = vec![true; n];
+        let mut delta_max = vec![0.0_f64; n];
+        let mut out = Vec::with_capacity(times.len());
+        let mut next = 0;
+        let mut t = 0.0;
+        let mut step: u64 = 0;
+        while next < times.len() {
+            if t >= times[next] {
+                let mut s = Sample {
+                    time: t,
+                    inserted: intact.iter().filter(|x| !**x).count(),
+                    open: 0,
+                    dissipated: 0.0,
+                };
+                for i in 0..n {
+                    if delta_max[i] >= delta_c[i] {
+                        s.open += 1;
+                    }
+                    s.dissipated += g * (delta_max[i] / delta_c[i]).min(1.0);
+                }
+                while next < times.len() && t >= times[next] {
+                    out.push(s);
+                    next += 1;
+                }
+                continue;
+            }
+            for i in 0..n {
+                let j = if i == 0 { n - 1 } else { i - 1 };
+                let offset = if i == 0 { rate * self.length * t } else { 0.0 };
+                let opening = ua[i] + offset - ub[j];
+                // Forces of the elements on the interface's two ends.
+                let fa = e * (ub[i] - ua[i]) / h;
+                let fb = -e * (ub[j] - ua[j]) / h;
+                if intact[i] && 0.5 * (fa - fb) >= strength[i] {
+                    intact[i] = false;
+                }
+                if intact[i] {
+                    let acc = (fa + fb) / (2.0 * m);
+                    aa[i] = acc;
+                    ab[j] = acc;
+                } else {
+                    delta_max[i] = delta_max[i].max(opening);
+                    let traction = if opening < 0.0 {
+                        penalty * opening
+                    } else {
+                        let envelope = strength[i] * (1.0 - delta_max[i] / delta_c[i]).max(0.0);
+                        if opening >= delta_max[i] || delta_max[i] <= 0.0 {
+                            envelope
+                        } else {
+                            envelope * opening / delta_max[i]
+                        }
+                    };
+                    aa[i] = (fa - traction) / m;
+                    ab[j] = (fb + traction) / m;
+                }
+            }
+            for i in 0..n {
+                va[i] += aa[i] * dt;
+                vb[i] += ab[i] * dt;
+                ua[i] += va[i] * dt;
+                ub[i] += vb[i] * dt;
+            }
+            step += 1;
+            t = step as f64 * dt;
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ceramic(rate: f64) -> Problem {
+        Problem {
+            youngs_modulus: 275e9,
+            density: 2750.0,
+            strength: 300e6,
+            fracture_energy: 100.0,
+            strain_rate: rate,
+        }
+    }
+
+    /// B5's chain: 50 mm, strength uniform in 300 MPa +- 1 %.
+    fn b5_chain(rate: f64, seed: u64) -> Chain {
+        let strength = Distribution::Uniform { min: 297e6, max: 303e6 };
+        Chain::new(ceramic(rate), 50e-3, strength, seed, 1.0)
+    }
+
+    fn t_c(p: &Problem) -> f64 {
+        p.strength / (p.youngs_modulus * p.strain_rate)
+    }
+
+    /// The chain reproduces ZMR (its count at 20 t_c at 1e5 and 3e5 /s, at
+    /// 40 t_c at 1e6 /s, within 5 %, as the peer code of B5 does), and
+    /// shows why B5 at 1e6 /s cannot be counted at 20 t_c: no interface is
+    /// fully open by then. It also dissipates far more than `G_c` per open
+    /// interface: B5's dissipation criterion (within 10 % of G_c x crack
+    /// length) is not met by the reference model itself when "crack length"
+    /// is the fully open length.
+    #[test]
+    fn the_chain_reproduces_zmr_and_opens_late_at_high_rate() {
+        for (rate, count_at) in [(1e5, 20.0), (3e5, 20.0), (1e6, 40.0)] {
+            let chain = b5_chain(rate, 1);
+            let p = chain.problem;
+            let tc = t_c(&p);
+            let s = chain.run(&[20.0 * tc, count_at * tc]);
+            let zmr = chain.length / p.zhou_molinari_ramesh();
+            let n = s[1].fragments() as f64;
+            let ratio = s[1].dissipated / (p.fracture_energy * s[1].open as f64);
+            println!(
+                "chain {rate:.0e} /s ({} elements, dt {:.3e} s): {} open at 20 t_c; at {count_at} t_c N = {n} (ZMR {zmr:.1}, {:.3}), {} inserted, dissipated / (G_c x open) {ratio:.3}",
+                chain.elements,
+                chain.dt,
+                s[0].open,
+                n / zmr,
+                s[1].inserted
+            );
+            assert!((n / zmr - 1.0).abs() < 0.05, "{rate}: N = {n}, ZMR {zmr}");
+            assert!(ratio > 1.5, "{rate}: dissipated / (G_c x open) = {ratio}");
+            if rate == 1e6 {
+                assert_eq!(s[0].open, 0, "fully open interfaces at 20 t_c, 1e6 /s");
+            }
+        }
+    }
+
+    /// Below its strength the chain stretches as one uniform elastic bar:
+    /// the first interface inserted is the weakest, within a step's stress
+    /// rise of the time `E eps_dot t` reaches its strength.
+    #[test]
+    fn the_chain_first_breaks_at_its_weakest_interface_strength() {
+        let chain = b5_chain(1e5, 3);
+        let p = chain.problem;
+        let tc = t_c(&p);
+        let times: Vec<f64> = (0..=200).map(|k| 0.98 * tc + k as f64 * 0.0002 * tc).collect();
+        let s = chain.run(&times);
+        let first = s.iter().position(|x| x.inserted > 0).expect("an insertion by 1.02 t_c");
+        let weakest = (0..chain.elements)
+            .map(|i| chain.strength.sample(chain.seed, STREAM_STRENGTH, i as u64, 1.0))
+            .fold(f64::INFINITY, f64::min);
+        let (stress, rise) = (
+            p.youngs_modulus * p.strain_rate * s[first].time,
+            p.youngs_modulus * p.strain_rate * chain.dt,
+        );
+        assert!(
+            stress >= weakest && stress - weakest <= 2.0 * rise,
+            "first insertion at stress {stress} against the weakest strength {weakest}"
+        );
+        assert!(s[first - 1].inserted == 0);
+    }
+}
