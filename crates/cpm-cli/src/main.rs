@@ -439,6 +439,16 @@ fn print_laws(l: &cpm::laws::Comparison, count: usize) {
         let n = l.count(s).map_or(String::new(), |n| format!(" ({n:.0})"));
         say!("  {name:<18} {s:.4e} m{n}");
     }
+    if let Some(c) = &l.chain {
+        say!(
+            "  1D cohesive chain  {:.4e} m ({}) at the same time ({} interfaces, {} inserted; dissipated {:.3} x G_c per open one)",
+            c.mean_size,
+            c.fragments,
+            c.elements,
+            c.inserted,
+            c.dissipated_over_open
+        );
+    }
 }
 
 fn main() -> ExitCode {

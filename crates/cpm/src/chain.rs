@@ -18,6 +18,7 @@
 //! 1e5 and 3e5 /s, while at 1e6 /s no interface is fully open before
 //! about 23 t_c (docs/fragmentation.md).
 
+use crate::crack::obscuration::Zones;
 use crate::laws::Problem;
 use crate::stochastic::{Distribution, STREAM_STRENGTH};
 
@@ -41,6 +42,10 @@ pub struct Chain {
     pub area: f64,
     /// Time step (s).
     pub dt: f64,
+    /// Obscuration zones (MODEL.md 5): an interface inserted at `t_j`
+    /// forbids insertions closer than `min(speed (t - t_j), max_radius)`
+    /// (`None`: no zones).
+    pub zones: Option<Zones>,
 }
 
 /// The state of the chain at one time.
@@ -48,8 +53,11 @@ pub struct Chain {
 pub struct Sample {
     /// Time (s).
     pub time: f64,
-    /// Interfaces that reached their strength.
+    /// Interfaces that reached their strength and were inserted.
     pub inserted: usize,
+    /// Insertions refused because an obscuration zone covered them (each
+    /// interface counted once).
+    pub obscured: usize,
     /// Interfaces fully open (largest opening at least `delta_c`): the
     /// fragment count of the periodic bar (one piece until two are open).
     pub open: usize,
@@ -85,6 +93,7 @@ impl Chain {
             seed,
             area,
             dt: (0.1 * h / problem.bar_speed()).min(rise),
+            zones: None,
         }
     }
 
@@ -117,6 +126,10 @@ impl Chain {
         let mut vb: Vec<f64> = (0..n).map(|i| rate * h * (i + 1) as f64).collect();
         let (mut aa, mut ab) = (vec![0.0; n], vec![0.0; n]);
         let mut intact = vec![true; n];
+        // Insertion time of each inserted interface; whether a zone ever
+        // refused it.
+        let mut born = vec![f64::INFINITY; n];
+        let mut refused = vec![false; n];
         let mut delta_max = vec![0.0_f64; n];
         let mut out = Vec::with_capacity(times.len());
         let mut next = 0;
@@ -127,6 +140,7 @@ impl Chain {
                 let mut s = Sample {
                     time: t,
                     inserted: intact.iter().filter(|x| !**x).count(),
+                    obscured: refused.iter().filter(|x| **x).count(),
                     open: 0,
                     dissipated: 0.0,
                 };
@@ -150,7 +164,12 @@ impl Chain {
                 let fa = e * (ub[i] - ua[i]) / h;
                 let fb = -e * (ub[j] - ua[j]) / h;
                 if intact[i] && 0.5 * (fa - fb) >= strength[i] {
-                    intact[i] = false;
+                    if self.zones.is_some_and(|z| covered(&born, i, h, &z, t)) {
+                        refused[i] = true;
+                    } else {
+                        intact[i] = false;
+                        born[i] = t;
+                    }
                 }
                 if intact[i] {
                     let acc = (fa + fb) / (2.0 * m);
@@ -183,6 +202,20 @@ impl Chain {
         }
         out
     }
+}
+
+/// Whether interface `i` lies in the zone of an interface inserted before
+/// `t` (zones of half-width `min(speed (t - t_j), max_radius)`, interfaces
+/// `h` apart on a periodic chain).
+fn covered(born: &[f64], i: usize, h: f64, zones: &Zones, t: f64) -> bool {
+    let n = born.len();
+    let width = |age: f64| (zones.speed * age).min(zones.max_radius);
+    let reach = ((width(t) / h).floor().min(n as f64) as usize).min(n / 2);
+    (1..=reach).any(|d| {
+        [(i + d) % n, (i + n - d) % n]
+            .iter()
+            .any(|&j| born[j] < t && width(t - born[j]) > d as f64 * h)
+    })
 }
 
 #[cfg(test)]
@@ -265,5 +298,92 @@ mod tests {
             "first insertion at stress {stress} against the weakest strength {weakest}"
         );
         assert!(s[first - 1].inserted == 0);
+    }
+
+    /// The chain with obscuration zones at `k` times the bar speed.
+    fn zoned(rate: f64, strength: Distribution, k: f64) -> Chain {
+        let mut chain = Chain::new(ceramic(rate), 50e-3, strength, 1, 1.0);
+        chain.zones = (k > 0.0).then_some(Zones {
+            speed: k * chain.problem.bar_speed(),
+            max_radius: f64::INFINITY,
+        });
+        chain
+    }
+
+    /// A zone covers what lies strictly inside `speed (t - t_j)`, on both
+    /// sides and across the period.
+    #[test]
+    fn a_zone_covers_its_half_width_on_both_sides() {
+        let mut born = vec![f64::INFINITY; 10];
+        born[1] = 1.0;
+        let free = Zones {
+            speed: 1.0,
+            max_radius: f64::INFINITY,
+        };
+        // At t = 3 the zone of interface 1 has half-width 2 (speed 1, h 1).
+        for (i, inside) in [(0, true), (2, true), (3, false), (9, false), (8, false)] {
+            assert_eq!(covered(&born, i, 1.0, &free, 3.0), inside, "interface {i}");
+        }
+        assert!(covered(&born, 9, 1.0, &free, 3.5), "across the period");
+        assert!(
+            !covered(&born, 0, 1.0, &free, 1.0),
+            "an interface inserted now covers nothing"
+        );
+        let capped = Zones {
+            speed: 1.0,
+            max_radius: 1.5,
+        };
+        assert!(covered(&born, 2, 1.0, &capped, 9.0) && !covered(&born, 3, 1.0, &capped, 9.0));
+    }
+
+    /// B6 in the reference model: with the strength uniform in +- 1 % (B5's
+    /// scatter) every interface reaches its strength within 0.02 t_c, when
+    /// a zone, even at 3 times the bar speed, is 7 um wide against 17 um
+    /// between interfaces: zones refuse nothing and the count is the same.
+    /// With Weibull strength (m = 10, 1e4 /s) nucleations spread over
+    /// time, zones refuse insertions, more as k grows, and the count still
+    /// does not change by more than a fragment or two (as in the ring,
+    /// docs/fragmentation.md B6).
+    #[test]
+    fn zones_refuse_nothing_at_one_percent_scatter_and_do_not_change_the_count() {
+        let uniform = Distribution::Uniform { min: 297e6, max: 303e6 };
+        let weibull = Distribution::Weibull {
+            modulus: 10.0,
+            scale: 300e6,
+            reference_volume: None,
+        };
+        for (label, rate, strength) in [("uniform +- 1 %", 1e5, uniform), ("Weibull m = 10", 1e4, weibull)] {
+            let mut rows = Vec::new();
+            for k in [0.0, 0.38, 0.5, 1.0, 3.0] {
+                let chain = zoned(rate, strength, k);
+                let s = chain.run(&[20.0 * t_c(&chain.problem)]).remove(0);
+                println!(
+                    "chain {label}, {rate:.0e} /s, k = {k}: {} inserted, {} refused by zones, N = {} at 20 t_c",
+                    s.inserted,
+                    s.obscured,
+                    s.fragments()
+                );
+                rows.push((k, s));
+            }
+            let free = rows[0].1;
+            for w in rows.windows(2) {
+                assert!(w[1].1.inserted <= w[0].1.inserted, "{label}: insertions grow with k");
+            }
+            for (k, s) in &rows[1..] {
+                let change = (s.fragments() as f64 / free.fragments() as f64 - 1.0).abs();
+                assert!(
+                    change < 0.03,
+                    "{label}, k = {k}: N {} against {}",
+                    s.fragments(),
+                    free.fragments()
+                );
+                if label.starts_with("uniform") {
+                    assert_eq!(s.obscured, 0, "{label}, k = {k}");
+                    assert_eq!(s.inserted, free.inserted, "{label}, k = {k}");
+                } else if *k >= 1.0 {
+                    assert!(s.obscured > 0 && s.inserted < free.inserted, "{label}, k = {k}: {s:?}");
+                }
+            }
+        }
     }
 }

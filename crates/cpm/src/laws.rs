@@ -219,6 +219,62 @@ pub struct Comparison {
     /// The simulated mean size the laws compare with (m): the mean arc
     /// length for a ring, else the mean equivalent size.
     pub simulated_mean_size: f64,
+    /// What the 1D cohesive chain ([`crate::chain`]) gives at the same
+    /// time, for a ring with the linear law (unless too costly to run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chain: Option<ChainCount>,
+}
+
+/// The 1D cohesive chain's result at a run's time: a ring's circumference
+/// unrolled into a periodic bar of the case's material, strain rate,
+/// strength distribution, obscuration zones and seed, cohesive interfaces
+/// at every eighth of the ZMR size, stretched at the constant rate (the
+/// ring itself slows down under its hoop stress). No bulk damage.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ChainCount {
+    /// Time of the count (s).
+    pub time: f64,
+    /// Elements (interfaces) of the chain.
+    pub elements: usize,
+    /// Fragments: fully open interfaces (at least 1).
+    pub fragments: usize,
+    /// Mean fragment size, length over fragments (m).
+    pub mean_size: f64,
+    /// Interfaces that reached their strength.
+    pub inserted: usize,
+    /// Cohesive dissipation over `G_c` times the open interfaces.
+    pub dissipated_over_open: f64,
+}
+
+/// The most element-steps a chain run beside a simulation may take (a few
+/// seconds).
+const CHAIN_COST_LIMIT: f64 = 2e9;
+
+/// The chain of a ring case at `time`, or `None` when it would cost more
+/// than [`CHAIN_COST_LIMIT`].
+fn chain_count(
+    p: Problem,
+    length: f64,
+    thickness: f64,
+    strength: crate::stochastic::Distribution,
+    seed: u64,
+    zones: Option<crate::crack::obscuration::Zones>,
+    time: f64,
+) -> Option<ChainCount> {
+    let mut chain = crate::chain::Chain::new(p, length, strength, seed, thickness);
+    chain.zones = zones;
+    if chain.cost(time) > CHAIN_COST_LIMIT || time <= 0.0 {
+        return None;
+    }
+    let s = chain.run(&[time]).pop()?;
+    Some(ChainCount {
+        time,
+        elements: chain.elements,
+        fragments: s.fragments(),
+        mean_size: length / s.fragments() as f64,
+        inserted: s.inserted,
+        dissipated_over_open: s.dissipated / (p.fracture_energy * s.open.max(1) as f64),
+    })
 }
 
 impl Comparison {
@@ -242,11 +298,13 @@ impl Comparison {
     }
 
     /// The laws for a case with fracture and a strain-rate initial velocity,
-    /// with the simulated statistics `fragments`; `None` otherwise.
+    /// with the simulated statistics `fragments` at `time` (s); `None`
+    /// otherwise.
     pub fn of(
         case: &crate::Case,
         model: &crate::Model<2>,
         fragments: &crate::fragments::FragmentSummary,
+        time: f64,
     ) -> Option<Self> {
         let f = case.fracture.as_ref()?;
         let strain_rate = case.initial_velocity.strain_rate().filter(|r| *r > 0.0)?;
@@ -301,6 +359,18 @@ impl Comparison {
             mott,
             length: ring.map(|(ri, ro)| std::f64::consts::PI * (ri + ro)),
             simulated_mean_size: fragments.mean_arc_length.unwrap_or(fragments.mean_size),
+            chain: match (ring, f.cohesive.law) {
+                (Some((ri, ro)), crate::case::CohesiveLaw::Linear) => chain_count(
+                    p,
+                    std::f64::consts::PI * (ri + ro),
+                    ro - ri,
+                    f.cohesive.strength_distribution,
+                    case.seed,
+                    model.fracture.as_ref().and_then(|x| x.obscuration),
+                    time,
+                ),
+                _ => None,
+            },
         })
     }
 }

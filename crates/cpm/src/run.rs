@@ -583,7 +583,7 @@ pub fn run_from(
     let summary = Summary {
         laws: fragments
             .as_ref()
-            .and_then(|f| crate::laws::Comparison::of(case, model, f)),
+            .and_then(|f| crate::laws::Comparison::of(case, model, f, state.time)),
         schema_version: SCHEMA_VERSION,
         case: case.name.clone(),
         dimension: 2,
