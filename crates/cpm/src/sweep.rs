@@ -390,6 +390,8 @@ pub struct RunFigures {
     pub dissipated_partly_open: f64,
     /// ZMR size for the run's rate, if it has one (m).
     pub zhou_molinari_ramesh: f64,
+    /// Mean size of the 1D cohesive chain at the run's time, if computed (m).
+    pub chain_mean_size: f64,
     /// Wall-clock seconds of the time loop.
     pub wall_seconds: f64,
     /// The laws' sizes: Glenn-Chudnovsky, Grady, Mott (NaN when absent) (m).
@@ -399,7 +401,7 @@ pub struct RunFigures {
 }
 
 /// Statistics reported per run, in column order (wall time apart).
-const STATS: [&str; 15] = [
+const STATS: [&str; 16] = [
     "fragments",
     "pieces",
     "mean_size",
@@ -415,6 +417,7 @@ const STATS: [&str; 15] = [
     "dissipated_open",
     "dissipated_partly_open",
     "zhou_molinari_ramesh",
+    "chain_mean_size",
 ];
 
 impl RunFigures {
@@ -448,6 +451,7 @@ impl RunFigures {
             dissipated_open: num(&["cracks", "dissipated_open"]).unwrap_or(nan),
             dissipated_partly_open: num(&["cracks", "dissipated_partly_open"]).unwrap_or(nan),
             zhou_molinari_ramesh: num(&["laws", "zhou_molinari_ramesh"]).unwrap_or(nan),
+            chain_mean_size: num(&["laws", "chain", "mean_size"]).unwrap_or(nan),
             wall_seconds: num(&["wall_seconds"]).unwrap_or(nan),
             other_laws: [
                 num(&["laws", "glenn_chudnovsky"]).unwrap_or(nan),
@@ -459,7 +463,7 @@ impl RunFigures {
     }
 
     /// The statistics in [`STATS`] order.
-    pub fn stats(&self) -> [f64; 15] {
+    pub fn stats(&self) -> [f64; 16] {
         [
             self.fragments,
             self.pieces,
@@ -476,6 +480,7 @@ impl RunFigures {
             self.dissipated_open,
             self.dissipated_partly_open,
             self.zhou_molinari_ramesh,
+            self.chain_mean_size,
         ]
     }
 }
@@ -669,8 +674,9 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         v
     };
-    let names: [(&str, &Stat); 4] = [
+    let names: [(&str, &Stat); 5] = [
         ("Zhou-Molinari-Ramesh", &|r| r.zhou_molinari_ramesh),
+        ("1D cohesive chain", &|r| r.chain_mean_size),
         ("Glenn-Chudnovsky", &|r| r.other_laws[0]),
         ("Grady", &|r| r.other_laws[1]),
         ("Mott (obscuration)", &|r| r.other_laws[2]),
@@ -721,6 +727,7 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
         "95 % interval (m)",
         "nucleations",
         "ZMR size (m)",
+        "1D chain size (m)",
     ]);
     let rows: Vec<Vec<String>> = points
         .iter()
@@ -730,6 +737,7 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
             let (s, _, slo, shi) = pick(&|r| r.mean_size);
             let (nu, _, _, _) = pick(&|r| r.nucleations);
             let (z, _, _, _) = pick(&|r| r.zhou_molinari_ramesh);
+            let (ch, _, _, _) = pick(&|r| r.chain_mean_size);
             let mut row = values.clone();
             row.extend([
                 figs.len().to_string(),
@@ -739,6 +747,7 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
                 format!("[{}, {}]", g(slo), g(shi)),
                 format!("{nu:.1}"),
                 g(z),
+                g(ch),
             ]);
             row
         })

@@ -163,6 +163,13 @@ pub fn write(
             let n = l.count(s).map_or("-".to_string(), |n| format!("{n:.0}"));
             rows.push(vec![name.to_string(), g(s), n]);
         }
+        if let Some(c) = &l.chain {
+            rows.push(vec![
+                "1D cohesive chain at the same time".to_string(),
+                g(c.mean_size),
+                c.fragments.to_string(),
+            ]);
+        }
         table(&mut r, &["", "mean size (m)", "fragments"], &rows);
     }
     write_atomic(&out.join("report.md"), r.as_bytes())
