@@ -153,10 +153,14 @@ fn fine_spacing(rate: f64) -> f64 {
 }
 
 /// B5's size and slope criteria with the fragments counted at 40 t_c, at
-/// the benchmark's spacing rule (coarser than converged, to fit CI; at
-/// 20 t_c 1e6 /s fails: see the ignored test below). Seed 1. Measured with
-/// 2 x 2 quadrature cells: 1.31, 1.40, 1.43 x ZMR, slope -0.625 (about 4
-/// minutes on 2 cores).
+/// the benchmark's spacing rule (coarser than converged, to fit CI). Why
+/// 40 t_c: the 1D cohesive chain, the reference model ZMR's law was fitted
+/// to, has no interface fully open at 20 t_c at 1e6 /s and reaches 1510
+/// (ZMR 1546, the peer code's "about 1510") by 40 t_c (`cpm::chain`, its
+/// tests); at 1e5 and 3e5 /s its count is complete by 20 t_c and the same
+/// at 40. Seed 1. Measured with 2 x 2 quadrature cells: 1.31, 1.40, 1.43 x
+/// ZMR, slope -0.625 (about 4 minutes on 2 cores); the chain's count at
+/// 40 t_c is printed beside.
 #[test]
 fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
     let mut sizes = Vec::new();
@@ -167,9 +171,13 @@ fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
         );
         let (n, size, nuc, diss, zmr) = figures(&s);
         let (partly, _) = dissipation_split(&s);
+        let chain = s.laws.as_ref().and_then(|l| l.chain).expect("the chain beside a ring");
         println!(
-            "B5 at 40 t_c, rate {rate:.0e}: N = {n}, {nuc} nucleations, mean arc {size:.4e} m = {:.2} ZMR, dissipated / (G_c open length) {diss:.3} (partly open cracks {partly:.3} of it)",
-            size / zmr
+            "B5 at 40 t_c, rate {rate:.0e}: N = {n}, {nuc} nucleations, mean arc {size:.4e} m = {:.2} ZMR, dissipated / (G_c open length) {diss:.3} (partly open cracks {partly:.3} of it); 1D cohesive chain: N = {}, {:.2} ZMR, dissipated / (G_c open) {:.3}",
+            size / zmr,
+            chain.fragments,
+            chain.mean_size / zmr,
+            chain.dissipated_over_open
         );
         assert!(
             (0.67..=1.5).contains(&(size / zmr)),
@@ -187,7 +195,7 @@ fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
 /// at which N has converged (about 9 spacings per ZMR fragment; 48 000
 /// particles at 1e6 /s: about 30 minutes on 2 cores for the whole test).
 #[test]
-#[ignore = "fails at 1e6 /s (measured with 2 x 2 quadrature cells at ZMR/9 spacings): mean arc 1.11 and 1.10 x ZMR at 1e5 and 3e5 /s (N 313/323/310, 644/623/624), but at 1e6 /s N = 319, 367, 363 at 20 t_c (4.4 x ZMR; seed 1 gives 1343 at 40 t_c), slope +0.51; dissipation 1.40-1.46 x G_c x open length at 1e5 and 3e5 /s (the excess is what arrested cracks dissipated), 4.3 at 1e6 /s. See docs/fragmentation.md"]
+#[ignore = "fails at 1e6 /s as the reference model does (measured with 2 x 2 quadrature cells at ZMR/9 spacings): mean arc 1.11 and 1.10 x ZMR at 1e5 and 3e5 /s (N 313/323/310, 644/623/624), but at 1e6 /s N = 319, 367, 363 at 20 t_c (4.4 x ZMR; seed 1 gives 1343 at 40 t_c), slope +0.51; dissipation 1.40-1.46 x G_c x open length at 1e5 and 3e5 /s (the excess is what arrested cracks dissipated), 4.3 at 1e6 /s. The 1D cohesive chain (cpm::chain) has no crack fully open at 20 t_c at 1e6 /s and dissipates 1.75-1.79 x G_c per open crack at every rate: neither criterion can be met as written. See docs/fragmentation.md"]
 fn b5_mean_fragment_size_follows_zhou_molinari_ramesh() {
     let rates = [1e5, 3e5, 1e6];
     let mut means = Vec::new();
@@ -263,7 +271,7 @@ fn obscuration_rows(tag: &str, ks: &[f64], case: &dyn Fn(&str) -> String) -> Vec
 
 /// B6 as specified: the B5 ring (strength +- 1 %) at 1e5 /s.
 #[test]
-#[ignore = "fails: no effect at all (hexagonal lattice, 2 x 2 quadrature cells: N = 281 and 245 nucleations at k = 0, 0.38, 0.5, 1, nucleations within 1.05e-8 to 1.18e-8 s); the resolved release waves already keep nucleations out of the zones. See docs/fragmentation.md"]
+#[ignore = "fails: no effect at all (hexagonal lattice, 2 x 2 quadrature cells: N = 281 and 245 nucleations at k = 0, 0.38, 0.5, 1, nucleations within 1.05e-8 to 1.18e-8 s); the resolved release waves already keep nucleations out of the zones. The 1D cohesive chain with the same scatter (cpm::chain) has its zones refuse no insertion at all, even at k = 3: with +- 1 % every site reaches its strength within 0.02 t_c. See docs/fragmentation.md"]
 fn b6_obscuration_on_the_b5_ring() {
     let rows = obscuration_rows("uniform 1 %, 1e5 /s", &[0.0, 0.38, 0.5, 1.0], &|extra| {
         ring(1e5, 0.03e-3, 1, extra)
