@@ -228,8 +228,8 @@ pub struct Comparison {
 /// The 1D cohesive chain's result at a run's time: a ring's circumference
 /// unrolled into a periodic bar of the case's material, strain rate,
 /// strength distribution, obscuration zones and seed, cohesive interfaces
-/// at every eighth of the ZMR size, stretched at the constant rate (the
-/// ring itself slows down under its hoop stress). No bulk damage.
+/// at every eighth of the ZMR size, expanding freely as the ring does
+/// ([`crate::chain::Stretch::Ring`]). No bulk damage.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ChainCount {
     /// Time of the count (s).
@@ -263,6 +263,7 @@ fn chain_count(
 ) -> Option<ChainCount> {
     let mut chain = crate::chain::Chain::new(p, length, strength, seed, thickness);
     chain.zones = zones;
+    chain.stretch = crate::chain::Stretch::Ring;
     if chain.cost(time) > CHAIN_COST_LIMIT || time <= 0.0 {
         return None;
     }
