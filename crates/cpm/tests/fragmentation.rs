@@ -153,40 +153,54 @@ fn fine_spacing(rate: f64) -> f64 {
 }
 
 /// B5's size and slope criteria with the fragments counted at 40 t_c, at
-/// the benchmark's spacing rule (coarser than converged, to fit CI). Why
-/// 40 t_c: the 1D cohesive chain, the reference model ZMR's law was fitted
-/// to, has no interface fully open at 20 t_c at 1e6 /s and reaches 1510
-/// (ZMR 1546, the peer code's "about 1510") by 40 t_c (`cpm::chain`, its
-/// tests); at 1e5 and 3e5 /s its count is complete by 20 t_c and the same
-/// at 40. Seed 1. Measured with 2 x 2 quadrature cells: 1.31, 1.40, 1.43 x
-/// ZMR, slope -0.625 (about 4 minutes on 2 cores); the chain's count at
-/// 40 t_c is printed beside.
+/// the benchmark's spacing rule (coarser than converged, to fit CI), 3
+/// rates x 3 seeds, on the mean size over the seeds. Why 40 t_c: the 1D
+/// cohesive chain, the reference model ZMR's law was fitted to, has no
+/// interface fully open at 20 t_c at 1e6 /s and reaches 1510 (ZMR 1546,
+/// the peer code's "about 1510") by 40 t_c (`cpm::chain`, its tests); at
+/// 1e5 and 3e5 /s its count is complete by 20 t_c and the same at 40
+/// (docs/decisions.md). Measured with 2 x 2 quadrature cells, seed 1: 1.31,
+/// 1.40, 1.43 x ZMR, slope -0.625; the three seeds in docs/fragmentation.md
+/// (about 12 minutes on 2 cores). The chain's count at 40 t_c and the fit
+/// of the sizes are printed beside.
 #[test]
 fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
-    let mut sizes = Vec::new();
+    let mut means = Vec::new();
     for rate in [1e5, 3e5, 1e6] {
-        let s = run(
-            &ring_until(rate, spacing_for(rate), 1, "", 40.0),
-            &format!("b5-40-{rate}"),
-        );
-        let (n, size, nuc, diss, zmr) = figures(&s);
-        let (partly, _) = dissipation_split(&s);
-        let chain = s.laws.as_ref().and_then(|l| l.chain).expect("the chain beside a ring");
-        println!(
-            "B5 at 40 t_c, rate {rate:.0e}: N = {n}, {nuc} nucleations, mean arc {size:.4e} m = {:.2} ZMR, dissipated / (G_c open length) {diss:.3} (partly open cracks {partly:.3} of it); 1D cohesive chain: N = {}, {:.2} ZMR, dissipated / (G_c open) {:.3}",
-            size / zmr,
-            chain.fragments,
-            chain.mean_size / zmr,
-            chain.dissipated_over_open
-        );
+        let mut sizes = Vec::new();
+        let mut zmr = 0.0;
+        for seed in 1..=3 {
+            let s = run(
+                &ring_until(rate, spacing_for(rate), seed, "", 40.0),
+                &format!("b5-40-{rate}-{seed}"),
+            );
+            let (n, size, nuc, diss, z) = figures(&s);
+            let (partly, _) = dissipation_split(&s);
+            let chain = s.laws.as_ref().and_then(|l| l.chain).expect("the chain beside a ring");
+            let fits = s.fragments.as_ref().and_then(|f| f.size_fits).expect("size fits");
+            println!(
+                "B5 at 40 t_c, rate {rate:.0e}, seed {seed}: N = {n}, {nuc} nucleations, mean arc {size:.4e} m = {:.2} ZMR, dissipated / (G_c open length) {diss:.3} (partly open cracks {partly:.3} of it); sizes: Rayleigh KS {:.3}, Weibull shape {:.2} KS {:.3}; 1D cohesive chain: N = {}, {:.2} ZMR, dissipated / (G_c open) {:.3}",
+                size / z,
+                fits.rayleigh_ks,
+                fits.weibull_shape,
+                fits.weibull_ks,
+                chain.fragments,
+                chain.mean_size / z,
+                chain.dissipated_over_open
+            );
+            sizes.push(size);
+            zmr = z;
+        }
+        let mean = sizes.iter().sum::<f64>() / sizes.len() as f64;
+        println!("B5 at 40 t_c, rate {rate:.0e}: mean size over 3 seeds {mean:.4e} m = {:.3} ZMR", mean / zmr);
         assert!(
-            (0.67..=1.5).contains(&(size / zmr)),
-            "rate {rate:e}: mean size {:.2} of ZMR",
-            size / zmr
+            (0.67..=1.5).contains(&(mean / zmr)),
+            "rate {rate:e}: mean size {:.3} of ZMR",
+            mean / zmr
         );
-        sizes.push(size);
+        means.push(mean);
     }
-    let slope = (sizes[2] / sizes[1]).ln() / (1e6f64 / 3e5).ln();
+    let slope = (means[2] / means[1]).ln() / (1e6f64 / 3e5).ln();
     println!("B5 at 40 t_c: slope 3e5 -> 1e6 {slope:.3}");
     assert!((-0.75..=-0.55).contains(&slope), "slope {slope:.3}");
 }
