@@ -159,10 +159,10 @@ fn fine_spacing(rate: f64) -> f64 {
 /// interface fully open at 20 t_c at 1e6 /s and reaches 1510 (ZMR 1546,
 /// the peer code's "about 1510") by 40 t_c (`cpm::chain`, its tests); at
 /// 1e5 and 3e5 /s its count is complete by 20 t_c and the same at 40
-/// (docs/decisions.md). Measured with 2 x 2 quadrature cells, seed 1: 1.31,
-/// 1.40, 1.43 x ZMR, slope -0.625; the three seeds in docs/fragmentation.md
-/// (about 12 minutes on 2 cores). The chain's count at 40 t_c and the fit
-/// of the sizes are printed beside.
+/// (docs/decisions.md). Measured with 2 x 2 quadrature cells: mean of the
+/// seeds 1.333, 1.411, 1.440 x ZMR, slope -0.626 (17 minutes on 2 cores;
+/// docs/fragmentation.md). The chain's count at 40 t_c and the fit of the
+/// sizes are printed beside.
 #[test]
 fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
     let mut means = Vec::new();
@@ -192,7 +192,10 @@ fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
             zmr = z;
         }
         let mean = sizes.iter().sum::<f64>() / sizes.len() as f64;
-        println!("B5 at 40 t_c, rate {rate:.0e}: mean size over 3 seeds {mean:.4e} m = {:.3} ZMR", mean / zmr);
+        println!(
+            "B5 at 40 t_c, rate {rate:.0e}: mean size over 3 seeds {mean:.4e} m = {:.3} ZMR",
+            mean / zmr
+        );
         assert!(
             (0.67..=1.5).contains(&(mean / zmr)),
             "rate {rate:e}: mean size {:.3} of ZMR",
