@@ -250,16 +250,7 @@ fn covered(born: &[f64], i: usize, h: f64, zones: &Zones, t: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn ceramic(rate: f64) -> Problem {
-        Problem {
-            youngs_modulus: 275e9,
-            density: 2750.0,
-            strength: 300e6,
-            fracture_energy: 100.0,
-            strain_rate: rate,
-        }
-    }
+    use crate::laws::tests::ceramic;
 
     /// B5's chain: 50 mm, strength uniform in 300 MPa +- 1 %.
     fn b5_chain(rate: f64, seed: u64) -> Chain {

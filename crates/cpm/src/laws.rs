@@ -114,10 +114,11 @@ pub fn gamma(x: f64) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn ceramic(rate: f64) -> Problem {
+    /// Levy & Molinari's ceramic of BENCHMARKS.md B5 at `rate`.
+    pub(crate) fn ceramic(rate: f64) -> Problem {
         Problem {
             youngs_modulus: 275e9,
             density: 2750.0,
