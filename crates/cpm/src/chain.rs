@@ -62,6 +62,9 @@ pub struct Chain {
     pub zones: Option<Zones>,
     /// Constant rate or a freely expanding ring.
     pub stretch: Stretch,
+    /// The interfaces that may break (`None`: all). [`Chain::only_at`]
+    /// sets it from positions, e.g. where a 2D run nucleated its cracks.
+    pub sites: Option<Vec<bool>>,
 }
 
 /// The state of the chain at one time.
@@ -114,7 +117,20 @@ impl Chain {
             dt: (0.1 * h / problem.bar_speed()).min(rise),
             zones: None,
             stretch: Stretch::Constant,
+            sites: None,
         }
+    }
+
+    /// Lets only the interfaces nearest to `positions` (m along the chain,
+    /// taken modulo its length) break.
+    pub fn only_at(&mut self, positions: &[f64]) {
+        let n = self.elements;
+        let mut sites = vec![false; n];
+        for x in positions {
+            let k = (x.rem_euclid(self.length) / self.length * n as f64).round() as usize % n;
+            sites[k] = true;
+        }
+        self.sites = Some(sites);
     }
 
     /// Element-steps a run to `end` takes (its cost).
@@ -187,7 +203,8 @@ impl Chain {
                 // Forces of the elements on the interface's two ends.
                 let fa = stress(i);
                 let fb = -stress(j);
-                if intact[i] && 0.5 * (fa - fb) >= strength[i] {
+                let may_break = self.sites.as_ref().is_none_or(|s| s[i]);
+                if intact[i] && may_break && 0.5 * (fa - fb) >= strength[i] {
                     if self.zones.is_some_and(|z| covered(&born, i, h, &z, t)) {
                         refused[i] = true;
                     } else {
@@ -439,5 +456,18 @@ mod tests {
                 a.fragments()
             );
         }
+    }
+
+    /// Restricted to a set of sites, only those break: 50 sites spread over
+    /// the 50 mm at 1e5 /s (fewer than ZMR's 362) all insert and all open,
+    /// one fragment each.
+    #[test]
+    fn only_the_given_sites_break() {
+        let mut chain = b5_chain(1e5, 1);
+        let sites: Vec<f64> = (0..50).map(|k| (k as f64 + 0.5) * 1e-3 - 0.025).collect();
+        chain.only_at(&sites);
+        assert_eq!(chain.sites.as_ref().map(|s| s.iter().filter(|x| **x).count()), Some(50));
+        let s = chain.run(&[20.0 * t_c(&chain.problem)]).remove(0);
+        assert_eq!((s.inserted, s.open), (50, 50), "{s:?}");
     }
 }

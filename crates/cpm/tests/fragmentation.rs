@@ -326,6 +326,31 @@ fn b6_obscuration_blocks_nucleations_and_n_is_monotone_in_k() {
     assert!(last.2 < rows[0].2, "k = 3 removes no nucleation: {rows:?}");
 }
 
+/// The 1D cohesive chain of the ring at `rate` (spacing `h`, seed 1,
+/// ring stretching) whose interfaces may break only where the ring's
+/// cracks nucleated (nearest interface to each nucleation's arc
+/// position): its count at 20 t_c and its dissipation over G_c per open
+/// interface.
+fn chain_at_sites(rate: f64, h: f64, nucleations: &Nucleations) -> (usize, f64) {
+    let p = cpm::laws::Problem {
+        youngs_modulus: E,
+        density: 2750.0,
+        strength: SIGMA_C,
+        fracture_energy: G_C,
+        strain_rate: rate,
+    };
+    let strength = cpm::stochastic::Distribution::Uniform {
+        min: 0.99 * SIGMA_C,
+        max: 1.01 * SIGMA_C,
+    };
+    let mut chain = cpm::chain::Chain::new(p, 2.0 * std::f64::consts::PI * R, strength, 1, 3.0 * h);
+    chain.stretch = cpm::chain::Stretch::Ring;
+    let arcs: Vec<f64> = nucleations.iter().map(|&(_, x, y)| y.atan2(x) * R).collect();
+    chain.only_at(&arcs);
+    let s = chain.run(&[20.0 * SIGMA_C / (E * rate)]).remove(0);
+    (s.fragments(), s.dissipated / (G_C * s.open.max(1) as f64))
+}
+
 /// B10: N at 1e5 /s at three spacings, converged when the two finest differ
 /// by less than 10 %; and B5's size criterion at 1e5 /s (e = 2.8) on the
 /// finest. Measured (hexagonal lattice, 2 x 2 quadrature cells per
@@ -340,11 +365,12 @@ fn b10_fragment_count_converges_with_spacing_and_b5_at_1e5_is_in_the_zmr_band() 
     let mut ns = Vec::new();
     let mut finest = 0.0;
     for h in [0.03e-3, 0.02e-3, fine_spacing(rate)] {
-        let s = run(&ring(rate, h, 1, ""), &format!("b10-{h}"));
+        let (s, nucleations) = run_with_nucleations(&ring(rate, h, 1, ""), &format!("b10-{h}"));
         let (n, size, nuc, diss, zmr) = figures(&s);
         let (partly, books) = dissipation_split(&s);
+        let (chain_n, chain_diss) = chain_at_sites(rate, h, &nucleations);
         println!(
-            "B10 spacing {h:.3e}: N = {n}, nucleations {nuc}, mean arc {size:.4e} m ({:.2} ZMR), dissipated / (G_c open length) {diss:.3} (partly open cracks {partly:.3} of it; from the openings / integrated {books:.4}), {} particles, {:.3e} particle-steps/s",
+            "B10 spacing {h:.3e}: N = {n}, nucleations {nuc}, mean arc {size:.4e} m ({:.2} ZMR), dissipated / (G_c open length) {diss:.3} (partly open cracks {partly:.3} of it; from the openings / integrated {books:.4}), {} particles, {:.3e} particle-steps/s; the 1D chain breaking only where the ring nucleated: N = {chain_n}, dissipated / (G_c open) {chain_diss:.3}",
             size / zmr,
             s.particles,
             s.particle_steps_per_second
