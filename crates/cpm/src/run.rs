@@ -2,6 +2,7 @@
 //! summary). The binary adds the command line and the progress bar.
 
 use crate::case::{Case, TimeStep};
+use crate::crack::{Crack, CrackKind};
 use crate::fragments::{identify, Fragmentation};
 use crate::model::Model;
 use crate::output::checkpoint::{Checkpoint, LoopState};
@@ -300,26 +301,39 @@ fn crack_lines(model: &Model<2>, s: &State<2>) -> Vec<u8> {
 /// Every nucleation so far: time, particle id, position, normal, and
 /// whether it opened an obscuration zone.
 fn nucleations_csv(model: &Model<2>, s: &State<2>) -> String {
-    use std::fmt::Write;
     let zones = model.fracture.as_ref().is_some_and(|f| f.obscuration.is_some());
-    let mut out = String::from("time,particle,x,y,normal_x,normal_y,opened_zone\n");
-    for c in s
-        .cracks
-        .list
-        .iter()
-        .filter(|c| c.kind == crate::crack::CrackKind::Nucleation)
-    {
-        let _ = writeln!(
-            out,
-            "{:e},{},{:e},{:e},{:e},{:e},{}",
-            c.time,
-            model.particles.id[c.particle as usize],
-            c.point.x,
-            c.point.y,
-            c.normal.x,
-            c.normal.y,
-            u8::from(zones)
-        );
+    events_csv(model, s, "time,particle,x,y,normal_x,normal_y,opened_zone\n", &|c| {
+        (c.kind == CrackKind::Nucleation).then(|| format!(",{}", u8::from(zones)))
+    })
+}
+
+/// Every cracking event so far (the particles that cracked: nucleations
+/// and propagations, in order): time, particle id, kind, a point of its
+/// line, normal.
+fn crack_events_csv(model: &Model<2>, s: &State<2>) -> String {
+    let kind = |c: &Crack<2>| match c.kind {
+        CrackKind::Nucleation => Some("nucleation"),
+        CrackKind::Propagation => Some("propagation"),
+        CrackKind::Notch | CrackKind::Cut => None,
+    };
+    events_csv(model, s, "time,particle,x,y,normal_x,normal_y,kind\n", &|c| {
+        kind(c).map(|k| format!(",{k}"))
+    })
+}
+
+/// The rows of the cracks `last` keeps (it gives the row's last column):
+/// time, particle id, point, normal, then that column.
+fn events_csv(model: &Model<2>, s: &State<2>, header: &str, last: &dyn Fn(&Crack<2>) -> Option<String>) -> String {
+    use std::fmt::Write;
+    let mut out = String::from(header);
+    for c in &s.cracks.list {
+        if let Some(tail) = last(c) {
+            let _ = writeln!(
+                out,
+                "{:e},{},{:e},{:e},{:e},{:e}{tail}",
+                c.time, model.particles.id[c.particle as usize], c.point.x, c.point.y, c.normal.x, c.normal.y,
+            );
+        }
     }
     out
 }
@@ -364,6 +378,10 @@ impl Snapshots<'_> {
             }
             write_atomic(&self.dir.join("fragments.csv"), self.fragments_csv.as_bytes())?;
             write_atomic(&self.dir.join("nucleations.csv"), nucleations_csv(model, s).as_bytes())?;
+            write_atomic(
+                &self.dir.join("crack_events.csv"),
+                crack_events_csv(model, s).as_bytes(),
+            )?;
             self.last = Some(f);
         }
         write_pvd(&self.dir.join("particles.pvd"), &self.entries)

@@ -79,23 +79,32 @@ type Nucleations = Vec<(f64, f64, f64)>;
 
 /// A run and its nucleations.
 fn run_with_nucleations(text: &str, tag: &str) -> (Summary, Nucleations) {
+    let (s, nucleations, _) = run_with_events(text, tag);
+    (s, nucleations)
+}
+
+/// A run, its nucleations and all its cracking events (`crack_events.csv`:
+/// nucleations and propagations).
+fn run_with_events(text: &str, tag: &str) -> (Summary, Nucleations, Nucleations) {
     let case = cpm::Case::from_text("ring.toml", text, &[]).expect("valid case");
     let model = cpm::build(&case).expect("model");
     let plan = cpm::run::plan(&case, &model, rayon::current_num_threads());
     let dir = std::env::temp_dir().join(format!("cpm-fragmentation-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let s = cpm::run::run(&case, &model, &plan, &dir, &mut |_| {}).expect("run");
-    let csv = std::fs::read_to_string(dir.join("nucleations.csv")).expect("nucleations.csv");
-    let nucleations = csv
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let f: Vec<f64> = l.split(',').take(4).map(|x| x.parse().expect("a number")).collect();
-            (f[0], f[2], f[3])
-        })
-        .collect();
+    let read = |name: &str| -> Nucleations {
+        let csv = std::fs::read_to_string(dir.join(name)).expect("an events file");
+        csv.lines()
+            .skip(1)
+            .map(|l| {
+                let f: Vec<f64> = l.split(',').take(4).map(|x| x.parse().expect("a number")).collect();
+                (f[0], f[2], f[3])
+            })
+            .collect()
+    };
+    let (nucleations, events) = (read("nucleations.csv"), read("crack_events.csv"));
     let _ = std::fs::remove_dir_all(&dir);
-    (s, nucleations)
+    (s, nucleations, events)
 }
 
 /// Fragment count, mean arc length, nucleations, cohesive dissipation over
@@ -328,10 +337,11 @@ fn b6_obscuration_blocks_nucleations_and_n_is_monotone_in_k() {
 
 /// The 1D cohesive chain of the ring at `rate` (spacing `h`, seed 1,
 /// ring stretching) whose interfaces may break only where the ring's
-/// cracks nucleated (nearest interface to each nucleation's arc
-/// position): its count at 20 t_c and its dissipation over G_c per open
-/// interface.
-fn chain_at_sites(rate: f64, h: f64, nucleations: &Nucleations) -> (usize, f64) {
+/// particles cracked (nearest interface to each cracking event's arc
+/// position: the lines of nucleations and of propagations, a propagation
+/// snapped onto its parent's line falling on the parent's interface): its
+/// count at 20 t_c and its dissipation over G_c per open interface.
+fn chain_at_sites(rate: f64, h: f64, events: &Nucleations) -> (usize, f64) {
     let p = cpm::laws::Problem {
         youngs_modulus: E,
         density: 2750.0,
@@ -345,7 +355,7 @@ fn chain_at_sites(rate: f64, h: f64, nucleations: &Nucleations) -> (usize, f64) 
     };
     let mut chain = cpm::chain::Chain::new(p, 2.0 * std::f64::consts::PI * R, strength, 1, 3.0 * h);
     chain.stretch = cpm::chain::Stretch::Ring;
-    let arcs: Vec<f64> = nucleations.iter().map(|&(_, x, y)| y.atan2(x) * R).collect();
+    let arcs: Vec<f64> = events.iter().map(|&(_, x, y)| y.atan2(x) * R).collect();
     chain.only_at(&arcs);
     let s = chain.run(&[20.0 * SIGMA_C / (E * rate)]).remove(0);
     (s.fragments(), s.dissipated / (G_C * s.open.max(1) as f64))
@@ -365,12 +375,12 @@ fn b10_fragment_count_converges_with_spacing_and_b5_at_1e5_is_in_the_zmr_band() 
     let mut ns = Vec::new();
     let mut finest = 0.0;
     for h in [0.03e-3, 0.02e-3, fine_spacing(rate)] {
-        let (s, nucleations) = run_with_nucleations(&ring(rate, h, 1, ""), &format!("b10-{h}"));
+        let (s, _, events) = run_with_events(&ring(rate, h, 1, ""), &format!("b10-{h}"));
         let (n, size, nuc, diss, zmr) = figures(&s);
         let (partly, books) = dissipation_split(&s);
-        let (chain_n, chain_diss) = chain_at_sites(rate, h, &nucleations);
+        let (chain_n, chain_diss) = chain_at_sites(rate, h, &events);
         println!(
-            "B10 spacing {h:.3e}: N = {n}, nucleations {nuc}, mean arc {size:.4e} m ({:.2} ZMR), dissipated / (G_c open length) {diss:.3} (partly open cracks {partly:.3} of it; from the openings / integrated {books:.4}), {} particles, {:.3e} particle-steps/s; the 1D chain breaking only where the ring nucleated: N = {chain_n}, dissipated / (G_c open) {chain_diss:.3}",
+            "B10 spacing {h:.3e}: N = {n}, nucleations {nuc}, mean arc {size:.4e} m ({:.2} ZMR), dissipated / (G_c open length) {diss:.3} (partly open cracks {partly:.3} of it; from the openings / integrated {books:.4}), {} particles, {:.3e} particle-steps/s; the 1D chain breaking only where the ring cracked: N = {chain_n}, dissipated / (G_c open) {chain_diss:.3}",
             size / zmr,
             s.particles,
             s.particle_steps_per_second
