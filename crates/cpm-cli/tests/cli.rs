@@ -215,6 +215,8 @@ fn default_run_writes_summary_history_and_snapshots() {
     assert!(summary["cracks"]["nucleations"].as_u64().unwrap() > 10);
     assert!(summary["laws"]["zhou_molinari_ramesh"].as_f64().unwrap() > 0.0);
     assert!(summary["laws"]["mott"].as_f64().unwrap() > 0.0);
+    // The 1D cohesive chain beside them, at the run's time.
+    assert!(summary["laws"]["chain"]["fragments"].as_u64().unwrap() > 10);
     assert_eq!(summary["fragments"]["arc_lengths"].as_array().unwrap().len() as u64, n);
     let said = String::from_utf8_lossy(&o.stdout);
     for w in [
@@ -223,6 +225,7 @@ fn default_run_writes_summary_history_and_snapshots() {
         "Glenn-Chudnovsky",
         "Grady",
         "Mott (obscuration)",
+        "1D cohesive chain",
     ] {
         assert!(said.contains(w), "cpm run does not print {w}: {said}");
     }
@@ -231,6 +234,7 @@ fn default_run_writes_summary_history_and_snapshots() {
         "fragment_sizes.png",
         "report.md",
         "nucleations.csv",
+        "crack_events.csv",
         "fragments.csv",
     ] {
         assert!(d.join(f).is_file(), "{f} missing");
