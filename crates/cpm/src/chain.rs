@@ -22,6 +22,8 @@
 //! 1e5 and 3e5 /s, while at 1e6 /s no interface is fully open before
 //! about 23 t_c (docs/fragmentation.md).
 
+use crate::case::{Cohesive, CohesiveLaw};
+use crate::crack::cohesive::Law;
 use crate::crack::obscuration::Zones;
 use crate::laws::Problem;
 use crate::stochastic::{Distribution, STREAM_STRENGTH};
@@ -146,14 +148,27 @@ impl Chain {
         let h = self.length / n as f64;
         let (e, rate, dt, g) = (p.youngs_modulus, p.strain_rate, self.dt, p.fracture_energy);
         let m = 0.5 * p.density * h;
-        let penalty = e / h;
+        // The project's linear law (envelope, full opening, dissipation),
+        // with a penalty as stiff as an element.
+        let law = Law::new(
+            &Cohesive {
+                law: CohesiveLaw::Linear,
+                strength: p.strength,
+                strength_distribution: self.strength,
+                fracture_energy: g,
+                fracture_energy_distribution: Distribution::Constant(g),
+                beta: 0.0,
+                contact_penalty: e / h,
+            },
+            e / h,
+        );
         let strength: Vec<f64> = (0..n)
             .map(|i| {
                 self.strength
                     .sample(self.seed, STREAM_STRENGTH, i as u64, self.area * h)
             })
             .collect();
-        let delta_c: Vec<f64> = strength.iter().map(|s| 2.0 * g / s).collect();
+        let delta_c: Vec<f64> = strength.iter().map(|s| law.opening(*s, g)).collect();
         // Element i runs from interface i (its end a) to interface i + 1
         // (its end b); interface 0 joins the last element's end b to the
         // first element's end a across the period.
@@ -187,7 +202,7 @@ impl Chain {
                     if delta_max[i] >= delta_c[i] {
                         s.open += 1;
                     }
-                    s.dissipated += g * (delta_max[i] / delta_c[i]).min(1.0);
+                    s.dissipated += law.dissipated(strength[i], g, delta_max[i]);
                 }
                 while next < times.len() && t >= times[next] {
                     out.push(s);
@@ -218,10 +233,13 @@ impl Chain {
                     ab[j] = acc;
                 } else {
                     delta_max[i] = delta_max[i].max(opening);
+                    // Unlike a crack segment of the 2D model (whose bulk
+                    // still carries the stress at zero jump), a fresh
+                    // interface carries its strength at zero opening.
                     let traction = if opening < 0.0 {
-                        penalty * opening
+                        law.penalty * opening
                     } else {
-                        let envelope = strength[i] * (1.0 - delta_max[i] / delta_c[i]).max(0.0);
+                        let envelope = law.envelope(strength[i], g, delta_max[i]);
                         if opening >= delta_max[i] || delta_max[i] <= 0.0 {
                             envelope
                         } else {

@@ -251,21 +251,10 @@ pub struct ChainCount {
 /// seconds).
 const CHAIN_COST_LIMIT: f64 = 2e9;
 
-/// The chain of a ring case at `time`, or `None` when it would cost more
-/// than [`CHAIN_COST_LIMIT`].
-fn chain_count(
-    p: Problem,
-    length: f64,
-    thickness: f64,
-    strength: crate::stochastic::Distribution,
-    seed: u64,
-    zones: Option<crate::crack::obscuration::Zones>,
-    time: f64,
-) -> Option<ChainCount> {
-    let mut chain = crate::chain::Chain::new(p, length, strength, seed, thickness);
-    chain.zones = zones;
-    chain.stretch = crate::chain::Stretch::Ring;
-    if chain.cost(time) > CHAIN_COST_LIMIT || time <= 0.0 {
+/// What `chain` gives at `time`, or `None` when it would cost more than
+/// [`CHAIN_COST_LIMIT`].
+fn chain_count(chain: &crate::chain::Chain, time: f64) -> Option<ChainCount> {
+    if time <= 0.0 || chain.cost(time) > CHAIN_COST_LIMIT {
         return None;
     }
     let s = chain.run(&[time]).pop()?;
@@ -273,9 +262,9 @@ fn chain_count(
         time,
         elements: chain.elements,
         fragments: s.fragments(),
-        mean_size: length / s.fragments() as f64,
+        mean_size: chain.length / s.fragments() as f64,
         inserted: s.inserted,
-        dissipated_over_open: s.dissipated / (p.fracture_energy * s.open.max(1) as f64),
+        dissipated_over_open: s.dissipated / (chain.problem.fracture_energy * s.open.max(1) as f64),
     })
 }
 
@@ -362,15 +351,14 @@ impl Comparison {
             length: ring.map(|(ri, ro)| std::f64::consts::PI * (ri + ro)),
             simulated_mean_size: fragments.mean_arc_length.unwrap_or(fragments.mean_size),
             chain: match (ring, f.cohesive.law) {
-                (Some((ri, ro)), crate::case::CohesiveLaw::Linear) => chain_count(
-                    p,
-                    std::f64::consts::PI * (ri + ro),
-                    ro - ri,
-                    f.cohesive.strength_distribution,
-                    case.seed,
-                    model.fracture.as_ref().and_then(|x| x.obscuration),
-                    time,
-                ),
+                (Some((ri, ro)), crate::case::CohesiveLaw::Linear) => {
+                    let length = std::f64::consts::PI * (ri + ro);
+                    let mut chain =
+                        crate::chain::Chain::new(p, length, f.cohesive.strength_distribution, case.seed, ro - ri);
+                    chain.zones = model.fracture.as_ref().and_then(|x| x.obscuration);
+                    chain.stretch = crate::chain::Stretch::Ring;
+                    chain_count(&chain, time)
+                }
                 _ => None,
             },
         })

@@ -137,15 +137,20 @@ fn dissipation_split(s: &Summary) -> (f64, f64) {
     )
 }
 
-/// At most s0/4, and the ZMR fragment at least `per_fragment` spacings.
-fn spacing_with(rate: f64, per_fragment: f64) -> f64 {
-    let p = cpm::laws::Problem {
+/// The ring's material at `rate`, as the laws take it.
+fn problem(rate: f64) -> cpm::laws::Problem {
+    cpm::laws::Problem {
         youngs_modulus: E,
         density: 2750.0,
         strength: SIGMA_C,
         fracture_energy: G_C,
         strain_rate: rate,
-    };
+    }
+}
+
+/// At most s0/4, and the ZMR fragment at least `per_fragment` spacings.
+fn spacing_with(rate: f64, per_fragment: f64) -> f64 {
+    let p = problem(rate);
     (p.s0() / 4.0).min(p.zhou_molinari_ramesh() / per_fragment)
 }
 
@@ -342,18 +347,11 @@ fn b6_obscuration_blocks_nucleations_and_n_is_monotone_in_k() {
 /// snapped onto its parent's line falling on the parent's interface): its
 /// count at 20 t_c and its dissipation over G_c per open interface.
 fn chain_at_sites(rate: f64, h: f64, events: &Nucleations) -> (usize, f64) {
-    let p = cpm::laws::Problem {
-        youngs_modulus: E,
-        density: 2750.0,
-        strength: SIGMA_C,
-        fracture_energy: G_C,
-        strain_rate: rate,
-    };
     let strength = cpm::stochastic::Distribution::Uniform {
         min: 0.99 * SIGMA_C,
         max: 1.01 * SIGMA_C,
     };
-    let mut chain = cpm::chain::Chain::new(p, 2.0 * std::f64::consts::PI * R, strength, 1, 3.0 * h);
+    let mut chain = cpm::chain::Chain::new(problem(rate), 2.0 * std::f64::consts::PI * R, strength, 1, 3.0 * h);
     chain.stretch = cpm::chain::Stretch::Ring;
     let arcs: Vec<f64> = events.iter().map(|&(_, x, y)| y.atan2(x) * R).collect();
     chain.only_at(&arcs);
