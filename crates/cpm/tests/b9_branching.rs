@@ -269,3 +269,66 @@ fn under_the_tip_rule_a_resumed_state_continues_bitwise() {
     };
     assert!(bits(&s) == bits(&resumed), "displacements differ after the resume");
 }
+
+/// B9 is symmetric about the mid-line, and so must the run be, to
+/// round-off, while the crack grows along it: a fresh crack carries the
+/// traction it was born with until it opens beyond round-off
+/// (`cohesive::BORN_OPENING`). Without that, the law gave the tangential
+/// jump of round-off size the full strength within three steps of the
+/// first crack, and the mirror images' velocities differed by 3 % of the
+/// largest velocity.
+#[test]
+fn under_the_tip_rule_the_symmetric_plate_stays_symmetric() {
+    let sets = [
+        "initiation.propagation=tip".to_string(),
+        "cohesive.strength=8e6".to_string(),
+        "time.end=30e-6".to_string(),
+    ];
+    let case = cpm::Case::from_text("b9.toml", CASE, &sets).unwrap_or_else(|e| panic!("{e}"));
+    let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
+    let plan = cpm::run::plan(&case, &model, 1);
+    let mut s = State::initial(&model);
+    let mut st = Stepper::new(&model, plan.dt);
+    st.initialize(&mut s);
+    for _ in 0..plan.steps {
+        st.step(&mut s);
+    }
+    let grown = s
+        .cracks
+        .list
+        .iter()
+        .filter(|c| c.kind == CrackKind::Propagation)
+        .count();
+    assert!(grown >= 5, "only {grown} continuations");
+    let x = &model.particles.position;
+    let key = |x: f64, y: f64| ((x * 1e6).round() as i64, (y * 1e6).round() as i64);
+    let index: std::collections::HashMap<_, _> = (0..x.len()).map(|i| (key(x[i].x, x[i].y), i)).collect();
+    let mirror = |i: usize| index[&key(x[i].x, 0.04 - x[i].y)];
+    let vmax = s.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    // Standard degrees of freedom: v(mirror) = (v_x, -v_y).
+    let standard = (0..x.len())
+        .map(|i| {
+            let j = mirror(i);
+            (s.v[i].x - s.v[j].x).abs().max((s.v[i].y + s.v[j].y).abs())
+        })
+        .fold(0.0, f64::max);
+    // Enriched ones, all on horizontal lines here (psi changes sign under
+    // the mirror): v~(mirror) = (-v~_x, v~_y).
+    let (offsets, ids) = s.cracks.by_particle();
+    let of = |i: usize| &ids[offsets[i] as usize..offsets[i + 1] as usize];
+    let mut enriched: f64 = 0.0;
+    for i in 0..x.len() {
+        let (a, b) = (of(i), of(mirror(i)));
+        assert_eq!(a.len(), b.len(), "enrichments of {:?} and its mirror", x[i]);
+        for (&k, &m) in a.iter().zip(b) {
+            let (p, q) = (s.cracks.v[k as usize], s.cracks.v[m as usize]);
+            enriched = enriched.max((p.x + q.x).abs().max((p.y - q.y).abs()));
+        }
+    }
+    println!(
+        "B9 mirror symmetry at 30 us ({grown} continuations): standard {:.1e}, enriched {:.1e} of the largest velocity {vmax:.3} m/s",
+        standard / vmax,
+        enriched / vmax
+    );
+    assert!(standard < 1e-9 * vmax && enriched < 1e-9 * vmax, "asymmetric");
+}

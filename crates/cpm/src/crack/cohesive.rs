@@ -9,6 +9,14 @@ use nalgebra::SVector;
 /// fully open (`delta_open = (G_f / sigma_c) ln 1000`).
 pub const EXPONENTIAL_OPEN_FRACTION: f64 = 1e-3;
 
+/// Fraction of the full-separation opening below which a new crack (no
+/// opening beyond it yet) carries the traction it was born with: at zero
+/// opening the law's traction has the full strength in the direction of
+/// the jump, so a jump of round-off size would set it (a tangential
+/// traction of the strength on a crack born under pure tension, which
+/// breaks a symmetric problem's symmetry within steps; docs/decisions.md).
+pub const BORN_OPENING: f64 = 1e-6;
+
 /// A cohesive law with its derived constants. The strength of a segment
 /// is that of the particle that cracked (its initiation threshold, so the
 /// law starts where the bulk left off); `params.strength` is the nominal one.
@@ -84,6 +92,32 @@ impl Law {
         }
     }
 
+    /// Effective opening `sqrt(beta^2 |[[u]]_t|^2 + <[[u]]_n>^2)` of `jump`
+    /// across a segment of unit normal `n` (m).
+    pub fn effective_opening<const D: usize>(&self, jump: &SVector<f64, D>, n: &SVector<f64, D>) -> f64 {
+        let beta = self.params.beta;
+        let jn = jump.dot(n);
+        let jt = jump - n * jn;
+        let open_n = jn.max(0.0);
+        (beta * beta * jt.norm_squared() + open_n * open_n).sqrt()
+    }
+
+    /// Whether a segment of strength `sigma` and fracture energy `g` with
+    /// largest opening `delta_max` and current `jump` still carries the
+    /// traction it was born with: both openings below [`BORN_OPENING`] of
+    /// its full-separation opening.
+    pub fn carries_born_traction<const D: usize>(
+        &self,
+        sigma: f64,
+        g: f64,
+        jump: &SVector<f64, D>,
+        n: &SVector<f64, D>,
+        delta_max: f64,
+    ) -> bool {
+        let tiny = BORN_OPENING * self.opening(sigma, g);
+        delta_max < tiny && self.effective_opening(jump, n) < tiny
+    }
+
     /// Traction vector for the jump `jump` across a segment of unit normal
     /// `n`, strength `sigma` and fracture energy `g`, updating the history
     /// `delta_max`. Returns the traction the faces carry (it resists opening).
@@ -100,7 +134,7 @@ impl Law {
         let jn = jump.dot(n);
         let jt = jump - n * jn;
         let open_n = jn.max(0.0);
-        let delta = (beta * beta * jt.norm_squared() + open_n * open_n).sqrt();
+        let delta = self.effective_opening(jump, n);
         let mut t = SVector::<f64, D>::zeros();
         if delta > 0.0 && *delta_max < open {
             let teff = if delta >= *delta_max {
@@ -215,5 +249,24 @@ mod tests {
         );
         let t3 = l.traction(3e6, 100.0, &(n * (-1e-6)), &n, &mut dmax);
         assert!(t3.x < 0.0, "closing is resisted");
+    }
+
+    #[test]
+    fn a_fresh_crack_carries_its_born_traction_until_it_opens_beyond_round_off() {
+        let l = law(CohesiveLaw::Linear);
+        let (sigma, g) = (3e6, 100.0);
+        let open = l.opening(sigma, g);
+        let n = Vector2::new(0.0, 1.0);
+        // A tangential jump of round-off size: the law alone would put the
+        // whole strength along it.
+        let noise = Vector2::new(1e-22, 0.0);
+        assert!(l.carries_born_traction(sigma, g, &noise, &n, 0.0));
+        let mut dmax = 0.0;
+        let t = l.traction(sigma, g, &noise, &n, &mut dmax);
+        assert!((t.x - sigma).abs() < 1e-6 * sigma && t.y.abs() < 1e-9, "{t:?}");
+        // Opened beyond BORN_OPENING, or once opened so far: the law.
+        let opened = Vector2::new(0.0, 2.0 * BORN_OPENING * open);
+        assert!(!l.carries_born_traction(sigma, g, &opened, &n, 0.0));
+        assert!(!l.carries_born_traction(sigma, g, &noise, &n, 2.0 * BORN_OPENING * open));
     }
 }

@@ -459,8 +459,12 @@ impl<'m, const D: usize> Stepper<'m, D> {
                     let pt = &points[p];
                     let n = list[pt.crack as usize].normal;
                     let mut dmax = pt.delta_max;
-                    // Until it opens, a new crack carries the traction it was born with.
-                    let t = if pt.delta_max == 0.0 && jump.norm_squared() == 0.0 {
+                    // Until it opens (beyond round-off), a new crack carries
+                    // the traction it was born with.
+                    let t = if fr
+                        .law
+                        .carries_born_traction(pt.strength, pt.fracture_energy, &jump, &n, pt.delta_max)
+                    {
                         pt.traction
                     } else {
                         fr.law.traction(pt.strength, pt.fracture_energy, &jump, &n, &mut dmax)
