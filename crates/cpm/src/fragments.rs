@@ -152,8 +152,8 @@ fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f6
 /// fragments' kinetic energies add up to the body's; a particle's own side
 /// alone with its whole mass (as the snapshots show it) would lend each
 /// fragment the other side's share. A particle with more than one
-/// enrichment (not made today: [`crate::crack::MAX_ENRICHMENTS`] is 1)
-/// would move with its own side whole.
+/// enrichment (made only under tip branching, near branch points) moves
+/// with its own side whole.
 fn sides<const D: usize>(
     model: &Model<D>,
     state: &State<D>,
@@ -171,7 +171,7 @@ fn sides<const D: usize>(
         let (x, v) = (pos[i] + state.u[i], state.v[i]);
         let own = &ids[offsets[i] as usize..offsets[i + 1] as usize];
         if own.len() != 1 {
-            // Unenriched, or (not made today) several lines: its own side whole.
+            // Unenriched, or several lines: its own side whole.
             let (mut xs, mut vs) = (x, v);
             for &k in own {
                 let s = cracks.list[k as usize].psi(&pos[i]);

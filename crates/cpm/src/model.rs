@@ -140,6 +140,27 @@ pub struct FractureModel {
     pub obscuration: Option<crate::crack::obscuration::Zones>,
     /// Fragments with fewer particles are debris.
     pub min_particles: usize,
+    /// Tip branching under the crack-tip rule, if on.
+    pub branching: Option<Branching>,
+    /// Enrichments (crack lines) a particle may hold: [`crate::crack::MAX_ENRICHMENTS`],
+    /// or [`crate::crack::ENRICHMENTS_WITH_BRANCHING`] with branching.
+    pub enrichments: usize,
+}
+
+/// When and how a running tip splits in two under the crack-tip rule
+/// (`[initiation] branching_speed`, `branch_angles`): when it runs at
+/// `speed` or faster and a particle ahead of it reaches its strength, it
+/// is continued by two cracks instead of one, one on either side at
+/// `min_angle` to `max_angle` from its direction, the pair whose lower
+/// normal stress over strength is highest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Branching {
+    /// Tip speed at which a tip splits (m/s).
+    pub speed: f64,
+    /// Least angle of a branch to the tip's direction (rad).
+    pub min_angle: f64,
+    /// Largest angle of a branch to the tip's direction (rad).
+    pub max_angle: f64,
 }
 
 impl FractureModel {
@@ -464,6 +485,11 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
                 }
             }
         }
+        let branching = f.initiation.as_ref().and_then(|i| i.branching).map(|b| Branching {
+            speed: b.speed * material.rayleigh_speed(),
+            min_angle: b.angles[0].to_radians(),
+            max_angle: b.angles[1].to_radians(),
+        });
         FractureModel {
             // Default contact penalty: a tenth of the bulk's E / spacing,
             // so that closing cracks do not limit the time step.
@@ -480,6 +506,12 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
                 .as_ref()
                 .map(|o| crate::crack::obscuration::Zones::new(o, &material)),
             min_particles: f.fragments.min_particles,
+            branching,
+            enrichments: if branching.is_some() {
+                crate::crack::ENRICHMENTS_WITH_BRANCHING
+            } else {
+                crate::crack::MAX_ENRICHMENTS
+            },
         }
     });
 

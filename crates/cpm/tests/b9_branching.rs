@@ -11,7 +11,6 @@ use cpm::crack::CrackKind;
 use cpm::solver::{State, Stepper};
 
 const CASE: &str = include_str!("../../../examples/b9-branching.toml");
-const RAYLEIGH: f64 = 2119.0;
 /// How far in x both branches must run, side by side, to count (m).
 const BRANCH_RUN: f64 = 10e-3;
 
@@ -19,6 +18,9 @@ const BRANCH_RUN: f64 = 10e-3;
 struct Outcome {
     /// Peak tip speed over 10 us windows (m/s).
     peak: f64,
+    /// The model's Rayleigh speed (m/s; 2111.7 in plane stress, about
+    /// 2119 in BENCHMARKS.md by Viktorov's approximation).
+    rayleigh: f64,
     /// Where the open network joined to the notch tip first branches (m).
     branch_at: Option<f64>,
     /// Fully open cohesive pieces.
@@ -31,30 +33,46 @@ struct Outcome {
     nucleations: usize,
 }
 
+/// The B9 example without its branching keys (the crack-tip rule alone).
+fn without_branching() -> String {
+    CASE.lines()
+        .filter(|l| !l.starts_with("branching_speed") && !l.starts_with("branch_angles"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// Runs the B9 example with `sets` (key=value overrides), prints and returns
 /// the measures.
 fn run_b9(sets: &[String]) -> Outcome {
-    let case = cpm::Case::from_text("b9.toml", CASE, sets).unwrap_or_else(|e| panic!("{e}"));
+    run_b9_case(CASE, sets)
+}
+
+/// Runs the B9 case `text` with `sets`, prints and returns the measures.
+fn run_b9_case(text: &str, sets: &[String]) -> Outcome {
+    let case = cpm::Case::from_text("b9.toml", text, sets).unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
     let plan = cpm::run::plan(&case, &model, 1);
     let law = &model.fracture.as_ref().expect("fracture").law;
     let mut s = State::initial(&model);
     let mut st = Stepper::new(&model, plan.dt);
     st.initialize(&mut s);
-    // Tip: the farthest fully open cohesive piece along x, sampled every 2 us.
+    // Tip: the fully open cohesive piece farthest from the notch tip (in a
+    // straight line: along a branch that curves, the path is longer, so
+    // this speed is a lower bound there), sampled every 2 us.
+    let notch_tip = nalgebra::Vector2::new(0.05, 0.02);
     let mut tip: Vec<(f64, f64)> = Vec::new();
     let every = (2e-6 / plan.dt).round().max(1.0) as u64;
     for k in 0..plan.steps {
         st.step(&mut s);
         if k % every == 0 {
-            let x = s
+            let r = s
                 .cracks
                 .points
                 .iter()
                 .filter(|p| p.is_open(law))
-                .map(|p| p.position.x)
-                .fold(0.05, f64::max);
-            tip.push((s.time, x));
+                .map(|p| (p.position - notch_tip).norm())
+                .fold(0.0, f64::max);
+            tip.push((s.time, r));
         }
     }
     // Peak speed over windows of 10 us (5 samples), once the crack runs.
@@ -74,9 +92,12 @@ fn run_b9(sets: &[String]) -> Outcome {
         .filter(|p| p.is_open(law))
         .map(|p| [(p.piece[0].x, p.piece[0].y), (p.piece[1].x, p.piece[1].y)])
         .collect();
-    // One spacing: where one crack segment meets the next, its last two
-    // pieces (half a spacing each) may stay partly open.
-    let tol = model.spacing;
+    // One support radius: where one crack segment meets the next at an
+    // angle, both lines' enrichments carry the opening near the joint, so
+    // the last pieces of the first and the first of the second stay partly
+    // open over up to a support radius (measured: gaps of 1.2 spacings at
+    // the kinks of the branches at 0.5 mm, 2 spacings at 0.25 mm).
+    let tol = model.particles.max_support();
     // Distance from point p to segment q.
     let to_segment = |p: (f64, f64), q: &[(f64, f64); 2]| {
         let (d, e) = ((q[1].0 - q[0].0, q[1].1 - q[0].1), (p.0 - q[0].0, p.1 - q[0].1));
@@ -132,7 +153,7 @@ fn run_b9(sets: &[String]) -> Outcome {
     let nucleations = s.cracks.list.iter().filter(|c| c.kind == CrackKind::Nucleation).count();
     println!(
         "B9 {sets:?}: peak tip speed {peak:.0} m/s = {:.2} c_R; branches at x = {} mm; {} fully open pieces, {} of them joined to the notch tip (reaching x = {:.1} mm), {nucleations} nucleations",
-        peak / RAYLEIGH,
+        peak / model.material.rayleigh_speed(),
         branch_at.map_or("none".to_string(), |x| format!("{:.0}", x * 1e3)),
         pieces.len(),
         open.len(),
@@ -140,6 +161,7 @@ fn run_b9(sets: &[String]) -> Outcome {
     );
     Outcome {
         peak,
+        rayleigh: model.material.rayleigh_speed(),
         branch_at,
         pieces: pieces.len(),
         joined: open.len(),
@@ -148,13 +170,17 @@ fn run_b9(sets: &[String]) -> Outcome {
     }
 }
 
+/// The B9 example (crack-tip rule, 8 MPa, a tip splits at half the
+/// Rayleigh speed): the crack branches and its tip stays below c_R
+/// (measured at 0.5 mm: the tip splits at x = 66.0 mm at 35.3 us, the
+/// criterion finds the branches side by side from x = 70 mm, peak 0.48 c_R;
+/// docs/fracture.md).
 #[test]
-#[ignore = "fails: no branch. Neighbour propagation: at sigma_c = 3.08 MPa a diffuse cloud of partly open cracks around the notch tip (the open network joined to the tip reaches x = 55 mm; peak 0.43 c_R); of 6, 8, 10, 12, 15 MPa only 12 forked (at x = 78 mm, a short upper branch), and not by the criterion of 2026-12-16 (both branches side by side over 10 mm of x: none at 3.08, 6, 12 MPa); at 0.25 mm and with Weibull strength no branch either; two enrichments per particle fork at 8 MPa, 0.5 mm (x = 76 mm) but not at 0.25 mm. Crack-tip rule: one straight crack at 0.61-0.65 c_R from 6 to 12 MPa (docs/fracture.md)"]
 fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
     // The studies of docs/fracture.md rerun with overrides of the example,
     // e.g. CPM_B9_SET="cohesive.strength=12e6;discretization.spacing=0.25e-3".
     let o = run_b9(&common::sets_from_env("CPM_B9_SET"));
-    assert!(o.peak <= RAYLEIGH, "tip speed {:.0} m/s exceeds c_R", o.peak);
+    assert!(o.peak <= o.rayleigh, "tip speed {:.0} m/s exceeds c_R", o.peak);
     assert!(o.branch_at.is_some(), "the crack does not branch");
 }
 
@@ -163,12 +189,8 @@ fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
 /// the crack crosses the plate, and its tip stays below c_R.
 #[test]
 fn under_the_tip_rule_the_crack_grows_from_the_notch_as_one_line() {
-    let sets = [
-        "initiation.propagation=tip".to_string(),
-        "cohesive.strength=8e6".to_string(),
-    ];
-    let o = run_b9(&sets);
-    assert!(o.peak <= RAYLEIGH, "tip speed {:.0} m/s exceeds c_R", o.peak);
+    let o = run_b9_case(&without_branching(), &common::sets_from_env("CPM_B9_SET"));
+    assert!(o.peak <= o.rayleigh, "tip speed {:.0} m/s exceeds c_R", o.peak);
     assert_eq!(o.nucleations, 0, "nucleations");
     assert_eq!(o.joined, o.pieces, "open pieces not joined to the notch tip");
     assert!(o.reach > 0.099, "the crack stops at x = {:.1} mm", o.reach * 1e3);
@@ -231,7 +253,7 @@ fn under_the_tip_rule_a_resumed_state_continues_bitwise() {
     let sets = [
         "initiation.propagation=tip".to_string(),
         "cohesive.strength=8e6".to_string(),
-        "time.end=34e-6".to_string(),
+        "time.end=40e-6".to_string(),
     ];
     let case = cpm::Case::from_text("b9.toml", CASE, &sets).unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));

@@ -190,6 +190,19 @@ pub struct Initiation {
     pub propagation: Propagation,
     /// Lines of scaled strength.
     pub weak_lines: Vec<WeakLine>,
+    /// Tip branching under the crack-tip rule, if on.
+    pub branching: Option<BranchingRule>,
+}
+
+/// `[initiation] branching_speed` and `branch_angles`: a tip that runs at
+/// `speed` times the Rayleigh speed splits in two (Eshelby's energy
+/// argument; docs/decisions.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BranchingRule {
+    /// Tip speed at which a tip splits, over the Rayleigh speed.
+    pub speed: f64,
+    /// Least and largest angle of a branch to the tip's direction (degrees).
+    pub angles: [f64; 2],
 }
 
 /// Cohesive softening law.
@@ -694,6 +707,49 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                     Some("use criterion = \"rankine\", or propagation = \"neighbour\"".into()),
                 );
             }
+            let speed = t.opt_number(r, "branching_speed", "tip speed over the Rayleigh speed", |x| {
+                if x > 0.0 && x < 1.0 {
+                    Ok(())
+                } else {
+                    Err("a fraction of the Rayleigh speed in (0, 1)")
+                }
+            });
+            let angles = t.point::<2>(r, "branch_angles", Some([30.0, 40.0]), "degrees");
+            let branching = match (speed, angles) {
+                (Some(speed), Some(a)) => {
+                    if !(a[0] > 0.0 && a[0] < a[1] && a[1] < 90.0) {
+                        t.key_error(
+                            r,
+                            "branch_angles",
+                            format!("expected [least, largest] angles in degrees with 0 < least < largest < 90, found {a:?}"),
+                            None,
+                        );
+                    }
+                    if propagation != Some(Propagation::Tip) {
+                        t.key_error(
+                            r,
+                            "branching_speed",
+                            "a tip splits under the crack-tip rule only: branching_speed needs propagation = \"tip\"",
+                            Some("add propagation = \"tip\", or remove branching_speed".into()),
+                        );
+                    }
+                    Some(BranchingRule { speed, angles: a })
+                }
+                _ => {
+                    if t.has("branch_angles") && !t.has("branching_speed") {
+                        t.key_error(
+                            r,
+                            "branch_angles",
+                            "branch_angles has no effect without branching_speed",
+                            Some(
+                                "add branching_speed = ... (a fraction of the Rayleigh speed), or remove branch_angles"
+                                    .into(),
+                            ),
+                        );
+                    }
+                    None
+                }
+            };
             let mut weak_lines = Vec::new();
             for mut w in t.tables(r, "weak_lines") {
                 let from = w.point::<2>(r, "from", None, "m");
@@ -716,6 +772,7 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                     criterion,
                     propagation,
                     weak_lines,
+                    branching,
                 })
             })
         }

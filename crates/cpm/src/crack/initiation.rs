@@ -51,6 +51,11 @@ pub struct Candidate<const D: usize> {
     /// Under the crack-tip rule, the point its line passes through, whose
     /// segment then starts at the tip it grows from.
     pub from_tip: Option<SVector<f64, D>>,
+    /// Under tip branching, a particle ahead of a tip that runs at the
+    /// branching speed: the tip, and whether the particle's normal stress
+    /// across the ray reaches its strength (a candidate below it may only
+    /// be one of the two branches).
+    pub fast_tip: Option<(Tip<D>, bool)>,
 }
 
 /// The reach of a crack tip, in support radii of the particle that may
@@ -71,7 +76,14 @@ pub struct Tips<const D: usize> {
     /// Per particle: it lies beside a crack or notch (its foot on the
     /// segment falls inside it, closer than [`TIP_REACH`] support radii).
     pub beside: Vec<bool>,
+    /// Per particle ahead of a tip: that tip's speed (m/s) over its last
+    /// [`SPEED_LINKS`] continuations, where it has that many since the
+    /// notch, its nucleation or its last branch (else `None`).
+    pub speed: Vec<Option<f64>>,
 }
+
+/// Continuations over which a tip's speed is measured.
+pub const SPEED_LINKS: usize = 3;
 
 impl<const D: usize> Tips<D> {
     /// The tips and flanks of the primary cracks and the notches. An end
@@ -114,6 +126,66 @@ impl<const D: usize> Tips<D> {
             .map(|(k, s)| (Err(k), *s))
             .chain((0..cracks.list.len()).filter_map(|k| of_crack(k).map(|s| (Ok(k), s))))
             .collect();
+        let end_of = |s: &Segment<D>, x: &SVector<f64, D>| {
+            [s.0 + s.1 * s.2, s.0 - s.1 * s.2]
+                .into_iter()
+                .find(|e| (e - x).norm() < tol)
+        };
+        // The primary cracks with an end within `tol` of `x`, but `not`.
+        let mut close2 = Vec::new();
+        let mut ending_at = |x: &SVector<f64, D>, not: usize| -> Vec<usize> {
+            model.cells.query(x, 2.0 * h_max + tol, &mut close2);
+            let mut found: Vec<usize> = close2
+                .iter()
+                .filter_map(|&j| {
+                    let own = cracks.own[j as usize];
+                    (own != NONE && own as usize != not).then_some(own as usize)
+                })
+                .filter(|&k| of_crack(k).is_some_and(|s| end_of(&s, x).is_some()))
+                .collect();
+            found.sort_unstable();
+            found.dedup();
+            found
+        };
+        // The speed of the tip at `end` of crack `k`: back along the cracks
+        // it continued, each ending where the next starts, stopping at a
+        // branch point (two younger cracks from one end) or a crack that
+        // continued none.
+        let mut speed_of = |k: usize, end: SVector<f64, D>| -> Option<f64> {
+            let mut chain = vec![k];
+            let mut at = end;
+            while chain.len() <= SPEED_LINKS {
+                let cur = *chain.last().expect("a crack");
+                let s = of_crack(cur).expect("a primary crack");
+                let start = [s.0 + s.1 * s.2, s.0 - s.1 * s.2]
+                    .into_iter()
+                    .find(|e| (e - at).norm() >= tol)?;
+                let t = cracks.list[cur].time;
+                let from = ending_at(&start, cur);
+                let parent = from
+                    .iter()
+                    .copied()
+                    .filter(|&p| cracks.list[p].time < t)
+                    .max_by(|&a, &b| cracks.list[a].time.total_cmp(&cracks.list[b].time).then(a.cmp(&b)))?;
+                let siblings = from
+                    .iter()
+                    .filter(|&&p| p != parent && cracks.list[p].time > cracks.list[parent].time)
+                    .count();
+                chain.push(parent);
+                if siblings > 0 && chain.len() <= SPEED_LINKS {
+                    return None;
+                }
+                at = start;
+            }
+            let length: f64 = chain[..SPEED_LINKS]
+                .iter()
+                .map(|&c| 2.0 * model.particles.support[cracks.list[c].particle as usize])
+                .sum();
+            let dt = cracks.list[chain[0]].time - cracks.list[chain[SPEED_LINKS]].time;
+            (dt > 0.0).then(|| length / dt)
+        };
+        let branching = model.fracture.as_ref().is_some_and(|f| f.branching.is_some());
+        let mut speed: Vec<Option<f64>> = vec![None; n];
         let mut ahead: Vec<Option<Tip<D>>> = vec![None; n];
         let mut nearest = vec![f64::INFINITY; n];
         let mut beside = vec![false; n];
@@ -140,6 +212,10 @@ impl<const D: usize> Tips<D> {
                 if on_notch || on_crack || !inside {
                     continue;
                 }
+                let v = match id {
+                    Ok(k) if branching => speed_of(k, end),
+                    _ => None,
+                };
                 model.cells.query(&end, TIP_REACH * h_max, &mut near);
                 for &i in &near {
                     let i = i as usize;
@@ -147,6 +223,7 @@ impl<const D: usize> Tips<D> {
                     let d = r.norm();
                     if d <= TIP_REACH * model.particles.support[i] && r.dot(&dir) > 0.0 && d < nearest[i] {
                         ahead[i] = Some((end, dir));
+                        speed[i] = v;
                         nearest[i] = d;
                     }
                 }
@@ -161,7 +238,7 @@ impl<const D: usize> Tips<D> {
                 }
             }
         }
-        Tips { ahead, beside }
+        Tips { ahead, beside, speed }
     }
 }
 
@@ -242,13 +319,23 @@ pub fn candidates<const D: usize>(
                 normal,
                 traction: sigma * normal,
                 from_tip,
+                fast_tip: None,
             };
             if let Some(tips) = tips {
-                if let Some((end, _)) = tips.ahead[i] {
+                if let Some((end, dir)) = tips.ahead[i] {
                     let ray = (model.particles.position[i] - end).normalize();
                     let n = canonical(tangent_of(&ray));
                     let h = model.particles.support[i];
-                    return (n.dot(&(sigma * n)) >= strength[i]).then(|| found(n, Some(end + ray * h)));
+                    let meets = n.dot(&(sigma * n)) >= strength[i];
+                    let fast = fracture.branching.zip(tips.speed[i]).is_some_and(|(b, v)| v >= b.speed);
+                    return if fast {
+                        Some(Candidate {
+                            fast_tip: Some(((end, dir), meets)),
+                            ..found(n, Some(end + ray * h))
+                        })
+                    } else {
+                        meets.then(|| found(n, Some(end + ray * h)))
+                    };
                 }
                 if tips.beside[i] {
                     return None;
@@ -290,6 +377,70 @@ pub fn candidates<const D: usize>(
         .collect()
 }
 
+/// Whether a particle accepted before lies within `c`'s support.
+fn crowded<const D: usize>(model: &Model<D>, accepted: &[Accepted<D>], c: &Candidate<D>) -> bool {
+    let x = model.particles.position[c.particle];
+    let h = model.particles.support[c.particle];
+    accepted
+        .iter()
+        .any(|a| (model.particles.position[a.0.particle] - x).norm() < h)
+}
+
+/// The two branches of a fast tip: among its candidates (those ahead of
+/// it, whatever their stress), one on each side at `min_angle` to
+/// `max_angle` from its direction with a tensile normal stress, a support
+/// radius apart, neither particle cut by the other's segment (from the
+/// tip along its ray, two support radii long: it could not crack then),
+/// and not crowded by a particle accepted before: the pair whose lower
+/// normal stress over strength is highest (the first found on a tie, in
+/// the candidates' order). `None` when there is no such pair.
+fn branch_pair<const D: usize>(
+    model: &Model<D>,
+    candidates: &[Candidate<D>],
+    (end, dir): Tip<D>,
+    b: &crate::model::Branching,
+    accepted: &[Accepted<D>],
+) -> Option<(Candidate<D>, Candidate<D>)> {
+    let strength = &model.fracture.as_ref().expect("a fracture model").strength;
+    let (pos, support) = (&model.particles.position, &model.particles.support);
+    let ratio = |c: &Candidate<D>| c.traction.dot(&c.normal) / strength[c.particle];
+    let side = |sign: f64| -> Vec<&Candidate<D>> {
+        candidates
+            .iter()
+            .filter(|c| c.fast_tip.is_some_and(|((e, _), _)| e == end))
+            .filter(|c| {
+                let r = pos[c.particle] - end;
+                let cross = dir[0] * r[1] - dir[1] * r[0];
+                let angle = cross.abs().atan2(r.dot(&dir));
+                cross * sign > 0.0 && angle >= b.min_angle && angle <= b.max_angle && ratio(c) > 0.0
+            })
+            .filter(|c| !crowded(model, accepted, c))
+            .collect()
+    };
+    // Distance from x to c's segment.
+    let off_segment = |c: &Candidate<D>, x: &SVector<f64, D>| {
+        let ray = (pos[c.particle] - end).normalize();
+        let along = (x - end).dot(&ray).clamp(0.0, 2.0 * support[c.particle]);
+        (x - end - ray * along).norm()
+    };
+    let fits = |u: &Candidate<D>, d: &Candidate<D>| {
+        let (pu, pd) = (pos[u.particle], pos[d.particle]);
+        let (hu, hd) = (support[u.particle], support[d.particle]);
+        (pu - pd).norm() >= hu.max(hd) && off_segment(u, &pd) >= hd && off_segment(d, &pu) >= hu
+    };
+    let (ups, downs) = (side(1.0), side(-1.0));
+    let mut pair: Option<(&Candidate<D>, &Candidate<D>)> = None;
+    let score = |u: &Candidate<D>, d: &Candidate<D>| ratio(u).min(ratio(d));
+    for &u in &ups {
+        for &d in &downs {
+            if fits(u, d) && pair.is_none_or(|(pu, pd)| score(u, d) > score(pu, pd)) {
+                pair = Some((u, d));
+            }
+        }
+    }
+    pair.map(|(u, d)| (*u, *d))
+}
+
 /// A candidate accepted by the rules: the candidate, its kind, and the
 /// point its crack line passes through.
 pub type Accepted<const D: usize> = (Candidate<D>, CrackKind, SVector<f64, D>);
@@ -325,23 +476,44 @@ pub fn apply_rules<const D: usize>(
         };
         candidates.sort_by(|a, b| excess(b).total_cmp(&excess(a)).then(a.particle.cmp(&b.particle)));
     }
+    let branching = model.fracture.as_ref().and_then(|f| f.branching);
     let mut centres = None;
     let mut accepted: Vec<Accepted<D>> = Vec::new();
     let mut near = Vec::new();
     let tol = 0.5 * model.spacing;
-    for cand in candidates {
+    // Fast tips already split or continued in this step.
+    let mut done: Vec<SVector<f64, D>> = Vec::new();
+    for cand in candidates.iter() {
         let (i, n) = (cand.particle, cand.normal);
         let x = model.particles.position[i];
         let h = model.particles.support[i];
         if let Some(point) = cand.from_tip {
-            let crowded = accepted
-                .iter()
-                .any(|a| (model.particles.position[a.0.particle] - x).norm() < h);
-            if !crowded {
-                accepted.push((cand, CrackKind::Propagation, point));
+            if let Some(((end, dir), meets)) = cand.fast_tip {
+                if !meets || done.contains(&end) {
+                    continue;
+                }
+                done.push(end);
+                let b = branching.expect("a fast tip needs branching");
+                match branch_pair(model, &candidates, (end, dir), &b, &accepted) {
+                    Some((up, down)) => {
+                        for c in [up, down] {
+                            accepted.push((c, CrackKind::Propagation, c.from_tip.expect("from a tip")));
+                        }
+                    }
+                    None => {
+                        if !crowded(model, &accepted, cand) {
+                            accepted.push((*cand, CrackKind::Propagation, point));
+                        }
+                    }
+                }
+                continue;
+            }
+            if !crowded(model, &accepted, cand) {
+                accepted.push((*cand, CrackKind::Propagation, point));
             }
             continue;
         }
+        let cand = *cand;
         model.cells.query(&x, h, &mut near);
         let mut neighbour_cracked = false;
         let mut covered = false;

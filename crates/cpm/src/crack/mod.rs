@@ -26,13 +26,19 @@ pub const NONE: u32 = u32::MAX;
 /// Two normals count as parallel above this |cos| (20 degrees).
 pub const PARALLEL_COS: f64 = 0.94;
 
-/// Enrichments (crack lines) a particle may hold. The code handles more
-/// than one (a particle cut by two cracks, or a cut particle cracking on
-/// its own at an angle), but 2 measured no better: B9 still did not
-/// branch (tip 0.91 c_R, cleaner path), the B5 ring gave 197 fragments
-/// instead of 190, B8's angle moved from 65.6 to 61.6 degrees, and the
-/// step shrinks by sqrt(2/3). See docs/fracture.md.
+/// Enrichments (crack lines) a particle may hold. A particle cracks only
+/// while it holds none; the enrichment code handles more than one (a
+/// particle cut by two cracks), but 2 measured no better without
+/// branching: B9 still did not branch (tip 0.91 c_R, cleaner path), the
+/// B5 ring gave 197 fragments instead of 190, B8's angle moved from 65.6
+/// to 61.6 degrees, and the step shrinks by sqrt(2/3). See docs/fracture.md.
 pub const MAX_ENRICHMENTS: usize = 1;
+
+/// Enrichments a particle may hold under tip branching: near a branch
+/// point a particle is cut by the crack that arrived and by both branches
+/// (with fewer, the branch inserted second lacks its jump where the first
+/// took the particle, and the two grow unlike; docs/fracture.md, B9).
+pub const ENRICHMENTS_WITH_BRANCHING: usize = 3;
 
 /// How a crack came to be.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -207,10 +213,10 @@ impl<const D: usize> Cracks<D> {
         own_side(v, &self.v, &self.list, x)
     }
 
-    /// Whether particle `i` may still crack: no own crack and room for one
-    /// more enrichment.
+    /// Whether particle `i` may still crack: no crack cuts it (its own or
+    /// another's).
     pub fn can_crack(&self, i: usize) -> bool {
-        self.own[i] == NONE && (self.count[i] as usize) < MAX_ENRICHMENTS
+        self.own[i] == NONE && self.count[i] == 0
     }
 
     /// Cohesive points whose opening reached full separation under `law`.
@@ -284,11 +290,12 @@ pub fn insert<const D: usize>(
     assert!(D == 2, "crack segments are implemented in 2D");
     assert!(
         cracks.can_crack(particle),
-        "a particle cracks once, with room for the enrichment"
+        "a particle cracks once, and only while no crack cuts it"
     );
     let x = point;
     let h = model.particles.support[particle];
     let id = cracks.list.len() as u32;
+    let capacity = model.fracture.as_ref().map_or(MAX_ENRICHMENTS, |f| f.enrichments);
     let tangent = tangent_of(&normal);
     // Enrich the particle and the supports its segment cuts; the jump then
     // spans the union of their chords on the line.
@@ -313,7 +320,7 @@ pub fn insert<const D: usize>(
         let j = j as usize;
         // A particle already enriched with this line (a collinear crack)
         // or with no room left is not enriched again.
-        if j == particle || cracks.count[j] as usize >= MAX_ENRICHMENTS {
+        if j == particle || cracks.count[j] as usize >= capacity {
             continue;
         }
         let same_line = cracks

@@ -72,4 +72,58 @@ impl Elastic {
     pub fn shear_speed(&self) -> f64 {
         (self.mu / self.density).sqrt()
     }
+
+    /// Rayleigh (surface wave) speed of the model (m/s): the root `c < c_s`
+    /// of `(2 - c^2/c_s^2)^2 = 4 sqrt(1 - c^2/c_s^2) sqrt(1 - c^2/c_d^2)`,
+    /// found by bisection.
+    pub fn rayleigh_speed(&self) -> f64 {
+        let k2 = (self.shear_speed() / self.dilatational_speed()).powi(2);
+        let f = |x: f64| (2.0 - x * x).powi(2) - 4.0 * (1.0 - x * x).sqrt() * (1.0 - x * x * k2).sqrt();
+        // f < 0 just above 0 and f(1) = 1 > 0.
+        let (mut lo, mut hi) = (1e-3, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi) * self.shear_speed()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Elastic;
+
+    fn elastic(e: f64, nu: f64) -> Elastic {
+        let mu = e / (2.0 * (1.0 + nu));
+        let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        Elastic {
+            lambda,
+            mu,
+            density: 2450.0,
+            youngs_modulus: e,
+            poisson_ratio: nu,
+        }
+    }
+
+    #[test]
+    fn rayleigh_speed_solves_the_rayleigh_equation() {
+        // nu = 1/4 (lambda = mu): c_R / c_s = sqrt(2 - 2/sqrt(3)), the textbook root.
+        let m = elastic(32e9, 0.25);
+        let exact = (2.0 - 2.0 / 3f64.sqrt()).sqrt();
+        assert!((m.rayleigh_speed() / m.shear_speed() - exact).abs() < 1e-12);
+        // B9's glass in plane stress (c_d^2 / c_s^2 = 2.5): 2111.66 m/s
+        // (checked by hand: (2 - x^2)^2 = 4 sqrt(1 - x^2) sqrt(1 - 0.4 x^2)
+        // at x = 0.90518); BENCHMARKS.md's "about 2119" is Viktorov's
+        // approximation (0.862 + 1.14 nu) / (1 + nu) c_s.
+        let mut b9 = elastic(32e9, 0.2);
+        b9.lambda = 2.0 * b9.lambda * b9.mu / (b9.lambda + 2.0 * b9.mu);
+        let c = b9.rayleigh_speed();
+        assert!((c - 2111.66).abs() < 0.05, "{c}");
+        let viktorov = (0.862 + 1.14 * 0.2) / 1.2 * b9.shear_speed();
+        assert!((c / viktorov - 1.0).abs() < 0.005, "{c} against {viktorov}");
+    }
 }

@@ -69,7 +69,7 @@ pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol
     // With cracks: an enriched particle whose support lies on one side of
     // its k crack lines has k + 1 degrees of freedom with the same
     // stiffness and lumped mass, which multiplies the eigenvalue by k + 1
-    // (dt / sqrt(1 + MAX_ENRICHMENTS)); the contact penalty k adds at most
+    // (dt / sqrt(1 + k), k the enrichments a particle may hold); the contact penalty k adds at most
     // about k 4 h / m_I (Gershgorin over the cohesive points on a line).
     let (dt_critical, dt_penalty) = match &model.fracture {
         None => (dt_bulk, f64::INFINITY),
@@ -78,10 +78,7 @@ pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol
                 .map(|i| 4.0 * model.particles.support[i] / mass[i])
                 .fold(0.0, f64::max);
             let dt_pen = 2.0 / (f.law.penalty * worst).sqrt();
-            (
-                (dt_bulk / ((1 + crate::crack::MAX_ENRICHMENTS) as f64).sqrt()).min(dt_pen),
-                dt_pen,
-            )
+            ((dt_bulk / ((1 + f.enrichments) as f64).sqrt()).min(dt_pen), dt_pen)
         }
     };
     CriticalStep {
