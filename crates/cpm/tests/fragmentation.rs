@@ -278,16 +278,16 @@ fn b5_sizes_and_slope_in_the_bands(label: &str, spacing: fn(f64) -> f64) {
 }
 
 /// B5 at the benchmark's spacing rule (the ZMR fragment 4 spacings),
-/// counted at 40 t_c. Measured (2 x 2 quadrature cells): means 1.333,
-/// 1.410, 1.440 x ZMR, slope -0.626 (about 90 s on 2 cores).
+/// counted at 40 t_c. Measured (2 x 2 quadrature cells): means 1.331,
+/// 1.410, 1.440 x ZMR, slope -0.625 (about 90 s on 2 cores).
 #[test]
 fn b5_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
     b5_sizes_and_slope_in_the_bands("ZMR/4", spacing_for);
 }
 
 /// B5 at the spacing at which N has converged (the ZMR fragment 9
-/// spacings, B10), counted at 40 t_c. Measured: means 1.108, 1.096, 1.138
-/// x ZMR, slope -0.612 (about 5 minutes on 2 cores).
+/// spacings, B10), counted at 40 t_c. Measured: means 1.103, 1.095, 1.140
+/// x ZMR, slope -0.610 (about 5 minutes on 2 cores).
 #[test]
 fn b5_converged_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
     b5_sizes_and_slope_in_the_bands("converged ZMR/9", fine_spacing);
@@ -416,8 +416,8 @@ fn chain_at_sites(rate: f64, h: f64, events: &Nucleations) -> (usize, f64) {
 /// B10: N at 1e5 /s at three spacings, converged when the two finest differ
 /// by less than 10 %; and B5's size criterion at 1e5 /s (e = 2.8) on the
 /// finest. Measured (hexagonal lattice, 2 x 2 quadrature cells per
-/// background cell, seed 1): N = 281, 313, 313 at 0.03, 0.02, 0.0154 mm
-/// (323 and 320 at 0.015 and 0.01 mm with `cpm run`, outside CI); 1.12 x
+/// background cell, seed 1): N = 281, 313, 317 at 0.03, 0.02, 0.0154 mm
+/// (313 before the born-traction fix; 323 and 320 at 0.015 and 0.01 mm with `cpm run`, before it, outside CI); 1.11 x
 /// ZMR on the finest. With one point
 /// per cell (the old default, whose enriched regions have spurious
 /// zero-energy modes) N seemed to settle at 262, 1.3 x ZMR.
