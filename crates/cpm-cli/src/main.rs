@@ -406,6 +406,14 @@ fn execute(
             "cracks               {} cracked particles ({} nucleations, {} propagations), {:.4e} m, {} of its pieces fully open",
             c.cracked_particles, c.nucleations, c.propagations, c.crack_length, c.fully_open_segments
         );
+        if !c.branch_points.is_empty() {
+            let at: Vec<String> = c
+                .branch_points
+                .iter()
+                .map(|b| format!("({:.4e}, {:.4e}) m at {:.4e} s", b[0], b[1], b[2]))
+                .collect();
+            say!("branch points        {}: {}", at.len(), at.join(", "));
+        }
         say!(
             "fragments            {} ({} with at least the minimum particles), mean size {:.4e} m, median {:.4e} m, largest {:.1} % of the mass",
             f.count,

@@ -771,3 +771,35 @@ fn a_full_disk_fails_with_the_file_and_the_cause() {
     );
     assert!(!e.contains("panicked"), "{e}");
 }
+
+/// Under tip branching `cpm run` reports where the tip split: on the
+/// console, in `summary.json` (`cracks.branch_points`) and in `report.md`
+/// (the B9 example to 40 us: one split, at x = 66 mm, 35.3 us).
+#[test]
+fn a_run_reports_where_the_tip_splits() {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/b9-branching.toml");
+    let d = temp_dir("branch");
+    let o = cpm(&[
+        "run",
+        case.to_str().unwrap(),
+        "--set",
+        "time.end=40e-6",
+        "--out",
+        d.to_str().unwrap(),
+        "--force",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{out}\n{}", stderr(&o));
+    assert!(
+        out.contains("branch points        1: (6.6000e-2, 2.0000e-2) m"),
+        "{out}"
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap();
+    let points = summary["cracks"]["branch_points"].as_array().expect("branch_points");
+    assert_eq!(points.len(), 1);
+    let x = points[0][0].as_f64().unwrap();
+    let t = points[0][2].as_f64().unwrap();
+    assert!((x - 0.066).abs() < 1e-9 && (t - 3.53e-5).abs() < 1e-7, "{x} {t}");
+    let report = std::fs::read_to_string(d.join("report.md")).unwrap();
+    assert!(report.contains("Tips split"), "{report}");
+}

@@ -709,7 +709,10 @@ pub fn run_from(
         particle_steps_per_second: (state.step - steps_at_start) as f64 * n as f64 / wall.max(1e-9),
         energy,
         momentum: [p.x, p.y],
-        cracks: model.fracture.as_ref().map(|f| CrackSummary::of(&state.cracks, &f.law)),
+        cracks: model
+            .fracture
+            .as_ref()
+            .map(|f| CrackSummary::of(model, &state.cracks, &f.law)),
         fragments,
     };
     let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError {

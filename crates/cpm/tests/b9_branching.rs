@@ -31,6 +31,8 @@ struct Outcome {
     reach: f64,
     /// Cracks nucleated (not grown from a crack).
     nucleations: usize,
+    /// Where and when tips split (x in m, time in s).
+    splits: Vec<(f64, f64)>,
 }
 
 /// The B9 example without its branching keys (the crack-tip rule alone).
@@ -151,6 +153,18 @@ fn run_b9_case(text: &str, sets: &[String]) -> Outcome {
         .map(|b| 0.05 + b as f64 * 2e-3);
     let reach = open.iter().map(|p| p.0).fold(0.05, f64::max);
     let nucleations = s.cracks.list.iter().filter(|c| c.kind == CrackKind::Nucleation).count();
+    let splits: Vec<(f64, f64)> = cpm::crack::initiation::branch_points(&model, &s.cracks)
+        .iter()
+        .map(|(p, t)| (p.x, *t))
+        .collect();
+    if let Some((x, t)) = splits.first() {
+        println!(
+            "B9 {sets:?}: {} tip splits, the first at x = {:.1} mm, t = {:.1} us",
+            splits.len(),
+            x * 1e3,
+            t * 1e6
+        );
+    }
     println!(
         "B9 {sets:?}: peak tip speed {peak:.0} m/s = {:.2} c_R; branches at x = {} mm; {} fully open pieces, {} of them joined to the notch tip (reaching x = {:.1} mm), {nucleations} nucleations",
         peak / model.material.rayleigh_speed(),
@@ -167,6 +181,7 @@ fn run_b9_case(text: &str, sets: &[String]) -> Outcome {
         joined: open.len(),
         reach,
         nucleations,
+        splits,
     }
 }
 
@@ -182,6 +197,13 @@ fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
     let o = run_b9(&common::sets_from_env("CPM_B9_SET"));
     assert!(o.peak <= o.rayleigh, "tip speed {:.0} m/s exceeds c_R", o.peak);
     assert!(o.branch_at.is_some(), "the crack does not branch");
+    // The branches the test finds start at the first split (the split is
+    // up to a few mm behind where both branches are 2 mm off the line).
+    let (x, at) = (o.splits[0].0, o.branch_at.unwrap_or(0.0));
+    assert!(
+        x <= at + 2e-3 && x >= at - 10e-3,
+        "first split at x = {x}, branches from {at}"
+    );
 }
 
 /// The crack-tip rule grows the crack from the notch tip as one connected

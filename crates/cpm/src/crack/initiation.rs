@@ -377,6 +377,46 @@ pub fn candidates<const D: usize>(
         .collect()
 }
 
+/// Where tips split under tip branching, in order of time: the tip and
+/// the time of each pair of continuations that start at the same tip in
+/// the same step (derived from the cracks, so a resumed run reports the
+/// same). Empty without branching.
+pub fn branch_points<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<(SVector<f64, D>, f64)> {
+    if model.fracture.as_ref().is_none_or(|f| f.branching.is_none()) {
+        return Vec::new();
+    }
+    let tol = 0.5 * model.spacing;
+    let ends = |c: &super::Crack<D>| {
+        let (t, h) = (tangent_of(&c.normal), model.particles.support[c.particle as usize]);
+        [c.point + t * h, c.point - t * h]
+    };
+    let grown: Vec<&super::Crack<D>> = cracks
+        .list
+        .iter()
+        .filter(|c| c.kind == CrackKind::Propagation)
+        .collect();
+    let mut out: Vec<(SVector<f64, D>, f64)> = Vec::new();
+    for (a, ca) in grown.iter().enumerate() {
+        for cb in &grown[a + 1..] {
+            if cb.time != ca.time {
+                continue;
+            }
+            for ea in ends(ca) {
+                let shared = ends(cb).iter().any(|eb| (eb - ea).norm() < tol);
+                if shared && !out.iter().any(|(p, t)| *t == ca.time && (p - ea).norm() < tol) {
+                    out.push((ea, ca.time));
+                }
+            }
+        }
+    }
+    out.sort_by(|x, y| {
+        x.1.total_cmp(&y.1)
+            .then(x.0[0].total_cmp(&y.0[0]))
+            .then(x.0[1].total_cmp(&y.0[1]))
+    });
+    out
+}
+
 /// Whether a particle accepted before lies within `c`'s support.
 fn crowded<const D: usize>(model: &Model<D>, accepted: &[Accepted<D>], c: &Candidate<D>) -> bool {
     let x = model.particles.position[c.particle];

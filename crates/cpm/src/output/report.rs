@@ -109,6 +109,15 @@ pub fn write(
                 g(c.dissipated_partly_open),
             ]],
         );
+        if !c.branch_points.is_empty() {
+            let _ = writeln!(r, "Tips split (tip branching):\n");
+            let rows: Vec<Vec<String>> = c
+                .branch_points
+                .iter()
+                .map(|b| vec![g(b[0]), g(b[1]), g(b[2])])
+                .collect();
+            table(&mut r, &["x (m)", "y (m)", "time (s)"], &rows);
+        }
     }
     if let Some(f) = &summary.fragments {
         let _ = writeln!(r, "## Fragments\n");

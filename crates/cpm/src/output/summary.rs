@@ -82,11 +82,19 @@ pub struct CrackSummary {
     /// still opening. With `dissipated_open` it makes up the cohesive
     /// dissipation (up to the time integration).
     pub dissipated_partly_open: f64,
+    /// Where tips split under tip branching (`[initiation]
+    /// branching_speed`): `[x, y, time]` of each split (m, m, s), in order
+    /// of time; empty without branching.
+    pub branch_points: Vec<[f64; 3]>,
 }
 
 impl CrackSummary {
     /// Statistics of a crack state.
-    pub fn of<const D: usize>(c: &crate::crack::Cracks<D>, law: &crate::crack::cohesive::Law) -> Self {
+    pub fn of<const D: usize>(
+        model: &crate::model::Model<D>,
+        c: &crate::crack::Cracks<D>,
+        law: &crate::crack::cohesive::Law,
+    ) -> Self {
         use crate::crack::CrackKind;
         let dissipated = |open: bool| -> f64 {
             c.points
@@ -104,6 +112,10 @@ impl CrackSummary {
             open_length: c.points.iter().filter(|p| p.is_open(law)).map(|p| p.weight).sum(),
             dissipated_open: dissipated(true),
             dissipated_partly_open: dissipated(false),
+            branch_points: crate::crack::initiation::branch_points(model, c)
+                .into_iter()
+                .map(|(p, t)| [p[0], p[1], t])
+                .collect(),
         }
     }
 }
