@@ -297,7 +297,7 @@ fn b5_converged_counted_at_40_tc_mean_sizes_and_slope_are_in_the_bands() {
 /// at which N has converged (about 9 spacings per ZMR fragment; 48 000
 /// particles at 1e6 /s), with the rise-rule step until 2 t_c.
 #[test]
-#[ignore = "fails at 1e6 /s as the reference model does (measured with 2 x 2 quadrature cells at ZMR/9 spacings): mean arc 1.11 and 1.10 x ZMR at 1e5 and 3e5 /s (N 313/323/310, 644/623/624), but at 1e6 /s N = 339, 368, 363 at 20 t_c (4.3 x ZMR; 1327, 1321, 1343 at 40 t_c, the converged CI test), slope +0.49; dissipation 1.40-1.46 x G_c x open length at 1e5 and 3e5 /s (the excess is what arrested cracks dissipated), 4.3-4.7 at 1e6 /s. The 1D cohesive chain (cpm::chain) has no crack fully open at 20 t_c at 1e6 /s and dissipates 1.75-1.79 x G_c per open crack at every rate: neither criterion can be met as written. See docs/fragmentation.md"]
+#[ignore = "fails at 1e6 /s as the reference model does (measured with 2 x 2 quadrature cells at ZMR/9 spacings): mean arc 1.11 and 1.10 x ZMR at 1e5 and 3e5 /s (N 317/326/308, 640/624/627 since the born-traction fix of 2026-12-16), but at 1e6 /s N = 340, 367, 364 at 20 t_c (4.3 x ZMR; 1325, 1317, 1343 at 40 t_c, the converged CI test), slope +0.49; dissipation 1.40-1.46 x G_c x open length at 1e5 and 3e5 /s (the excess is what arrested cracks dissipated), 4.3-4.7 at 1e6 /s. The 1D cohesive chain (cpm::chain) has no crack fully open at 20 t_c at 1e6 /s and dissipates 1.75-1.79 x G_c per open crack at every rate: neither criterion can be met as written. See docs/fragmentation.md"]
 fn b5_mean_fragment_size_follows_zhou_molinari_ramesh() {
     let runs = b5_runs("as specified", fine_spacing, 20.0);
     let mut failures: Vec<String> = runs
