@@ -206,6 +206,16 @@ fn crack_branches_and_its_tip_stays_below_the_rayleigh_speed() {
     );
 }
 
+/// The B9 example at a quarter of its spacing (0.125 mm, 257 121
+/// particles, about 10 minutes on 2 threads).
+#[test]
+#[ignore = "fails: at 0.125 mm the tip splits first at x = 62.2 mm, 28.5 us, but off the mid-line (y = 20.25 mm), 47 cracks nucleate beside the running tips and the crack grows as a cluster along the mid-line to x = 92 mm with two short arms at x = 66 mm: no two branches side by side (9 splits in all; 0.5 and 0.25 mm branch, docs/fracture.md). The tip's reach (two support radii) shrinks with the spacing below the cohesive zone (1.5 mm at 8 MPa), as found for the tip rule alone"]
+fn crack_branches_at_a_quarter_of_the_spacing() {
+    let o = run_b9(&["discretization.spacing=0.125e-3".to_string()]);
+    assert!(o.peak <= o.rayleigh, "tip speed {:.0} m/s exceeds c_R", o.peak);
+    assert!(o.branch_at.is_some(), "the crack does not branch");
+}
+
 /// The crack-tip rule grows the crack from the notch tip as one connected
 /// line: every fully open piece joins the notch tip, nothing nucleates,
 /// the crack crosses the plate, and its tip stays below c_R.
