@@ -18,6 +18,11 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
+/// The `summary.json` of the run in `dir`.
+fn summary_of(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap()
+}
+
 /// The built-in case with `from` replaced by `to`, written to a file; returns
 /// the path and the 1-based line of the replacement.
 fn broken_case(dir: &Path, from: &str, to: &str) -> (PathBuf, usize) {
@@ -178,7 +183,7 @@ fn default_run_writes_summary_history_and_snapshots() {
     let d = temp_dir("default");
     let o = cpm(&["run", "--out", d.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = summary_of(&d);
     for key in [
         "schema_version",
         "case",
@@ -354,7 +359,7 @@ fn a_run_warns_when_cracks_form_after_dt_until() {
             dir.to_str().unwrap(),
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        let v: serde_json::Value = summary_of(&dir);
         let n = v["cracks_after_dt_until"]
             .as_u64()
             .expect("cracks_after_dt_until in summary.json");
@@ -452,7 +457,7 @@ fn a_killed_run_resumes_to_bitwise_the_same_outputs() {
     let o = Command::new(env!("CARGO_BIN_EXE_cpm")).args(&a).output().unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let summary = |d: &Path| {
-        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap();
+        let mut v: serde_json::Value = summary_of(d);
         for k in ["wall_seconds", "particle_steps_per_second", "threads"] {
             v.as_object_mut().unwrap().remove(k);
         }
@@ -794,7 +799,7 @@ fn a_run_reports_where_the_tip_splits() {
         out.contains("branch points        1: (6.6000e-2, 2.0000e-2) m"),
         "{out}"
     );
-    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = summary_of(&d);
     let points = summary["cracks"]["branch_points"].as_array().expect("branch_points");
     assert_eq!(points.len(), 1);
     let x = points[0][0].as_f64().unwrap();

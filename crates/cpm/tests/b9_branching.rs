@@ -49,22 +49,34 @@ fn run_b9(sets: &[String]) -> Outcome {
     run_b9_case(CASE, sets)
 }
 
-/// Runs the B9 case `text` with `sets`, prints and returns the measures.
-fn run_b9_case(text: &str, sets: &[String]) -> Outcome {
+/// The model of the B9 case `text` with `sets`, its step and step count.
+fn b9_model(text: &str, sets: &[String]) -> (cpm::Model<2>, f64, u64) {
     let case = cpm::Case::from_text("b9.toml", text, sets).unwrap_or_else(|e| panic!("{e}"));
     let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
     let plan = cpm::run::plan(&case, &model, 1);
-    let law = &model.fracture.as_ref().expect("fracture").law;
-    let mut s = State::initial(&model);
-    let mut st = Stepper::new(&model, plan.dt);
+    (model, plan.dt, plan.steps)
+}
+
+/// The initial state of `model` and a stepper at `dt` that started it.
+fn started(model: &cpm::Model<2>, dt: f64) -> (State<2>, Stepper<'_, 2>) {
+    let mut s = State::initial(model);
+    let mut st = Stepper::new(model, dt);
     st.initialize(&mut s);
+    (s, st)
+}
+
+/// Runs the B9 case `text` with `sets`, prints and returns the measures.
+fn run_b9_case(text: &str, sets: &[String]) -> Outcome {
+    let (model, dt, steps) = b9_model(text, sets);
+    let law = &model.fracture.as_ref().expect("fracture").law;
+    let (mut s, mut st) = started(&model, dt);
     // Tip: the fully open cohesive piece farthest from the notch tip (in a
     // straight line: along a branch that curves, the path is longer, so
     // this speed is a lower bound there), sampled every 2 us.
     let notch_tip = nalgebra::Vector2::new(0.05, 0.02);
     let mut tip: Vec<(f64, f64)> = Vec::new();
-    let every = (2e-6 / plan.dt).round().max(1.0) as u64;
-    for k in 0..plan.steps {
+    let every = (2e-6 / dt).round().max(1.0) as u64;
+    for k in 0..steps {
         st.step(&mut s);
         if k % every == 0 {
             let r = s
@@ -282,26 +294,17 @@ fn the_tip_map_finds_free_tips_and_flanks() {
 /// uninterrupted run: the tip map is rebuilt from the cracks.
 #[test]
 fn under_the_tip_rule_a_resumed_state_continues_bitwise() {
-    let sets = [
-        "initiation.propagation=tip".to_string(),
-        "cohesive.strength=8e6".to_string(),
-        "time.end=40e-6".to_string(),
-    ];
-    let case = cpm::Case::from_text("b9.toml", CASE, &sets).unwrap_or_else(|e| panic!("{e}"));
-    let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
-    let plan = cpm::run::plan(&case, &model, 1);
-    let mut s = State::initial(&model);
-    let mut st = Stepper::new(&model, plan.dt);
-    st.initialize(&mut s);
-    let half = plan.steps / 2;
+    let (model, dt, steps) = b9_model(CASE, &["time.end=40e-6".to_string()]);
+    let (mut s, mut st) = started(&model, dt);
+    let half = steps / 2;
     for _ in 0..half {
         st.step(&mut s);
     }
     let mut resumed = s.clone();
     let before = s.cracks.list.len();
-    let mut fresh = Stepper::new(&model, plan.dt);
+    let mut fresh = Stepper::new(&model, dt);
     fresh.resume(&mut resumed);
-    for _ in half..plan.steps {
+    for _ in half..steps {
         st.step(&mut s);
         fresh.step(&mut resumed);
     }
@@ -329,22 +332,13 @@ fn under_the_tip_rule_a_resumed_state_continues_bitwise() {
 /// traction it was born with until it opens beyond round-off
 /// (`cohesive::BORN_OPENING`). Without that, the law gave the tangential
 /// jump of round-off size the full strength within three steps of the
-/// first crack, and the mirror images' velocities differed by 3 % of the
-/// largest velocity.
+/// first crack, and at 30 us the mirror images' velocities differed by
+/// 19 % (standard) and 85 % (enriched) of the largest velocity.
 #[test]
 fn under_the_tip_rule_the_symmetric_plate_stays_symmetric() {
-    let sets = [
-        "initiation.propagation=tip".to_string(),
-        "cohesive.strength=8e6".to_string(),
-        "time.end=30e-6".to_string(),
-    ];
-    let case = cpm::Case::from_text("b9.toml", CASE, &sets).unwrap_or_else(|e| panic!("{e}"));
-    let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
-    let plan = cpm::run::plan(&case, &model, 1);
-    let mut s = State::initial(&model);
-    let mut st = Stepper::new(&model, plan.dt);
-    st.initialize(&mut s);
-    for _ in 0..plan.steps {
+    let (model, dt, steps) = b9_model(CASE, &["time.end=30e-6".to_string()]);
+    let (mut s, mut st) = started(&model, dt);
+    for _ in 0..steps {
         st.step(&mut s);
     }
     let grown = s

@@ -92,14 +92,29 @@ impl Law {
         }
     }
 
-    /// Effective opening `sqrt(beta^2 |[[u]]_t|^2 + <[[u]]_n>^2)` of `jump`
-    /// across a segment of unit normal `n` (m).
-    pub fn effective_opening<const D: usize>(&self, jump: &SVector<f64, D>, n: &SVector<f64, D>) -> f64 {
+    /// The normal jump `[[u]]_n`, the tangential jump `[[u]]_t` and the
+    /// effective opening `sqrt(beta^2 |[[u]]_t|^2 + <[[u]]_n>^2)` (m) of
+    /// `jump` across a segment of unit normal `n`.
+    fn parts<const D: usize>(&self, jump: &SVector<f64, D>, n: &SVector<f64, D>) -> (f64, SVector<f64, D>, f64) {
         let beta = self.params.beta;
         let jn = jump.dot(n);
         let jt = jump - n * jn;
         let open_n = jn.max(0.0);
-        (beta * beta * jt.norm_squared() + open_n * open_n).sqrt()
+        (jn, jt, (beta * beta * jt.norm_squared() + open_n * open_n).sqrt())
+    }
+
+    /// Effective opening `sqrt(beta^2 |[[u]]_t|^2 + <[[u]]_n>^2)` of `jump`
+    /// across a segment of unit normal `n` (m).
+    pub fn effective_opening<const D: usize>(&self, jump: &SVector<f64, D>, n: &SVector<f64, D>) -> f64 {
+        self.parts(jump, n).2
+    }
+
+    /// Whether both openings, `delta` and the largest `delta_max`, are
+    /// below [`BORN_OPENING`] of the full-separation opening of a segment
+    /// of strength `sigma` and fracture energy `g`.
+    fn unopened(&self, sigma: f64, g: f64, delta: f64, delta_max: f64) -> bool {
+        let tiny = BORN_OPENING * self.opening(sigma, g);
+        delta_max < tiny && delta < tiny
     }
 
     /// Whether a segment of strength `sigma` and fracture energy `g` with
@@ -114,8 +129,28 @@ impl Law {
         n: &SVector<f64, D>,
         delta_max: f64,
     ) -> bool {
-        let tiny = BORN_OPENING * self.opening(sigma, g);
-        delta_max < tiny && self.effective_opening(jump, n) < tiny
+        self.unopened(sigma, g, self.effective_opening(jump, n), delta_max)
+    }
+
+    /// The traction of a crack segment born carrying `born`: `born` while
+    /// it [carries it](Law::carries_born_traction) (the history
+    /// `delta_max` unchanged), else [`Law::traction`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn traction_since_birth<const D: usize>(
+        &self,
+        sigma: f64,
+        g: f64,
+        jump: &SVector<f64, D>,
+        n: &SVector<f64, D>,
+        delta_max: &mut f64,
+        born: &SVector<f64, D>,
+    ) -> SVector<f64, D> {
+        let parts = self.parts(jump, n);
+        if self.unopened(sigma, g, parts.2, *delta_max) {
+            *born
+        } else {
+            self.traction_of(sigma, g, parts, n, delta_max)
+        }
     }
 
     /// Traction vector for the jump `jump` across a segment of unit normal
@@ -129,12 +164,21 @@ impl Law {
         n: &SVector<f64, D>,
         delta_max: &mut f64,
     ) -> SVector<f64, D> {
+        self.traction_of(sigma, g, self.parts(jump, n), n, delta_max)
+    }
+
+    /// [`Law::traction`] from the jump's [parts](Law::parts).
+    fn traction_of<const D: usize>(
+        &self,
+        sigma: f64,
+        g: f64,
+        (jn, jt, delta): (f64, SVector<f64, D>, f64),
+        n: &SVector<f64, D>,
+        delta_max: &mut f64,
+    ) -> SVector<f64, D> {
         let open = self.opening(sigma, g);
         let beta = self.params.beta;
-        let jn = jump.dot(n);
-        let jt = jump - n * jn;
         let open_n = jn.max(0.0);
-        let delta = self.effective_opening(jump, n);
         let mut t = SVector::<f64, D>::zeros();
         if delta > 0.0 && *delta_max < open {
             let teff = if delta >= *delta_max {

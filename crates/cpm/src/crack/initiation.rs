@@ -94,18 +94,7 @@ impl<const D: usize> Tips<D> {
         let n = model.particles.len();
         let h_max = model.particles.max_support();
         let tol = 0.5 * model.spacing;
-        // A segment: centre, unit tangent, half length.
-        type Segment<const D: usize> = (SVector<f64, D>, SVector<f64, D>, f64);
-        let of_crack = |k: usize| -> Option<Segment<D>> {
-            let c = &cracks.list[k];
-            matches!(c.kind, CrackKind::Nucleation | CrackKind::Propagation).then(|| {
-                (
-                    c.point,
-                    tangent_of(&c.normal),
-                    model.particles.support[c.particle as usize],
-                )
-            })
-        };
+        let of_crack = |k: usize| segment_of(model, &cracks.list[k]);
         let notches: Vec<Segment<D>> = model
             .notches
             .iter()
@@ -117,7 +106,8 @@ impl<const D: usize> Tips<D> {
             .collect();
         let p2 = |x: &SVector<f64, D>| crate::geometry::P2::new(x[0], x[1]);
         let distance = |x: &SVector<f64, D>, s: &Segment<D>| {
-            crate::geometry::shape::segment_distance(&p2(x), &p2(&(s.0 - s.1 * s.2)), &p2(&(s.0 + s.1 * s.2)))
+            let [plus, minus] = ends_of(s);
+            crate::geometry::shape::segment_distance(&p2(x), &p2(&minus), &p2(&plus))
         };
         // Segments in order: the notches (Err), then the primary cracks (Ok).
         let segments: Vec<(Result<usize, usize>, Segment<D>)> = notches
@@ -126,11 +116,6 @@ impl<const D: usize> Tips<D> {
             .map(|(k, s)| (Err(k), *s))
             .chain((0..cracks.list.len()).filter_map(|k| of_crack(k).map(|s| (Ok(k), s))))
             .collect();
-        let end_of = |s: &Segment<D>, x: &SVector<f64, D>| {
-            [s.0 + s.1 * s.2, s.0 - s.1 * s.2]
-                .into_iter()
-                .find(|e| (e - x).norm() < tol)
-        };
         // The primary cracks with an end within `tol` of `x`, but `not`.
         let mut close2 = Vec::new();
         let mut ending_at = |x: &SVector<f64, D>, not: usize| -> Vec<usize> {
@@ -141,7 +126,7 @@ impl<const D: usize> Tips<D> {
                     let own = cracks.own[j as usize];
                     (own != NONE && own as usize != not).then_some(own as usize)
                 })
-                .filter(|&k| of_crack(k).is_some_and(|s| end_of(&s, x).is_some()))
+                .filter(|&k| of_crack(k).is_some_and(|s| ends_of(&s).iter().any(|e| (e - x).norm() < tol)))
                 .collect();
             found.sort_unstable();
             found.dedup();
@@ -157,9 +142,7 @@ impl<const D: usize> Tips<D> {
             while chain.len() <= SPEED_LINKS {
                 let cur = *chain.last().expect("a crack");
                 let s = of_crack(cur).expect("a primary crack");
-                let start = [s.0 + s.1 * s.2, s.0 - s.1 * s.2]
-                    .into_iter()
-                    .find(|e| (e - at).norm() >= tol)?;
+                let start = ends_of(&s).into_iter().find(|e| (e - at).norm() >= tol)?;
                 let t = cracks.list[cur].time;
                 let from = ending_at(&start, cur);
                 let parent = from
@@ -240,6 +223,27 @@ impl<const D: usize> Tips<D> {
         }
         Tips { ahead, beside, speed }
     }
+}
+
+/// A crack segment: centre, unit tangent, half length.
+type Segment<const D: usize> = (SVector<f64, D>, SVector<f64, D>, f64);
+
+/// The segment of a primary crack: along its line, a support radius of
+/// its particle either side of its point; `None` for a notch's or a cut
+/// particle's enrichment.
+fn segment_of<const D: usize>(model: &Model<D>, c: &super::Crack<D>) -> Option<Segment<D>> {
+    matches!(c.kind, CrackKind::Nucleation | CrackKind::Propagation).then(|| {
+        (
+            c.point,
+            tangent_of(&c.normal),
+            model.particles.support[c.particle as usize],
+        )
+    })
+}
+
+/// The two ends of a segment.
+fn ends_of<const D: usize>(s: &Segment<D>) -> [SVector<f64, D>; 2] {
+    [s.0 + s.1 * s.2, s.0 - s.1 * s.2]
 }
 
 /// Angles scanned for the minimum of `det Q(n)` (then refined).
@@ -386,10 +390,7 @@ pub fn branch_points<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Ve
         return Vec::new();
     }
     let tol = 0.5 * model.spacing;
-    let ends = |c: &super::Crack<D>| {
-        let (t, h) = (tangent_of(&c.normal), model.particles.support[c.particle as usize]);
-        [c.point + t * h, c.point - t * h]
-    };
+    let ends = |c: &super::Crack<D>| ends_of(&segment_of(model, c).expect("a primary crack"));
     let grown: Vec<&super::Crack<D>> = cracks
         .list
         .iter()

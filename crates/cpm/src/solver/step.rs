@@ -460,15 +460,15 @@ impl<'m, const D: usize> Stepper<'m, D> {
                     let n = list[pt.crack as usize].normal;
                     let mut dmax = pt.delta_max;
                     // Until it opens (beyond round-off), a new crack carries
-                    // the traction it was born with.
-                    let t = if fr
-                        .law
-                        .carries_born_traction(pt.strength, pt.fracture_energy, &jump, &n, pt.delta_max)
-                    {
-                        pt.traction
-                    } else {
-                        fr.law.traction(pt.strength, pt.fracture_energy, &jump, &n, &mut dmax)
-                    };
+                    // the traction it was born with (its last traction then).
+                    let t = fr.law.traction_since_birth(
+                        pt.strength,
+                        pt.fracture_energy,
+                        &jump,
+                        &n,
+                        &mut dmax,
+                        &pt.traction,
+                    );
                     *out = (jump, t, dmax);
                 });
             let mut work = 0.0;
