@@ -615,9 +615,17 @@ fn a_sweep_runs_the_product_of_values_and_seeds_and_skips_finished_runs() {
     assert_eq!(rows.len(), 1 + 8, "{rows:?}");
     assert!(rows[0].starts_with("point,initial_velocity.strain_rate,cohesive.fracture_energy,seed,status,fragments"));
     assert!(rows[1..].iter().all(|r| r.contains(",finished,")), "{rows:?}");
-    // Seeds differ: another realization.
-    let frag = |r: &str| r.split(',').nth(5).unwrap().to_string();
-    assert!((1..9).step_by(2).any(|k| frag(&rows[k]) != frag(&rows[k + 1])) || rows[1] != rows[2]);
+    // Seeds differ: at every point the second seed is another realization,
+    // so the run's figures (fragments to dissipated_partly_open, the 14
+    // columns after status) are not those of the first seed.
+    let figures = |r: &str| r.split(',').skip(5).take(14).map(str::to_string).collect::<Vec<_>>();
+    for k in (1..9).step_by(2) {
+        assert_ne!(
+            figures(&rows[k]),
+            figures(&rows[k + 1]),
+            "seeds 1 and 2 of a point give the same run"
+        );
+    }
     let summary = std::fs::read_to_string(dir.join("sweep_summary.csv")).unwrap();
     assert_eq!(summary.lines().count(), 1 + 4, "{summary}");
     assert!(summary.lines().nth(1).unwrap().starts_with("0,5e4,80,2,"), "{summary}");

@@ -261,10 +261,15 @@ fn patch_test_is_exact_on_irregular_clouds_and_curved_boundaries_with_cell_mean_
     }
 }
 
+/// Point-value gradients do not integrate grad N_I consistently, which is
+/// why the default rule carries the cell-mean gradient (docs/validation.md,
+/// docs/decisions.md). Asserted: every point rule fails the patch test
+/// (strain error above 1e-4, where the default is at round-off); on the
+/// regular lattice more Gauss points shrink the error (gauss3 < gauss2 <
+/// centre_point) and keep it below 1 %; jitter makes each rule worse.
 #[test]
-fn patch_test_figures_for_point_rules() {
-    // Point-value gradients do not integrate grad N_I consistently: the
-    // figures are reported (docs/validation.md), asserted only to be bounded.
+fn patch_test_point_rules_are_inconsistent_and_more_points_shrink_the_error() {
+    let mut err = std::collections::HashMap::new();
     for (lattice, jitter, rule) in [
         ("square", 0.0, "centre_point"),
         ("square", 0.0, "gauss2"),
@@ -272,11 +277,24 @@ fn patch_test_figures_for_point_rules() {
         ("square", 0.3, "centre_point"),
         ("square", 0.3, "gauss3"),
     ] {
-        let err = patch_test(SQUARE, lattice, jitter, rule, to_square_edge);
-        println!("B2 patch test, {lattice} lattice, jitter {jitter}, {rule}: max relative strain error {err:.2e}");
+        let e = patch_test(SQUARE, lattice, jitter, rule, to_square_edge);
+        println!("B2 patch test, {lattice} lattice, jitter {jitter}, {rule}: max relative strain error {e:.2e}");
         assert!(
-            err < 0.5,
-            "{lattice}/{rule}: strain error {err:e} is not even roughly uniform"
+            e > 1e-4,
+            "{lattice}/{jitter}/{rule}: strain error {e:e}: a point rule passes the patch test"
+        );
+        err.insert((rule, jitter > 0.0), e);
+    }
+    let at = |rule: &'static str, jittered: bool| err[&(rule, jittered)];
+    assert!(
+        at("gauss3", false) < at("gauss2", false) && at("gauss2", false) < at("centre_point", false),
+        "more Gauss points do not shrink the error: {err:?}"
+    );
+    assert!(at("centre_point", false) < 1e-2, "{err:?}");
+    for rule in ["centre_point", "gauss3"] {
+        assert!(
+            at(rule, true) > at(rule, false),
+            "{rule}: jitter does not make it worse: {err:?}"
         );
     }
 }

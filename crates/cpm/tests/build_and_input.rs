@@ -104,9 +104,19 @@ fn the_case_reader_never_panics_on_mutated_input() {
             }
         }
         let text = String::from_utf8_lossy(&bytes);
-        if Case::from_text("mutant.toml", &text, &[]).is_ok() {
-            ok += 1;
+        match Case::from_text("mutant.toml", &text, &[]) {
+            Ok(_) => ok += 1,
+            Err(e) => {
+                // Refused with a message that names the file.
+                let said = e.to_string();
+                assert!(
+                    said.contains("mutant.toml"),
+                    "mutant {k}: the error does not name the file: {said}"
+                );
+            }
         }
     }
     println!("mutated cases: 3000 tried, {ok} still valid, none panicked");
+    // Both paths ran: some mutants stay valid, most are refused.
+    assert!(ok > 30 && ok < 1500, "{ok} of 3000 mutated cases valid");
 }

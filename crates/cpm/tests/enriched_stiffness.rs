@@ -127,5 +127,11 @@ fn a_notched_strip_has_exactly_the_rigid_modes_of_its_two_halves() {
             z_cut, 6,
             "{lattice}: the notched strip has the 6 rigid modes of its halves"
         );
+        // Why `cell_division = 2`: with one point per cell the enriched
+        // region has spurious zero-energy modes beyond the halves' rigid ones.
+        assert!(
+            z_one > 6,
+            "{lattice}: one point per cell leaves no spurious mode ({z_one} zero modes)"
+        );
     }
 }

@@ -106,8 +106,11 @@ fn loss_of_stability_cracks_the_strip_normal_to_the_load() {
 /// The strain energy the history rows read from the last stress pass is
 /// bitwise the energy a second gather of the gradients gives, with damage
 /// and cracks (the Mazars pass) and without damage (the plain pass, the
-/// Rankine criterion), at every 50th step while the strip cracks; and the
-/// enrichment rows the stepper updated crack by crack are those a fresh
+/// Rankine criterion), at every 50th step while the strip cracks; the
+/// steps in between do not keep their energies (as in a run between
+/// history rows; the Mazars pass keeps them anyway), and what `energy`
+/// reports then is the recomputation; and
+/// the enrichment rows the stepper updated crack by crack are those a fresh
 /// build gives.
 #[test]
 fn stored_energies_and_updated_enrichment_rows_match_a_recomputation() {
@@ -123,21 +126,40 @@ fn stored_energies_and_updated_enrichment_rows_match_a_recomputation() {
         st.initialize(&mut s);
         let (mut checked, mut with_cracks) = (0, 0);
         for k in 0..=plan.steps {
-            if k % 50 == 0 || k == plan.steps {
-                let stored = st.energy(&s).strain;
-                let again = st.strain_energy_recomputed(&s) + s.cracks.recoverable();
+            let due = |k: u64| k % 50 == 0 || k == plan.steps;
+            if due(k) {
+                // The stored energies, never a second recomputation.
+                let stored = st
+                    .stored_strain_energy(&s)
+                    .unwrap_or_else(|| panic!("{tag}, step {k}: the last stress pass kept no energies"));
+                let again = st.strain_energy_recomputed(&s);
                 assert_eq!(
                     stored.to_bits(),
                     again.to_bits(),
                     "{tag}, step {k}: {stored:e} vs {again:e}"
                 );
+                assert_eq!(
+                    st.energy(&s).strain.to_bits(),
+                    (stored + s.cracks.recoverable()).to_bits()
+                );
                 checked += 1;
                 with_cracks += usize::from(!s.cracks.list.is_empty());
+            } else if k % 50 == 25 {
+                // The plain pass keeps nothing when told not to and `energy`
+                // gathers again; the Mazars pass always keeps them.
+                assert_eq!(
+                    st.stored_strain_energy(&s).is_some(),
+                    tag == "mazars",
+                    "{tag}, step {k}: energies kept or not kept against the rule"
+                );
+                let e = st.energy(&s).strain;
+                assert_eq!(
+                    e.to_bits(),
+                    (st.strain_energy_recomputed(&s) + s.cracks.recoverable()).to_bits()
+                );
             }
             if k < plan.steps {
-                // Kept and not kept in turns: `energy` reads the stored
-                // energies or gathers again, and both agree.
-                st.keep_energies((k / 50) % 2 == 0);
+                st.keep_energies(due(k + 1));
                 st.step(&mut s);
             }
         }

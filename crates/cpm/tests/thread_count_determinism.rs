@@ -4,6 +4,7 @@
 
 mod common;
 
+use cpm::crack::CrackKind;
 use cpm::run::plan;
 use cpm::solver::State;
 use cpm::{build, Case};
@@ -76,7 +77,19 @@ fn fingerprint(s: &State<2>) -> Vec<u64> {
     bits
 }
 
-fn run_with(threads: usize, text: &str, sets: &[String]) -> (Vec<u64>, u64, Vec<u64>) {
+/// What a run gives: the state's bits, the step's bits, the build's bits,
+/// and what formed (nucleated and propagated cracks, cohesive points, the
+/// largest damage), so that a fracture test can assert that it fractured.
+struct Run {
+    bits: Vec<u64>,
+    dt: u64,
+    build: Vec<u64>,
+    cracks: usize,
+    points: usize,
+    max_damage: f64,
+}
+
+fn run_with(threads: usize, text: &str, sets: &[String]) -> Run {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -101,20 +114,47 @@ fn run_with(threads: usize, text: &str, sets: &[String]) -> (Vec<u64>, u64, Vec<
             .collect();
         let mut fp = fingerprint(&state);
         fp.extend([e.kinetic, e.strain, e.total].map(f64::to_bits));
-        (fp, p.dt.to_bits(), build_bits)
+        let c = &state.cracks;
+        Run {
+            bits: fp,
+            dt: p.dt.to_bits(),
+            build: build_bits,
+            cracks: c
+                .list
+                .iter()
+                .filter(|k| matches!(k.kind, CrackKind::Nucleation | CrackKind::Propagation))
+                .count(),
+            points: c.points.len(),
+            max_damage: state.damage.iter().copied().fold(0.0, f64::max),
+        }
     })
+}
+
+/// Asserts that two runs are bitwise the same, and returns the first.
+fn same_bits(a: Run, b: Run) -> Run {
+    assert_eq!(
+        a.bits.len(),
+        b.bits.len(),
+        "different numbers of cracks or cohesive points"
+    );
+    let first = a.bits.iter().zip(&b.bits).position(|(x, y)| x != y);
+    assert!(
+        first.is_none(),
+        "states differ first at word {first:?} of {}",
+        a.bits.len()
+    );
+    a
 }
 
 #[test]
 fn one_and_two_threads_give_identical_bits() {
-    let (a, dt_a, build_a) = run_with(1, CASE, &[]);
-    let (b, dt_b, build_b) = run_with(2, CASE, &[]);
-    assert_eq!(build_a, build_b, "the build differs between thread counts");
-    assert_eq!(dt_a, dt_b, "the time step differs between thread counts");
-    let first = a.iter().zip(&b).position(|(x, y)| x != y);
-    assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());
-    // The run did something: work was done by the loads.
-    assert!(f64::from_bits(a[a.len() - 5]) != 0.0);
+    let (a, b) = (run_with(1, CASE, &[]), run_with(2, CASE, &[]));
+    assert_eq!(a.build, b.build, "the build differs between thread counts");
+    assert_eq!(a.dt, b.dt, "the time step differs between thread counts");
+    let a = same_bits(a, b);
+    // The run did something: work was done by the loads (the external
+    // work is the fifth word from the end of the fingerprint).
+    assert!(f64::from_bits(a.bits[a.bits.len() - 5]) != 0.0);
 }
 
 #[test]
@@ -122,11 +162,12 @@ fn one_and_two_threads_give_identical_bits_with_cracks() {
     // The B3 strip, fine enough to split across threads, run until the crack is open.
     let text = include_str!("../../../examples/b3-cohesive-strip.toml");
     let sets = ["discretization.spacing=5e-5".to_string(), "time.end=5.4e-6".to_string()];
-    let (a, _, _) = run_with(1, text, &sets);
-    let (b, _, _) = run_with(2, text, &sets);
-    assert_eq!(a.len(), b.len(), "different numbers of cracks or cohesive points");
-    let first = a.iter().zip(&b).position(|(x, y)| x != y);
-    assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());
+    let a = same_bits(run_with(1, text, &sets), run_with(2, text, &sets));
+    println!("{} cracks, {} cohesive points", a.cracks, a.points);
+    assert!(
+        a.cracks > 0 && a.points > 0,
+        "no crack formed: the test compared no fracture"
+    );
 }
 
 #[test]
@@ -138,21 +179,27 @@ fn one_and_two_threads_give_identical_bits_under_the_crack_tip_rule() {
         "cohesive.strength=8e6".to_string(),
         "time.end=30e-6".to_string(),
     ];
-    let (a, _, _) = run_with(1, text, &sets);
-    let (b, _, _) = run_with(2, text, &sets);
-    assert_eq!(a.len(), b.len(), "different numbers of cracks or cohesive points");
-    let first = a.iter().zip(&b).position(|(x, y)| x != y);
-    assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());
+    let a = same_bits(run_with(1, text, &sets), run_with(2, text, &sets));
+    println!("{} cracks, {} cohesive points", a.cracks, a.points);
+    assert!(
+        a.cracks > 0 && a.points > 0,
+        "no crack formed: the test compared no fracture"
+    );
 }
 
 #[test]
 fn one_and_two_threads_give_identical_bits_with_damage_the_stability_criterion_and_random_strengths() {
     let text = include_str!("../../../examples/strip-damage-stability.toml");
-    let (a, _, _) = run_with(1, text, &[]);
-    let (b, _, _) = run_with(2, text, &[]);
-    assert_eq!(a.len(), b.len(), "different numbers of cracks or cohesive points");
-    let first = a.iter().zip(&b).position(|(x, y)| x != y);
-    assert!(first.is_none(), "states differ first at word {first:?} of {}", a.len());
+    let a = same_bits(run_with(1, text, &[]), run_with(2, text, &[]));
+    println!(
+        "{} cracks, {} cohesive points, largest damage {:.3}",
+        a.cracks, a.points, a.max_damage
+    );
+    assert!(
+        a.cracks > 0 && a.points > 0,
+        "no crack formed: the test compared no fracture"
+    );
+    assert!(a.max_damage > 0.0, "no damage grew: the test compared no damage");
 }
 
 /// Fragments of the default case (the paper's model on the ring: damage,

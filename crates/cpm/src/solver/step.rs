@@ -627,11 +627,9 @@ impl<'m, const D: usize> Stepper<'m, D> {
             + (0..c.list.len())
                 .map(|k| 0.5 * mass[c.list[k].particle as usize] * c.v[k].norm_squared())
                 .sum::<f64>();
-        let bulk = if self.energy_of == Some(s.time.to_bits()) {
-            deterministic_sum(self.point_energies.len(), |k| self.point_energies[k])
-        } else {
-            self.strain_energy_recomputed(s)
-        };
+        let bulk = self
+            .stored_strain_energy(s)
+            .unwrap_or_else(|| self.strain_energy_recomputed(s));
         let recoverable = c.recoverable();
         let strain = bulk + recoverable;
         let dissipated_cohesive = c.cohesive_work - recoverable;
@@ -652,6 +650,14 @@ impl<'m, const D: usize> Stepper<'m, D> {
             total,
             balance_error: if scale > 0.0 { imbalance / scale } else { 0.0 },
         }
+    }
+
+    /// The bulk strain energy the last stress pass kept for this state, or
+    /// `None` when that pass did not keep its point energies
+    /// ([`Stepper::keep_energies`]) or saw another state.
+    pub fn stored_strain_energy(&self, s: &State<D>) -> Option<f64> {
+        (self.energy_of == Some(s.time.to_bits()))
+            .then(|| deterministic_sum(self.point_energies.len(), |k| self.point_energies[k]))
     }
 
     /// Bulk strain energy of the state by a pass over the points that
