@@ -434,6 +434,16 @@ fn execute(
                 c.dissipated_open, c.dissipated_partly_open
             )
         });
+        if let Some(r) = s.cracks.as_ref().and_then(|c| c.dissipated_over_open) {
+            let chain = s
+                .laws
+                .as_ref()
+                .and_then(|l| l.chain.as_ref())
+                .map_or(String::new(), |c| {
+                    format!(" (1D cohesive chain {:.3})", c.dissipated_over_open)
+                });
+            say!("dissipated / (G_f x fully open length) {r:.3}{chain}");
+        }
         say!(
             "dissipated (J/m)     cohesive {:.6e}{split}, damage {:.6e}",
             s.energy.dissipated_cohesive,

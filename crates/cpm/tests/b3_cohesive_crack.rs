@@ -388,3 +388,66 @@ fn a_line_of_two_offset_collinear_cracks_opens_uniformly() {
     assert!(mixed > 0, "the configuration tests nothing");
     assert!(worst < 1e-9, "opening measured with relative error {worst:e}");
 }
+
+/// The notched glass strip (examples/notched-glass-strip.toml: a sudden
+/// pull at +-0.5 m/s; the crack runs from the notch tip and splits it)
+/// with the step at `cfl` of the critical one: the balance error and the
+/// crack summary.
+fn notched_glass(cfl: f64) -> (f64, cpm::output::summary::CrackSummary, f64, usize) {
+    let text = include_str!("../../../examples/notched-glass-strip.toml");
+    let case = cpm::Case::from_text("glass.toml", text, &[format!("time.cfl={cfl}")]).unwrap_or_else(|e| panic!("{e}"));
+    let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
+    let plan = cpm::run::plan(&case, &model, 1);
+    let (s, st) = common::run_to_end(&model, &plan);
+    let e = st.energy(&s);
+    let law = &model.fracture.as_ref().expect("fracture").law;
+    let c = cpm::output::summary::CrackSummary::of(&model, &s.cracks, law);
+    println!(
+        "notched glass strip, cfl {cfl}: balance error {:.2e}, cohesive dissipation {:.6e} J/m (fully open {:.6e}, partly open {:.6e}; by the law from the openings {:.6e}), {} fragments",
+        e.balance_error,
+        e.dissipated_cohesive,
+        c.dissipated_open,
+        c.dissipated_partly_open,
+        c.dissipated_by_law,
+        identify(&model, &s).fragments.len()
+    );
+    (
+        e.balance_error,
+        c,
+        e.dissipated_cohesive,
+        identify(&model, &s).fragments.len(),
+    )
+}
+
+/// Cracks born beside a notch tip lie where the notch particles'
+/// enrichment already opens the body (their supports reach past the tip):
+/// a cohesive point's work counts from the jump it is born on, and from the
+/// traction that acted (none in the half kick before its birth). Before,
+/// the first step booked the whole opening as work against the born
+/// traction: 2.4e-3 J/m of spurious dissipation and a balance error of
+/// 1.5e-2 (the "1.2e-2 to 2.9e-2": the same offset over the
+/// changing energies). Now the error is the explicit step's own, second
+/// order in the step at the cohesive law's kink: measured 5.2e-4, 1.2e-4,
+/// 3.0e-5 at cfl 0.4 (the default with fracture), 0.2, 0.1. Asserted: the
+/// error below 1e-3 at the default step and 1e-4 at cfl 0.1, falling at
+/// least 8-fold; the dissipation split into fully and partly open parts
+/// sums to the total to round-off; the strip splits in two.
+#[test]
+fn a_notched_strip_under_a_sudden_pull_balances_its_energy_and_splits_its_dissipation_exactly() {
+    let (coarse, c, total, pieces) = notched_glass(0.4);
+    let parts = c.dissipated_open + c.dissipated_partly_open;
+    assert!(
+        (parts - total).abs() <= 1e-12 * total,
+        "fully open {:e} + partly open {:e} = {parts:e}, total {total:e}",
+        c.dissipated_open,
+        c.dissipated_partly_open
+    );
+    assert_eq!(pieces, 2, "the strip splits in two");
+    assert!(coarse < 1e-3, "balance error {coarse:.2e} at the default step");
+    let (fine, _, _, _) = notched_glass(0.1);
+    assert!(fine < 1e-4, "balance error {fine:.2e} at cfl 0.1");
+    assert!(
+        coarse / fine > 8.0,
+        "not second order: {coarse:.2e} at cfl 0.4, {fine:.2e} at 0.1"
+    );
+}

@@ -123,9 +123,37 @@ pub struct CohesivePoint<const D: usize> {
     pub jump: SVector<f64, D>,
     /// Traction at the last step (Pa).
     pub traction: SVector<f64, D>,
+    /// Work done on this point's traction so far, `weight x int t . d[[u]]`
+    /// (J per m in 2D): its share of [`Cracks::cohesive_work`].
+    #[serde(default)]
+    pub work: f64,
+    /// Whether its traction acted in the last half kick: false for a point
+    /// born at the end of the last step (the step's first half kick used
+    /// the forces computed before it), so that its first work increment is
+    /// that of the traction that acted, `(0 + t) / 2`, not `(t_born + t) / 2`.
+    #[serde(default = "acted_by_default")]
+    pub acted: bool,
+}
+
+/// Points read from a checkpoint without [`CohesivePoint::acted`] had
+/// acted (a checkpoint is written between steps, after the kicks).
+fn acted_by_default() -> bool {
+    true
 }
 
 impl<const D: usize> CohesivePoint<D> {
+    /// Energy stored in this point's traction, recoverable on unloading
+    /// (J per m in 2D).
+    pub fn recoverable(&self) -> f64 {
+        0.5 * self.weight * self.traction.dot(&self.jump)
+    }
+
+    /// Energy this point has dissipated: its work less what it stores
+    /// (J per m in 2D). Summed over the points, the cohesive dissipation.
+    pub fn dissipated(&self) -> f64 {
+        self.work - self.recoverable()
+    }
+
     /// Opening at which this point is fully open under `law`.
     pub fn open_at(&self, law: &cohesive::Law) -> f64 {
         law.opening(self.strength, self.fracture_energy)
@@ -174,10 +202,7 @@ impl<const D: usize> Cracks<D> {
 
     /// Energy stored in the cohesive tractions, recoverable on unloading (J per m).
     pub fn recoverable(&self) -> f64 {
-        self.points
-            .iter()
-            .map(|p| 0.5 * p.weight * p.traction.dot(&p.jump))
-            .sum()
+        self.points.iter().map(CohesivePoint::recoverable).sum()
     }
 
     /// The enrichments of every particle, as offsets (`len = particles + 1`)
@@ -415,6 +440,8 @@ pub fn insert<const D: usize>(
                         delta_max: 0.0,
                         jump: SVector::zeros(),
                         traction: initial_traction,
+                        work: 0.0,
+                        acted: false,
                     });
                 }
             }

@@ -97,6 +97,7 @@ pub fn write(
                 "fully open length (m)",
                 "dissipated, fully open (J/m)",
                 "dissipated, partly open (J/m)",
+                "dissipated / (G_f x open length)",
             ],
             &[vec![
                 c.cracked_particles.to_string(),
@@ -107,6 +108,7 @@ pub fn write(
                 g(c.open_length),
                 g(c.dissipated_open),
                 g(c.dissipated_partly_open),
+                c.dissipated_over_open.map_or("-".to_string(), |r| format!("{r:.3}")),
             ]],
         );
         if !c.branch_points.is_empty() {

@@ -74,14 +74,25 @@ pub struct CrackSummary {
     /// separate (`G_f x open_length` is what a clean fragmentation dissipates).
     pub open_length: f64,
     /// Cohesive energy dissipated at the fully open points (J, per metre of
-    /// thickness in 2D), from each point's largest opening
-    /// ([`crate::crack::cohesive::Law::dissipated`]): `G_f x open_length`
-    /// for a uniform `G_f`.
+    /// thickness in 2D): the sum of what each dissipated
+    /// ([`crate::crack::CohesivePoint::dissipated`], its integrated work
+    /// less what it stores).
     pub dissipated_open: f64,
     /// The same at the points not fully open: cracks that arrested or are
-    /// still opening. With `dissipated_open` it makes up the cohesive
-    /// dissipation (up to the time integration).
+    /// still opening. `dissipated_open + dissipated_partly_open` is the
+    /// cohesive dissipation (`energy.dissipated_cohesive`) up to the
+    /// rounding of the sums.
     pub dissipated_partly_open: f64,
+    /// What the cohesive law says the points dissipated, from each point's
+    /// largest opening ([`crate::crack::cohesive::Law::dissipated`]): the
+    /// integrated figure less the time integration's error (J per m in 2D).
+    pub dissipated_by_law: f64,
+    /// The cohesive dissipation over what the fully open length would
+    /// dissipate, `sum_points dissipated / sum_open (G_f x length)`: 1 for
+    /// clean cracks that all separated, more when arrested cracks kept what
+    /// they dissipated (the 1D cohesive chain's `dissipated_over_open` is
+    /// the same figure); `None` without a fully open point.
+    pub dissipated_over_open: Option<f64>,
     /// Where tips split under tip branching (`[initiation]
     /// branching_speed`): `[x, y, time]` of each split (m, m, s), in order
     /// of time; empty without branching.
@@ -100,9 +111,16 @@ impl CrackSummary {
             c.points
                 .iter()
                 .filter(|p| p.is_open(law) == open)
-                .map(|p| p.weight * law.dissipated(p.strength, p.fracture_energy, p.delta_max))
+                .map(|p| p.dissipated())
                 .sum()
         };
+        let open_energy: f64 = c
+            .points
+            .iter()
+            .filter(|p| p.is_open(law))
+            .map(|p| p.weight * p.fracture_energy)
+            .sum();
+        let total: f64 = c.points.iter().map(|p| p.dissipated()).sum();
         CrackSummary {
             cracked_particles: c.list.iter().filter(|k| k.is_primary()).count(),
             nucleations: c.list.iter().filter(|k| k.kind == CrackKind::Nucleation).count(),
@@ -112,6 +130,12 @@ impl CrackSummary {
             open_length: c.points.iter().filter(|p| p.is_open(law)).map(|p| p.weight).sum(),
             dissipated_open: dissipated(true),
             dissipated_partly_open: dissipated(false),
+            dissipated_by_law: c
+                .points
+                .iter()
+                .map(|p| p.weight * law.dissipated(p.strength, p.fracture_energy, p.delta_max))
+                .sum(),
+            dissipated_over_open: (open_energy > 0.0).then(|| total / open_energy),
             branch_points: crate::crack::initiation::branch_points(model, c)
                 .into_iter()
                 .map(|(p, t)| [p[0], p[1], t])

@@ -479,8 +479,14 @@ impl<'m, const D: usize> Stepper<'m, D> {
                     c.force[e.jump_crack[j] as usize] -= t * (pt.weight * e.jump_coef[j]);
                 }
                 if kick {
-                    work += pt.weight * 0.5 * (t + pt.traction).dot(&(jump - pt.jump));
+                    // Trapezoidal in the tractions that acted: a point born at
+                    // the end of the last step did not act in its first half kick.
+                    let before = if pt.acted { pt.traction } else { SVector::zeros() };
+                    let dw = pt.weight * 0.5 * (t + before).dot(&(jump - pt.jump));
+                    work += dw;
                     let q = &mut c.points[p];
+                    q.work += dw;
+                    q.acted = true;
                     q.delta_max = dmax;
                     q.jump = jump;
                     q.traction = t;
@@ -574,6 +580,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 if !found.is_empty() {
                     let accepted = apply_rules(model, &s.cracks, found, s.time);
                     if !accepted.is_empty() {
+                        let born_from = s.cracks.points.len();
                         for (c, kind, point) in accepted {
                             let (i, n, traction) = (c.particle, c.normal, c.traction);
                             // An earlier crack of this step may have cut its support.
@@ -598,6 +605,15 @@ impl<'m, const D: usize> Stepper<'m, D> {
                             }
                         }
                         self.rebuild(&s.cracks);
+                        // A new point may lie where the enrichments of
+                        // cracks already there open the body (the support
+                        // of a notch tip's or a crack's particle reaches
+                        // past its end): its work counts from the jump it
+                        // is born on, not from zero.
+                        let c = &mut s.cracks;
+                        for p in born_from..c.points.len() {
+                            c.points[p].jump = self.enrichment.jump(&c.u, p);
+                        }
                     }
                 }
             }
