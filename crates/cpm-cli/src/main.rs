@@ -55,6 +55,9 @@ enum Command {
         /// Output directory (default: `[output] directory`, else `runs/<name>`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Keep `checkpoint.bin` after the run finishes (removed by default).
+        #[arg(long)]
+        keep_checkpoint: bool,
     },
     /// Validate a case and print what the run will be, without running it.
     Check {
@@ -68,6 +71,9 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Keep `checkpoint.bin` after the run finishes (removed by default).
+        #[arg(long)]
+        keep_checkpoint: bool,
     },
     /// Run a case over the Cartesian product of varied keys and seeds;
     /// rerunning the same command skips the runs already finished.
@@ -143,7 +149,20 @@ fn guard_memory(case: &Case, force: bool) -> Result<(), Failure> {
             particles,
             human_bytes(avail as usize)
         ))),
-        _ => Ok(()),
+        _ => {
+            // With --force, ask for the memory first: a clean error now
+            // rather than an abort half-way through the build.
+            let mut probe: Vec<u8> = Vec::new();
+            probe.try_reserve_exact(bytes as usize).map_err(|_| {
+                Failure::Input(format!(
+                    "error: case `{}` needs about {} for about {:.3e} particles, and that much memory cannot be allocated on this machine; coarsen [discretization] spacing",
+                    case.name,
+                    human_bytes(bytes as usize),
+                    particles
+                ))
+            })?;
+            Ok(())
+        }
     }
 }
 
@@ -153,7 +172,9 @@ fn build(case: &Case) -> Result<cpm::Model<2>, Failure> {
 
 fn human_bytes(b: usize) -> String {
     let b = b as f64;
-    if b > 1e9 {
+    if b > 1e12 {
+        format!("{:.2} TB", b / 1e12)
+    } else if b > 1e9 {
         format!("{:.2} GB", b / 1e9)
     } else if b > 1e6 {
         format!("{:.1} MB", b / 1e6)
@@ -211,6 +232,19 @@ fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
     }
 }
 
+/// Refuses a case the plan found unfit to run (exit 2), naming every reason.
+fn refuse(case: &Case, p: &cpm::run::Plan) -> Result<(), Failure> {
+    if p.errors.is_empty() {
+        return Ok(());
+    }
+    let what: Vec<String> = p
+        .errors
+        .iter()
+        .map(|e| format!("error: {}: {e}", case.source.name))
+        .collect();
+    Err(Failure::Input(what.join("\n")))
+}
+
 fn main_inner(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::DefaultCase => {
@@ -226,10 +260,15 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let model = build(&case)?;
             let p = plan(&case, &model, rayon::current_num_threads());
             print_plan(&case, &p, &default_out_dir(&case));
+            refuse(&case, &p)?;
             say!("ok: the case is valid");
             Ok(())
         }
-        Command::Run { args, out } => {
+        Command::Run {
+            args,
+            out,
+            keep_checkpoint,
+        } => {
             let case = load(&args)?;
             let out = out.unwrap_or_else(|| default_out_dir(&case));
             if let Some(marker) = cpm::run::holds_a_run(&out) {
@@ -245,7 +284,8 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let model = build(&case)?;
             let p = plan(&case, &model, rayon::current_num_threads());
             print_plan(&case, &p, &out);
-            execute(&case, &model, &p, &out, None)
+            refuse(&case, &p)?;
+            execute(&case, &model, &p, &out, None, keep_checkpoint)
         }
         Command::Sweep {
             args,
@@ -254,8 +294,19 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             out,
             jobs,
         } => sweep(args, vary, seeds, out, jobs),
-        Command::Resume { dir, threads } => {
+        Command::Resume {
+            dir,
+            threads,
+            keep_checkpoint,
+        } => {
             set_threads(threads)?;
+            if dir.join("summary.json").exists() {
+                say!(
+                    "the run in {} is finished (its summary.json is written): nothing to resume; rerun it with `cpm run CASE --force` to start it again",
+                    dir.display()
+                );
+                return Ok(());
+            }
             let ck =
                 cpm::output::checkpoint::Checkpoint::read(&dir).map_err(|e| Failure::Input(format!("error: {e}")))?;
             let case = Case::from_text(&ck.source.name, &ck.source.text, &ck.source.sets)
@@ -275,7 +326,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 p.steps,
                 ck.state.time
             );
-            execute(&case, &model, &p, &dir, Some(ck))
+            execute(&case, &model, &p, &dir, Some(ck), keep_checkpoint)
         }
     }
 }
@@ -361,7 +412,9 @@ fn execute(
     p: &Plan,
     out: &std::path::Path,
     resume: Option<cpm::output::checkpoint::Checkpoint>,
+    keep_checkpoint: bool,
 ) -> Result<(), Failure> {
+    let resumed_at = resume.as_ref().map(|ck| ck.state.step);
     let bar = ProgressBar::with_draw_target(Some(p.steps), ProgressDrawTarget::stderr());
     bar.set_style(
         ProgressStyle::with_template("{bar:30} t = {msg} [{elapsed_precise} elapsed, ETA {eta}]")
@@ -385,13 +438,30 @@ fn execute(
         cpm::run::RunError::Interrupted { .. } => Failure::Interrupted(format!("stopped: {e}")),
         e => Failure::Run(format!("error: run `{}` failed: {e}", case.name)),
     })?;
-    say!(
-        "done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {} thread(s)",
-        s.steps,
-        s.wall_seconds,
-        s.particle_steps_per_second,
-        s.threads
-    );
+    match resumed_at {
+        None => say!(
+            "done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {} thread(s)",
+            s.steps,
+            s.wall_seconds,
+            s.particle_steps_per_second,
+            s.threads
+        ),
+        Some(from) => say!(
+            "done                 steps {} to {} ({} run now) in {:.2} s: {:.3e} particle-steps/s on {} thread(s)",
+            from,
+            s.steps,
+            s.steps - from,
+            s.wall_seconds,
+            s.particle_steps_per_second,
+            s.threads
+        ),
+    }
+    // A finished run needs no checkpoint: it cannot be resumed.
+    let ck = out.join(cpm::output::checkpoint::FILE);
+    if !keep_checkpoint && ck.exists() {
+        std::fs::remove_file(&ck)
+            .map_err(|e| Failure::Run(format!("error: could not remove {}: {e}", ck.display())))?;
+    }
     say!(
         "energy (J/m)         kinetic {:.6e}, strain {:.6e}, external work {:.6e}, total {:.6e}, balance error {:.2e}",
         s.energy.kinetic,
@@ -403,8 +473,8 @@ fn execute(
     say!("momentum (kg m/s/m)  [{:.6e}, {:.6e}]", s.momentum[0], s.momentum[1]);
     if let (Some(c), Some(f)) = (&s.cracks, &s.fragments) {
         say!(
-            "cracks               {} cracked particles ({} nucleations, {} propagations), {:.4e} m, {} of its pieces fully open",
-            c.cracked_particles, c.nucleations, c.propagations, c.crack_length, c.fully_open_segments
+            "cracks               {} cracked particles ({} by the notches, {} nucleations, {} propagations) and {} more enriched where a crack cuts their support; {:.4e} m of crack, {} of its pieces fully open",
+            c.cracked_particles, c.notched, c.nucleations, c.propagations, c.cut, c.crack_length, c.fully_open_segments
         );
         if !c.branch_points.is_empty() {
             let at: Vec<String> = c

@@ -547,6 +547,26 @@ fn a_killed_run_resumes_to_bitwise_the_same_outputs() {
     let o = cpm(&["resume", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "resume after SIGTERM: {}", stderr(&o));
     assert_eq!(summary(&reference), summary(&dir), "after SIGTERM: summary differs");
+    // The speed is over the steps run after the resume, and said so; the
+    // finished run's checkpoint is removed (the reference kept none either);
+    // a second resume says that the run is finished.
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains(" run now) in "), "{said}");
+    assert!(
+        !dir.join("checkpoint.bin").exists(),
+        "a finished run kept its checkpoint"
+    );
+    assert!(
+        !reference.join("checkpoint.bin").exists(),
+        "a finished run kept its checkpoint"
+    );
+    let o = cpm(&["resume", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("is finished"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     for f in ["history.csv", "fragments.csv", "particles.pvd"] {
         assert!(
             std::fs::read(reference.join(f)).unwrap() == std::fs::read(dir.join(f)).unwrap(),
@@ -815,4 +835,114 @@ fn a_run_reports_where_the_tip_splits() {
     assert!((x - 0.066).abs() < 1e-9 && (t - 3.53e-5).abs() < 1e-7, "{x} {t}");
     let report = std::fs::read_to_string(d.join("report.md")).unwrap();
     assert!(report.contains("Tips split"), "{report}");
+}
+
+/// `cpm check` warns, with the figures and a hint, about cases that would
+/// run but mean little: a velocity boundary whose initial shock exceeds the
+/// strength, a cohesive length below the spacing, a notch running outside
+/// the body; switching a model off from the command line works on any case
+/// and names the keys left unused.
+#[test]
+fn check_warns_about_shocks_unresolved_cohesive_zones_stray_notches_and_unused_keys() {
+    let glass = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/notched-glass-strip.toml");
+    let glass = glass.to_str().unwrap();
+    let warned = |args: &[&str], what: &str| {
+        let o = cpm(args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains(what), "{args:?}: no warning {what:?} in:\n{e}");
+    };
+    let quiet = cpm(&["check", glass]);
+    assert_eq!(quiet.status.code(), Some(0), "{}", stderr(&quiet));
+    assert!(!stderr(&quiet).contains("warning"), "{}", stderr(&quiet));
+    warned(
+        &[
+            "check",
+            glass,
+            "--set",
+            "boundary.0.velocity.x=-5",
+            "--set",
+            "boundary.1.velocity.x=5",
+        ],
+        "its stress wave rho c dv = 6.614e7 Pa exceeds the strength 4.000e7 Pa",
+    );
+    warned(
+        &["check", glass, "--set", "cohesive.strength=100e6"],
+        "the cohesive length E G_f / sigma_c^2 = 5.600e-5 m is shorter than the particle spacing 1.250e-4 m",
+    );
+    warned(
+        &[
+            "check",
+            glass,
+            "--set",
+            "geometry.notches=[{ from = [0.01, -0.004], to = [0.01, 0.001] }]",
+        ],
+        "runs outside the body over 80 % of its length",
+    );
+    warned(
+        &[
+            "check",
+            "--set",
+            "damage.model=none",
+            "--set",
+            "initiation.criterion=rankine",
+        ],
+        "`damage.A`, `damage.B`, `damage.eps0` not used: [damage] model = \"none\" switches damage off",
+    );
+    warned(
+        &["check", "--set", "obscuration.enabled=false"],
+        "`obscuration.speed_factor`, `obscuration.wave_speed` not used",
+    );
+}
+
+/// A run of the notched glass strip names the parts of its crack count so
+/// that they add up, and prints an empty dissipation as 0, not -0.
+#[test]
+fn a_run_names_its_cracked_particles_and_prints_zero_as_zero() {
+    let glass = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/notched-glass-strip.toml");
+    let dir = temp_dir("glass-counts");
+    let o = cpm(&[
+        "run",
+        glass.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(!said.contains("-0.0"), "{said}");
+    let c = &summary_of(&dir)["cracks"];
+    let n = |k: &str| c[k].as_u64().unwrap_or_else(|| panic!("cracks.{k} in {c}"));
+    assert_eq!(
+        n("cracked_particles"),
+        n("notched") + n("nucleations") + n("propagations"),
+        "{c}"
+    );
+    assert!(n("notched") > 0 && n("cut") > 0, "{c}");
+    let line = format!(
+        "cracks               {} cracked particles ({} by the notches, {} nucleations, {} propagations) and {} more enriched",
+        n("cracked_particles"),
+        n("notched"),
+        n("nucleations"),
+        n("propagations"),
+        n("cut")
+    );
+    assert!(said.contains(&line), "{line:?} not in:\n{said}");
+    assert_eq!(c["dissipated_partly_open"].as_f64(), Some(0.0), "{c}");
+    fn negative_zeros(v: &serde_json::Value, at: &str, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Number(x) if x.as_f64().is_some_and(|f| f == 0.0 && f.is_sign_negative()) => {
+                out.push(at.to_string())
+            }
+            serde_json::Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .for_each(|(i, x)| negative_zeros(x, &format!("{at}[{i}]"), out)),
+            serde_json::Value::Object(o) => o.iter().for_each(|(k, x)| negative_zeros(x, &format!("{at}.{k}"), out)),
+            _ => {}
+        }
+    }
+    let mut found = Vec::new();
+    negative_zeros(&summary_of(&dir), "", &mut found);
+    assert!(found.is_empty(), "summary.json has -0 at {found:?}");
 }

@@ -178,7 +178,7 @@ pub enum BuildError {
     #[error("{0}; increase [discretization] dilation or refine the spacing")]
     Quadrature(#[from] QuadratureError),
     /// MLS failed at a boundary point.
-    #[error("shape functions at boundary point {position:?} of [[boundary]] #{boundary}: {source}")]
+    #[error("shape functions at boundary point [{:e}, {:e}] of [[boundary]] number {}: {source}", position[0], position[1], boundary + 1)]
     BoundaryPoint {
         /// Boundary entry (0-based).
         boundary: usize,
@@ -188,7 +188,7 @@ pub enum BuildError {
         source: mls::MlsError,
     },
     /// A particle got a non-positive lumped mass.
-    #[error("particle at {position:?} has a non-positive lumped volume {volume:e} m^2; the lattice is too coarse for the geometry there (refine [discretization] spacing)")]
+    #[error("particle at [{:e}, {:e}] has a non-positive lumped volume {volume:e} m^2; the lattice is too coarse for the geometry there (refine [discretization] spacing)", position[0], position[1])]
     NonPositiveMass {
         /// Where.
         position: [f64; 2],
@@ -196,7 +196,7 @@ pub enum BuildError {
         volume: f64,
     },
     /// A boundary region selects nothing.
-    #[error("[[boundary]] #{boundary} (region {region}) selects no {what}; check the region against the geometry")]
+    #[error("[[boundary]] number {} (region {region}) selects no {what}; check the region against the geometry", boundary + 1)]
     EmptyRegion {
         /// Boundary entry (0-based).
         boundary: usize,
@@ -357,7 +357,7 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     for b in &case.boundaries {
         let tf = time_functions.len();
         time_functions.push(b.time_function);
-        let region_text = format!("{:?}", b.region);
+        let region_text = b.region.to_string();
         match &b.kind {
             BoundaryKind::Velocity(comps) => {
                 let tol = 0.5 * spacing * (1.0 + 1e-9);

@@ -151,7 +151,10 @@ impl<const D: usize> Quadrature<D> {
                 point_row(x, contour.map(|c| c(q)), &cells, hmax, particles, support, scale, cand).map_err(|source| {
                     QuadratureError {
                         point: q,
-                        position: format!("{:?}", x.as_slice()),
+                        position: format!(
+                            "[{}]",
+                            x.iter().map(|c| format!("{c:e}")).collect::<Vec<_>>().join(", ")
+                        ),
                         source,
                     }
                 })

@@ -63,6 +63,9 @@ pub struct Plan {
     pub warnings: Vec<String>,
     /// Ways to run the same case cheaper (printed as hints).
     pub hints: Vec<String>,
+    /// Why the case must not run as it is (`cpm check` and `cpm run`
+    /// refuse it, exit 2): a run would blow up or mean nothing.
+    pub errors: Vec<String>,
 }
 
 /// Memory per particle of model and state, measured on the default
@@ -238,9 +241,101 @@ pub fn plan(case: &Case, model: &Model<2>, threads: usize) -> Plan {
             } * threads as f64),
         threads,
         snapshots,
-        warnings: resolution_warnings(case, dt),
+        warnings: resolution_warnings(case, dt)
+            .into_iter()
+            .chain(case.notes.iter().cloned())
+            .chain(case_warnings(case, model))
+            .collect(),
         hints: step_hints(case, &critical, dt, steps),
+        errors: case_errors(case, model, &critical, dt),
     }
+}
+
+/// Why the case must not run: a fixed step above the critical one (the
+/// explicit step is unstable), notches that cut the body apart at t = 0.
+fn case_errors(case: &Case, model: &Model<2>, critical: &CriticalStep, dt: f64) -> Vec<String> {
+    let mut errors = Vec::new();
+    if let TimeStep::Fixed(_) = case.time.step {
+        if dt > critical.dt_critical {
+            errors.push(format!(
+                "[time] dt = {dt:.4e} s is above the critical step {:.4e} s (the largest stable explicit step, from a power iteration{}): the run would blow up within a few steps; set dt <= {:.4e} s, or [time] cfl = {} instead of dt",
+                critical.dt_critical,
+                if model.fracture.is_some() { ", divided by sqrt 2 for the enriched degrees of freedom" } else { "" },
+                critical.dt_critical,
+                if model.fracture.is_some() { crate::case::DEFAULT_CFL_FRACTURE } else { crate::case::DEFAULT_CFL },
+            ));
+        }
+    }
+    if !model.notches.is_empty() && model.fracture.is_some() {
+        let mut s = State::initial(model);
+        crate::crack::seed_notches(model, &mut s.cracks);
+        let pieces = identify(model, &s).fragments.len();
+        if pieces > 1 {
+            errors.push(format!(
+                "the notches of [geometry] cut the body into {pieces} pieces at t = 0: nothing holds them together; shorten the notches so that they end inside the body"
+            ));
+        }
+    }
+    errors
+}
+
+/// What the user should know before running: notches that run outside
+/// the body, a cohesive length below the spacing, a velocity boundary
+/// whose initial shock exceeds the strength.
+fn case_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
+    let mut warnings = Vec::new();
+    let h = model.spacing;
+    for (k, n) in model.notches.iter().enumerate() {
+        let samples = 200;
+        let outside = (0..=samples)
+            .filter(|&i| {
+                let p = n.from + (n.to - n.from) * (i as f64 / samples as f64);
+                !model.shape.contains(&p, 1e-9 * (1.0 + n.from.norm()))
+            })
+            .count() as f64
+            / (samples + 1) as f64;
+        let length = (n.to - n.from).norm();
+        if outside * length > 2.0 * h {
+            warnings.push(format!(
+                "notch {} of [geometry] (from [{:e}, {:e}] to [{:e}, {:e}]) runs outside the body over {:.0} % of its length ({:.3e} m, more than two spacings): check its ends",
+                k + 1,
+                n.from.x,
+                n.from.y,
+                n.to.x,
+                n.to.y,
+                100.0 * outside,
+                outside * length
+            ));
+        }
+    }
+    let Some(f) = &case.fracture else { return warnings };
+    let e = case.material.youngs_modulus;
+    let (sigma, g) = (f.cohesive.strength, f.cohesive.fracture_energy);
+    let cohesive_length = e * g / (sigma * sigma);
+    if cohesive_length < h {
+        warnings.push(format!(
+            "the cohesive length E G_f / sigma_c^2 = {cohesive_length:.3e} m is shorter than the particle spacing {h:.3e} m: a crack's cohesive zone is not resolved and the dissipation and fragment count depend on the spacing; refine [discretization] spacing below {cohesive_length:.3e} m"
+        ));
+    }
+    // The jump between a prescribed velocity at the first step and the
+    // initial velocity there starts a stress wave of rho c |dv|.
+    let c = (e / case.material.density).sqrt();
+    let shock = model
+        .prescribed
+        .iter()
+        .map(|p| {
+            let tf = &model.time_functions[p.time_function];
+            let v0 = model.initial_velocity[p.particle as usize][p.component as usize];
+            (p.velocity * tf.at(0.0) - v0).abs()
+        })
+        .fold(0.0, f64::max);
+    let stress = case.material.density * c * shock;
+    if stress > sigma {
+        warnings.push(format!(
+            "a velocity boundary condition jumps by {shock:.3e} m/s at t = 0 (against the initial velocity): its stress wave rho c dv = {stress:.3e} Pa exceeds the strength {sigma:.3e} Pa, so the particles it drives tear off at once; ramp it up with a time_function or start the body with a matching [initial_velocity]"
+        ));
+    }
+    warnings
 }
 
 /// A fixed step much shorter than the CFL step under an initial strain

@@ -114,6 +114,8 @@ pub struct Case {
     /// Where the case came from (name, text, `--set` overrides), so that a
     /// checkpoint can rebuild it.
     pub source: CaseSource,
+    /// Keys accepted but not used (a model switched off), as warnings.
+    pub notes: Vec<String>,
 }
 
 /// The input a case was read from.
@@ -389,6 +391,20 @@ pub enum Region {
     },
 }
 
+impl std::fmt::Display for Region {
+    /// In the case file's words: `edge top`, `box [x0, y0] - [x1, y1]`,
+    /// `circle centre [x, y], radius r`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Region::Edge(tag) => write!(f, "edge {tag}"),
+            Region::Box(a, b) => write!(f, "box [{:e}, {:e}] - [{:e}, {:e}]", a[0], a[1], b[0], b[1]),
+            Region::Circle { center, radius } => {
+                write!(f, "circle centre [{:e}, {:e}], radius {radius:e}", center[0], center[1])
+            }
+        }
+    }
+}
+
 /// What a boundary condition prescribes.
 #[derive(Debug, Clone, PartialEq)]
 pub enum BoundaryKind {
@@ -538,6 +554,7 @@ impl Case {
         let case = read_case(&mut r, &input.root);
         if r.diagnostics.is_empty() {
             if let Some(mut case) = case {
+                case.notes = r.notes;
                 case.source = CaseSource {
                     name: file.to_string(),
                     text: text.to_string(),
@@ -651,6 +668,7 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
         output: output?,
         fracture: fracture?,
         source: CaseSource::default(),
+        notes: Vec::new(),
     })
 }
 
@@ -662,7 +680,10 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
         None => Some(Damage::None),
         Some(mut t) => {
             let d = match t.choice(r, "model", &["none", "mazars"], None) {
-                Some(0) => Some(Damage::None),
+                Some(0) => {
+                    t.unused_because(r, "[damage] model = \"none\" switches damage off");
+                    Some(Damage::None)
+                }
                 Some(_) => {
                     let a = t.number(r, "A", None, "Mazars residual parameter, in [0, 1]", |x| {
                         if (0.0..=1.0).contains(&x) {
@@ -721,7 +742,7 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                         t.key_error(
                             r,
                             "branch_angles",
-                            format!("expected [least, largest] angles in degrees with 0 < least < largest < 90, found {a:?}"),
+                            format!("expected [least, largest] angles in degrees with 0 < least < largest < 90, found [{}, {}]", a[0], a[1]),
                             None,
                         );
                     }
@@ -791,15 +812,22 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
         None => Some(None),
         Some(mut t) => {
             let enabled = t.boolean(r, "enabled", true);
-            let k = t.number(
-                r,
-                "speed_factor",
-                None,
-                "k, zone speed over the wave speed (Denoual-Hild: 0.38)",
-                positive,
-            );
+            if !enabled {
+                t.unused_because(r, "[obscuration] enabled = false switches the zones off");
+            }
+            let k = if enabled {
+                t.number(
+                    r,
+                    "speed_factor",
+                    None,
+                    "k, zone speed over the wave speed (Denoual-Hild: 0.38)",
+                    positive,
+                )
+            } else {
+                Some(1.0)
+            };
             let path = t.key_path("wave_speed");
-            let c = match t.get("wave_speed") {
+            let c = match t.get("wave_speed").filter(|_| enabled) {
                 None => Some(WaveSpeed::Bar),
                 Some(n) => match &n.kind {
                     Kind::Str(s) if s == "bar" => Some(WaveSpeed::Bar),
@@ -819,8 +847,12 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                         .map(WaveSpeed::Value),
                 },
             };
-            let max_radius = t.opt_number(r, "max_radius", "m", positive);
-            let bad_radius = t.has("max_radius") && max_radius.is_none();
+            let max_radius = if enabled {
+                t.opt_number(r, "max_radius", "m", positive)
+            } else {
+                None
+            };
+            let bad_radius = enabled && t.has("max_radius") && max_radius.is_none();
             t.finish(r);
             match (k, c) {
                 (Some(speed_factor), Some(wave_speed)) if !bad_radius => Some(enabled.then_some(Obscuration {
@@ -1082,7 +1114,10 @@ fn read_geometry(r: &mut Reader, mut t: Table<'_>) -> Option<Geometry> {
                 r.error(
                     &path,
                     span,
-                    format!("the notch from {from:?} to {to:?} lies entirely outside the body"),
+                    format!(
+                        "the notch from [{:e}, {:e}] to [{:e}, {:e}] lies entirely outside the body",
+                        from[0], from[1], to[0], to[1]
+                    ),
                     None,
                 );
             }
@@ -1164,6 +1199,32 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
                 format!("expected a spacing of at most {:.4e} m ({need} spacing(s) across the body's smallest extent {ext:.4e} m), found {s}", ext / need),
                 None,
             );
+        }
+    }
+    // Rings too thin for their lattice: the MLS moment matrix of points
+    // whose neighbours lie on one row is singular (measured on the default
+    // ring: hexagonal fails at 1.6 spacings across and builds at 1.8).
+    if let (Some(s), Some(g), Some(lat)) = (spacing, geometry, lattice) {
+        if let Shape::Annulus {
+            inner_radius,
+            outer_radius,
+            ..
+        } = g.shape
+        {
+            let across = (outer_radius - inner_radius) / s;
+            if lat == Lattice::Hexagonal && across < 1.8 {
+                t.key_error(
+                    r,
+                    "spacing",
+                    format!(
+                        "the ring is {across:.2} spacings thick: on the hexagonal lattice a ring needs at least 1.8 (two rows of particles) for its shape functions, found spacing = {s}"
+                    ),
+                    Some(format!(
+                        "set spacing <= {:.4e} m, or lattice = \"polar\"",
+                        (outer_radius - inner_radius) / 1.8
+                    )),
+                );
+            }
         }
     }
     if let (Some(Lattice::Polar), Some(g)) = (lattice, geometry) {
@@ -1289,7 +1350,7 @@ fn read_region(r: &mut Reader, path: &str, n: &tree::Node, geometry: Option<&Geo
                 };
                 if !ok {
                     let span = t.get("edge").map_or(n.span, |x| x.span);
-                    r.error(&format!("{path}.edge"), span, format!("this shape has no edge {tag:?}"), Some("rectangles have left/right/top/bottom; annuli inner/outer; discs outer; polygons outer (and inner with holes); use `box` or `circle` for other parts".into()));
+                    r.error(&format!("{path}.edge"), span, format!("this shape has no edge `{tag}`"), Some("rectangles have left/right/top/bottom; annuli inner/outer; discs outer; polygons outer (and inner with holes); use `box` or `circle` for other parts".into()));
                     return None;
                 }
             }

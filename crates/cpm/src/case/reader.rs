@@ -9,6 +9,9 @@ use super::tree::{Entry, Kind, Node};
 pub struct Reader {
     /// Problems found so far.
     pub diagnostics: Vec<Diagnostic>,
+    /// Things the user should know that are not errors (keys read but not
+    /// used because their model is switched off).
+    pub notes: Vec<String>,
 }
 
 impl Reader {
@@ -359,6 +362,24 @@ impl<'a> Table<'a> {
             }
         }
         Some(out)
+    }
+
+    /// Accepts every key not asked for so far without using it, and notes
+    /// that they are unused `because` (a model switched off): switching a
+    /// model off, in the file or with `--set`, must not make its other keys
+    /// errors.
+    pub fn unused_because(&mut self, r: &mut Reader, because: &str) {
+        let unused: Vec<String> = self
+            .entries
+            .iter()
+            .zip(&self.used)
+            .filter(|(_, used)| !**used)
+            .map(|(e, _)| format!("`{}`", join(&self.path, &e.key)))
+            .collect();
+        self.used.iter_mut().for_each(|u| *u = true);
+        if !unused.is_empty() {
+            r.notes.push(format!("{} not used: {because}", unused.join(", ")));
+        }
     }
 
     /// Reports every key that was present but never asked for.

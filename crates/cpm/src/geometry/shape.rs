@@ -60,6 +60,20 @@ pub enum EdgeTag {
     Outer,
 }
 
+impl std::fmt::Display for EdgeTag {
+    /// The case-file name (`left`, `outer`, ...).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            EdgeTag::Left => "left",
+            EdgeTag::Right => "right",
+            EdgeTag::Top => "top",
+            EdgeTag::Bottom => "bottom",
+            EdgeTag::Inner => "inner",
+            EdgeTag::Outer => "outer",
+        })
+    }
+}
+
 impl EdgeTag {
     /// Parses the case-file name.
     pub fn from_name(s: &str) -> Option<Self> {

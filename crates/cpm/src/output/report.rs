@@ -90,8 +90,10 @@ pub fn write(
             &mut r,
             &[
                 "cracked particles",
+                "by the notches",
                 "nucleations",
                 "propagations",
+                "cut (enriched, not cracked)",
                 "fully open pieces",
                 "crack length (m)",
                 "fully open length (m)",
@@ -101,8 +103,10 @@ pub fn write(
             ],
             &[vec![
                 c.cracked_particles.to_string(),
+                c.notched.to_string(),
                 c.nucleations.to_string(),
                 c.propagations.to_string(),
+                c.cut.to_string(),
                 c.fully_open_segments.to_string(),
                 g(c.crack_length),
                 g(c.open_length),

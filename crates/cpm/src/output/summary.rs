@@ -60,12 +60,19 @@ pub struct Summary {
 /// Crack statistics of a run.
 #[derive(Debug, Clone, Serialize)]
 pub struct CrackSummary {
-    /// Particles with a crack (notches included).
+    /// Particles with a crack of their own: `notched + nucleations +
+    /// propagations`.
     pub cracked_particles: usize,
+    /// Of those, particles cracked by the case's notches at t = 0 (those
+    /// whose support a notch cuts).
+    pub notched: usize,
     /// Cracking events that nucleated a crack.
     pub nucleations: usize,
     /// Cracking events that propagated one.
     pub propagations: usize,
+    /// Particles without a crack of their own, enriched because a crack
+    /// segment cuts their support (not in `cracked_particles`).
+    pub cut: usize,
     /// Cohesive points fully open.
     pub fully_open_segments: usize,
     /// Length integrated by the cohesive points (m).
@@ -112,7 +119,9 @@ impl CrackSummary {
                 .iter()
                 .filter(|p| p.is_open(law) == open)
                 .map(|p| p.dissipated())
-                .sum()
+                .sum::<f64>()
+                // An empty sum is -0; the summary says 0.
+                + 0.0
         };
         let open_energy: f64 = c
             .points
@@ -123,18 +132,37 @@ impl CrackSummary {
         let total: f64 = c.points.iter().map(|p| p.dissipated()).sum();
         CrackSummary {
             cracked_particles: c.list.iter().filter(|k| k.is_primary()).count(),
+            notched: c.list.iter().filter(|k| k.kind == CrackKind::Notch).count(),
             nucleations: c.list.iter().filter(|k| k.kind == CrackKind::Nucleation).count(),
             propagations: c.list.iter().filter(|k| k.kind == CrackKind::Propagation).count(),
+            cut: {
+                let mut cut: Vec<u32> = c
+                    .list
+                    .iter()
+                    .filter(|k| k.kind == CrackKind::Cut && c.own[k.particle as usize] == crate::crack::NONE)
+                    .map(|k| k.particle)
+                    .collect();
+                cut.sort_unstable();
+                cut.dedup();
+                cut.len()
+            },
             fully_open_segments: c.fully_open(law),
-            crack_length: c.points.iter().map(|p| p.weight).sum(),
-            open_length: c.points.iter().filter(|p| p.is_open(law)).map(|p| p.weight).sum(),
+            crack_length: c.points.iter().map(|p| p.weight).sum::<f64>() + 0.0,
+            open_length: c
+                .points
+                .iter()
+                .filter(|p| p.is_open(law))
+                .map(|p| p.weight)
+                .sum::<f64>()
+                + 0.0,
             dissipated_open: dissipated(true),
             dissipated_partly_open: dissipated(false),
             dissipated_by_law: c
                 .points
                 .iter()
                 .map(|p| p.weight * law.dissipated(p.strength, p.fracture_energy, p.delta_max))
-                .sum(),
+                .sum::<f64>()
+                + 0.0,
             dissipated_over_open: (open_energy > 0.0).then(|| total / open_energy),
             branch_points: crate::crack::initiation::branch_points(model, c)
                 .into_iter()
