@@ -485,15 +485,15 @@ fn execute(
             say!("branch points        {}: {}", at.len(), at.join(", "));
         }
         say!(
-            "fragments            {} ({} with at least the minimum particles), mean size {:.4e} m, median {:.4e} m, largest {:.1} % of the mass",
+            "fragments            {} ({} with at least the minimum particles), mean equivalent diameter {:.4e} m, median {:.4e} m, largest {:.1} % of the mass",
             f.count,
             f.count_min_particles,
-            f.mean_size,
-            f.median_size,
+            f.mean_equivalent_diameter,
+            f.median_equivalent_diameter,
             100.0 * f.largest_mass_fraction
         );
-        if let Some(a) = &f.mean_arc_length {
-            say!("ring                 mean arc length {a:.4e} m");
+        if let (Some(a), Some(m)) = (&f.mean_arc_length, &f.median_arc_length) {
+            say!("ring                 mean arc length {a:.4e} m, median {m:.4e} m");
         }
         if let Some(l) = &s.laws {
             print_laws(l, f.count_min_particles);
@@ -544,7 +544,15 @@ fn print_laws(l: &cpm::laws::Comparison, count: usize) {
         l.s0,
         if l.length.is_some() { " over the ring" } else { "" }
     );
-    say!("  simulated          {:.4e} m ({count})", l.simulated_mean_size);
+    say!(
+        "  simulated          {:.4e} m ({count}; {})",
+        l.simulated_mean_size,
+        if l.length.is_some() {
+            "mean arc length"
+        } else {
+            "mean equivalent diameter"
+        }
+    );
     for (name, s) in l.sizes() {
         let n = l.count(s).map_or(String::new(), |n| format!(" ({n:.0})"));
         say!("  {name:<18} {s:.4e} m{n}");
@@ -552,12 +560,15 @@ fn print_laws(l: &cpm::laws::Comparison, count: usize) {
     if let Some(c) = &l.chain {
         say!(
             "  1D cohesive chain  {:.4e} m ({}) at the same time ({} interfaces, {} inserted; dissipated {:.3} x G_c per open one)",
-            c.mean_size,
+            c.mean_arc_length,
             c.fragments,
             c.elements,
             c.inserted,
             c.dissipated_over_open
         );
+    }
+    for n in &l.notes {
+        say!("  note: {n}");
     }
 }
 

@@ -349,19 +349,23 @@ pub struct FragmentSummary {
     pub count: usize,
     /// Pieces with at least `min_particles` particles.
     pub count_min_particles: usize,
-    /// Mean equivalent size of those pieces (m).
-    pub mean_size: f64,
-    /// Median equivalent size of those pieces (m).
-    pub median_size: f64,
+    /// Mean equivalent diameter of those pieces, `sqrt(4 A / pi)` of a
+    /// piece of area `A` (m).
+    pub mean_equivalent_diameter: f64,
+    /// Median equivalent diameter of those pieces (m).
+    pub median_equivalent_diameter: f64,
     /// Mass of the largest piece over the total.
     pub largest_mass_fraction: f64,
-    /// Equivalent sizes of the pieces with at least `min_particles`, in id order (m).
+    /// Equivalent diameters of the pieces with at least `min_particles`, in id order (m).
     pub sizes: Vec<f64>,
     /// Their masses (kg per m in 2D).
     pub masses: Vec<f64>,
     /// For an annulus: mean arc length of those pieces (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_arc_length: Option<f64>,
+    /// For an annulus: median arc length of those pieces (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub median_arc_length: Option<f64>,
     /// For an annulus: their arc lengths (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub arc_lengths: Option<Vec<f64>>,
@@ -454,6 +458,17 @@ impl SizeFits {
     }
 }
 
+/// Median of a sample (0 for none).
+fn median(x: &[f64]) -> f64 {
+    let mut x = x.to_vec();
+    x.sort_by(f64::total_cmp);
+    match x.len() {
+        0 => 0.0,
+        k if k % 2 == 1 => x[k / 2],
+        k => 0.5 * (x[k / 2 - 1] + x[k / 2]),
+    }
+}
+
 impl Fragmentation {
     /// Statistics, counting pieces of at least `min_particles` for the sizes.
     pub fn summary(&self, min_particles: usize) -> FragmentSummary {
@@ -473,21 +488,17 @@ impl Fragmentation {
         };
         let total: f64 = self.fragments.iter().map(|f| f.mass).sum();
         let largest = self.fragments.iter().map(|f| f.mass).fold(0.0, f64::max);
-        let median = match sizes.len() {
-            0 => 0.0,
-            k if k % 2 == 1 => sizes[k / 2],
-            k => 0.5 * (sizes[k / 2 - 1] + sizes[k / 2]),
-        };
         FragmentSummary {
             count: self.fragments.len(),
             count_min_particles: sizes.len(),
-            mean_size: mean(&sizes),
-            median_size: median,
+            mean_equivalent_diameter: mean(&sizes),
+            median_equivalent_diameter: median(&sizes),
             largest_mass_fraction: if total > 0.0 { largest / total } else { 0.0 },
             sizes: in_order,
             masses,
             size_fits,
             mean_arc_length: arc_lengths.as_deref().map(mean),
+            median_arc_length: arc_lengths.as_deref().map(median),
             arc_lengths,
         }
     }

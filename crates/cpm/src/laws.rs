@@ -228,6 +228,8 @@ pub struct Comparison {
     pub glenn_chudnovsky: f64,
     /// Zhou-Molinari-Ramesh's size (m).
     pub zhou_molinari_ramesh: f64,
+    /// Where a law's prediction lies outside its range of validity here.
+    pub notes: Vec<String>,
     /// Mott's obscuration estimate (m): for a ring with Weibull strength and
     /// `[obscuration]`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -237,7 +239,7 @@ pub struct Comparison {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub length: Option<f64>,
     /// The simulated mean size the laws compare with (m): the mean arc
-    /// length for a ring, else the mean equivalent size.
+    /// length for a ring, else the mean equivalent diameter.
     pub simulated_mean_size: f64,
     /// What the 1D cohesive chain ([`crate::chain`]) gives at the same
     /// time, for a ring with the linear law (unless too costly to run).
@@ -258,8 +260,8 @@ pub struct ChainCount {
     pub elements: usize,
     /// Fragments: fully open interfaces (at least 1).
     pub fragments: usize,
-    /// Mean fragment size, length over fragments (m).
-    pub mean_size: f64,
+    /// Mean arc length of its fragments, its length over the fragments (m).
+    pub mean_arc_length: f64,
     /// Interfaces that reached their strength.
     pub inserted: usize,
     /// Cohesive dissipation over `G_c` times the open interfaces.
@@ -281,7 +283,7 @@ fn chain_count(chain: &crate::chain::Chain, time: f64) -> Option<ChainCount> {
         time,
         elements: chain.elements,
         fragments: s.fragments(),
-        mean_size: chain.length / s.fragments() as f64,
+        mean_arc_length: chain.length / s.fragments() as f64,
         inserted: s.inserted,
         dissipated_over_open: s.dissipated / (chain.problem.fracture_energy * s.open.max(1) as f64),
     })
@@ -327,6 +329,16 @@ impl Comparison {
             } => Some((inner_radius, outer_radius)),
             _ => None,
         };
+        // The laws are for a uniform one-dimensional stretch: a ring
+        // expanding radially, or a body stretched along one axis.
+        let uniform_stretch = match case.initial_velocity {
+            crate::case::InitialVelocity::Radial { .. } => ring.is_some(),
+            crate::case::InitialVelocity::Linear { .. } => true,
+            _ => false,
+        };
+        if !uniform_stretch {
+            return None;
+        }
         let mott = match (
             ring,
             f.cohesive.strength_distribution,
@@ -353,7 +365,24 @@ impl Comparison {
             }
             _ => None,
         };
+        let mut notes = Vec::new();
+        let e = p.normalised_rate();
+        if e < 1.0 {
+            notes.push(format!(
+                "Grady's energy balance is the high-rate limit (e >> 1); at e = {e:.3} it overestimates the size"
+            ));
+        }
+        if let Some(m) = mott {
+            let zmr = p.zhou_molinari_ramesh();
+            if m < 0.5 * zmr {
+                notes.push(format!(
+                    "Mott's obscuration estimate ({m:.3e} m) is {:.1} times smaller than ZMR's: zones of this size are closer than the cracks the cohesive release waves leave, so they do not set the spacing (BENCHMARKS.md B6; docs/fragmentation.md): outside its range here",
+                    zmr / m
+                ));
+            }
+        }
         Some(Comparison {
+            notes,
             strain_rate,
             normalised_rate: p.normalised_rate(),
             s0: p.s0(),
@@ -362,7 +391,7 @@ impl Comparison {
             zhou_molinari_ramesh: p.zhou_molinari_ramesh(),
             mott,
             length: ring.map(|(ri, ro)| std::f64::consts::PI * (ri + ro)),
-            simulated_mean_size: fragments.mean_arc_length.unwrap_or(fragments.mean_size),
+            simulated_mean_size: fragments.mean_arc_length.unwrap_or(fragments.mean_equivalent_diameter),
             chain: match (ring, f.cohesive.law) {
                 (Some((ri, ro)), crate::case::CohesiveLaw::Linear) => {
                     let length = std::f64::consts::PI * (ri + ro);

@@ -364,10 +364,14 @@ pub struct RunFigures {
     pub fragments: f64,
     /// All pieces.
     pub pieces: f64,
-    /// Mean size: arc length for a ring, else equivalent size (m).
-    pub mean_size: f64,
-    /// Median equivalent size (m).
-    pub median_size: f64,
+    /// Mean arc length of the fragments of a ring (NaN for other bodies) (m).
+    pub mean_arc_length: f64,
+    /// Median arc length of the fragments of a ring (NaN for other bodies) (m).
+    pub median_arc_length: f64,
+    /// Mean equivalent diameter `sqrt(4 A / pi)` (m).
+    pub mean_equivalent_diameter: f64,
+    /// Median equivalent diameter (m).
+    pub median_equivalent_diameter: f64,
     /// Nucleations.
     pub nucleations: f64,
     /// Kinetic energy (J/m).
@@ -390,8 +394,9 @@ pub struct RunFigures {
     pub dissipated_partly_open: f64,
     /// ZMR size for the run's rate, if it has one (m).
     pub zhou_molinari_ramesh: f64,
-    /// Mean size of the 1D cohesive chain at the run's time, if computed (m).
-    pub chain_mean_size: f64,
+    /// Mean arc length of the 1D cohesive chain's fragments at the run's
+    /// time, if computed (m).
+    pub chain_mean_arc_length: f64,
     /// Wall-clock seconds of the time loop.
     pub wall_seconds: f64,
     /// The laws' sizes: Glenn-Chudnovsky, Grady, Mott (NaN when absent) (m).
@@ -401,11 +406,13 @@ pub struct RunFigures {
 }
 
 /// Statistics reported per run, in column order (wall time apart).
-const STATS: [&str; 16] = [
+const STATS: [&str; 18] = [
     "fragments",
     "pieces",
-    "mean_size",
-    "median_size",
+    "mean_arc_length",
+    "median_arc_length",
+    "mean_equivalent_diameter",
+    "median_equivalent_diameter",
     "nucleations",
     "kinetic",
     "strain",
@@ -417,7 +424,7 @@ const STATS: [&str; 16] = [
     "dissipated_open",
     "dissipated_partly_open",
     "zhou_molinari_ramesh",
-    "chain_mean_size",
+    "chain_mean_arc_length",
 ];
 
 impl RunFigures {
@@ -436,10 +443,10 @@ impl RunFigures {
         Some(RunFigures {
             fragments: num(&["fragments", "count_min_particles"]).unwrap_or(nan),
             pieces: num(&["fragments", "count"]).unwrap_or(nan),
-            mean_size: num(&["fragments", "mean_arc_length"])
-                .or_else(|| num(&["fragments", "mean_size"]))
-                .unwrap_or(nan),
-            median_size: num(&["fragments", "median_size"]).unwrap_or(nan),
+            mean_arc_length: num(&["fragments", "mean_arc_length"]).unwrap_or(nan),
+            median_arc_length: num(&["fragments", "median_arc_length"]).unwrap_or(nan),
+            mean_equivalent_diameter: num(&["fragments", "mean_equivalent_diameter"]).unwrap_or(nan),
+            median_equivalent_diameter: num(&["fragments", "median_equivalent_diameter"]).unwrap_or(nan),
             nucleations: num(&["cracks", "nucleations"]).unwrap_or(nan),
             kinetic: num(&["energy", "kinetic"]).unwrap_or(nan),
             strain: num(&["energy", "strain"]).unwrap_or(nan),
@@ -451,7 +458,7 @@ impl RunFigures {
             dissipated_open: num(&["cracks", "dissipated_open"]).unwrap_or(nan),
             dissipated_partly_open: num(&["cracks", "dissipated_partly_open"]).unwrap_or(nan),
             zhou_molinari_ramesh: num(&["laws", "zhou_molinari_ramesh"]).unwrap_or(nan),
-            chain_mean_size: num(&["laws", "chain", "mean_size"]).unwrap_or(nan),
+            chain_mean_arc_length: num(&["laws", "chain", "mean_arc_length"]).unwrap_or(nan),
             wall_seconds: num(&["wall_seconds"]).unwrap_or(nan),
             other_laws: [
                 num(&["laws", "glenn_chudnovsky"]).unwrap_or(nan),
@@ -463,12 +470,14 @@ impl RunFigures {
     }
 
     /// The statistics in [`STATS`] order.
-    pub fn stats(&self) -> [f64; 16] {
+    pub fn stats(&self) -> [f64; 18] {
         [
             self.fragments,
             self.pieces,
-            self.mean_size,
-            self.median_size,
+            self.mean_arc_length,
+            self.median_arc_length,
+            self.mean_equivalent_diameter,
+            self.median_equivalent_diameter,
             self.nucleations,
             self.kinetic,
             self.strain,
@@ -480,8 +489,18 @@ impl RunFigures {
             self.dissipated_open,
             self.dissipated_partly_open,
             self.zhou_molinari_ramesh,
-            self.chain_mean_size,
+            self.chain_mean_arc_length,
         ]
+    }
+
+    /// The size the laws compare with: the mean arc length of a ring's
+    /// fragments, else their mean equivalent diameter (m).
+    pub fn size_for_laws(&self) -> f64 {
+        if self.mean_arc_length.is_finite() {
+            self.mean_arc_length
+        } else {
+            self.mean_equivalent_diameter
+        }
     }
 }
 
@@ -661,7 +680,7 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
             })
             .collect()
     };
-    let size = series(&|r: &RunFigures| r.mean_size);
+    let size = series(&|r: &RunFigures| r.size_for_laws());
     let count = series(&|r: &RunFigures| r.fragments);
     // Laws along the first group (the other keys at their first values).
     let first = groups.first().map(|g| g.1.clone()).unwrap_or_default();
@@ -676,7 +695,7 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
     };
     let names: [(&str, &Stat); 5] = [
         ("Zhou-Molinari-Ramesh", &|r| r.zhou_molinari_ramesh),
-        ("1D cohesive chain", &|r| r.chain_mean_size),
+        ("1D cohesive chain", &|r| r.chain_mean_arc_length),
         ("Glenn-Chudnovsky", &|r| r.other_laws[0]),
         ("Grady", &|r| r.other_laws[1]),
         ("Mott (obscuration)", &|r| r.other_laws[2]),
@@ -718,26 +737,35 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
         if sweep.sets.is_empty() { "none".to_string() } else { format!("`{}`", sweep.sets.join("`, `")) }
     );
     let _ = writeln!(r, "![sweep]({SWEEP_PNG})\n");
+    let ring = points
+        .iter()
+        .flat_map(|p| p.1.iter())
+        .any(|r| r.mean_arc_length.is_finite());
+    let size_name = if ring {
+        "mean arc length (m)"
+    } else {
+        "mean equivalent diameter (m)"
+    };
     let mut head: Vec<&str> = sweep.vary.iter().map(|v| v.0.as_str()).collect();
     head.extend([
         "runs",
         "fragments (mean +- std)",
         "95 % interval",
-        "mean size (m)",
+        size_name,
         "95 % interval (m)",
         "nucleations",
         "ZMR size (m)",
-        "1D chain size (m)",
+        "1D chain mean arc length (m)",
     ]);
     let rows: Vec<Vec<String>> = points
         .iter()
         .map(|(values, figs)| {
             let pick = |f: &dyn Fn(&RunFigures) -> f64| mean_interval(&figs.iter().map(f).collect::<Vec<_>>());
             let (n, ns, nlo, nhi) = pick(&|r| r.fragments);
-            let (s, _, slo, shi) = pick(&|r| r.mean_size);
+            let (s, _, slo, shi) = pick(&|r| r.size_for_laws());
             let (nu, _, _, _) = pick(&|r| r.nucleations);
             let (z, _, _, _) = pick(&|r| r.zhou_molinari_ramesh);
-            let (ch, _, _, _) = pick(&|r| r.chain_mean_size);
+            let (ch, _, _, _) = pick(&|r| r.chain_mean_arc_length);
             let mut row = values.clone();
             row.extend([
                 figs.len().to_string(),

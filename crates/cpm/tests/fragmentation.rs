@@ -269,7 +269,7 @@ fn b5_runs(label: &str, spacing: fn(f64) -> f64, t_end: f64) -> Vec<B5Run> {
                 fits.weibull_shape,
                 fits.weibull_ks,
                 chain.fragments,
-                chain.mean_size / zmr,
+                chain.mean_arc_length / zmr,
                 chain.dissipated_over_open,
                 s.particles,
                 s.steps,

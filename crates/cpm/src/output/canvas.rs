@@ -312,8 +312,19 @@ impl Axes {
     pub fn legend(&self, c: &mut Canvas, entries: &[(Rgb, &str)]) {
         let [_, t, r, _] = self.frame;
         let w = entries.iter().map(|e| Canvas::text_width(e.1, 1)).max().unwrap_or(0) as f64 + 30.0;
-        let (x0, y0) = (r - w - 8.0, t + 8.0);
-        c.rect(x0, y0, r - 8.0, y0 + 14.0 * entries.len() as f64 + 6.0, WHITE);
+        Axes::legend_at(c, entries, r - w - 8.0, t + 8.0);
+    }
+
+    /// The legend below the frame, clear of the curves (under the x title).
+    pub fn legend_below(&self, c: &mut Canvas, entries: &[(Rgb, &str)]) {
+        let [l, _, _, b] = self.frame;
+        Axes::legend_at(c, entries, l, b + 44.0);
+    }
+
+    /// A legend box with its top left corner at `(x0, y0)`.
+    fn legend_at(c: &mut Canvas, entries: &[(Rgb, &str)], x0: f64, y0: f64) {
+        let w = entries.iter().map(|e| Canvas::text_width(e.1, 1)).max().unwrap_or(0) as f64 + 30.0;
+        c.rect(x0, y0, x0 + w, y0 + 14.0 * entries.len() as f64 + 6.0, WHITE);
         for (k, (colour, s)) in entries.iter().enumerate() {
             let y = y0 + 6.0 + 14.0 * k as f64;
             c.line(x0 + 4.0, y + 4.0, x0 + 20.0, y + 4.0, 2.5, *colour);

@@ -242,6 +242,10 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
 }
 
 /// Panel with simulated series (markers and error bars) and law curves.
+/// The laws' colours: none a series', nor black (axes and text).
+const LAW_COLOURS: [Rgb; 5] = [PALETTE[3], PALETTE[4], PALETTE[5], PALETTE[6], [0, 0, 128]];
+
+#[allow(clippy::too_many_arguments)]
 fn panel(
     c: &mut Canvas,
     frame: [f64; 4],
@@ -275,11 +279,11 @@ fn panel(
     };
     ax.draw(c, title, x_title, y_title);
     let mut legend: Vec<(Rgb, String)> = Vec::new();
-    // Laws and simulated series in disjoint colours.
-    const LAWS: [usize; 4] = [3, 4, 5, 6];
+    // Laws and simulated series in disjoint colours, each law its own.
+    const LAWS: [Rgb; 5] = LAW_COLOURS;
     const SERIES: [usize; 6] = [0, 1, 2, 9, 8, 7];
     for (k, l) in laws.iter().enumerate() {
-        let colour = PALETTE[LAWS[k % LAWS.len()]];
+        let colour = LAWS[k % LAWS.len()];
         ax.curve(c, &l.points, 2.0, colour);
         legend.push((colour, l.name.clone()));
     }
@@ -289,7 +293,8 @@ fn panel(
         legend.push((colour, s.name.clone()));
     }
     let entries: Vec<(Rgb, &str)> = legend.iter().map(|(c, s)| (*c, s.as_str())).collect();
-    ax.legend(c, &entries);
+    // Below the axes: no curve runs across it.
+    ax.legend_below(c, &entries);
 }
 
 /// The sweep picture: mean size and fragment count against the varied
@@ -303,7 +308,7 @@ pub fn sweep(
     count_laws: &[Curve],
     log: bool,
 ) -> Vec<u8> {
-    let mut c = Canvas::new(1400, 620, WHITE);
+    let mut c = Canvas::new(1400, 720, WHITE);
     panel(
         &mut c,
         [100.0, 80.0, 660.0, 540.0],
@@ -325,4 +330,56 @@ pub fn sweep(
         log,
     );
     c.png()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Decodes a PNG into its width and RGB pixels.
+    fn pixels(png: &[u8]) -> (usize, Vec<Rgb>) {
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png)).read_info().expect("a PNG");
+        let mut buf = vec![0; reader.output_buffer_size().expect("a size")];
+        let info = reader.next_frame(&mut buf).expect("a frame");
+        let px = buf[..info.buffer_size()]
+            .chunks(3)
+            .map(|p| [p[0], p[1], p[2]])
+            .collect();
+        (info.width as usize, px)
+    }
+
+    #[test]
+    fn the_sweep_picture_gives_each_law_its_colour_and_keeps_the_legend_off_the_curves() {
+        let laws: Vec<Curve> = (0..5)
+            .map(|k| Curve {
+                name: format!("law {k}"),
+                points: vec![(1.0, 1.0 + k as f64), (10.0, 30.0 + k as f64)],
+            })
+            .collect();
+        let series = vec![Series {
+            name: "simulated".into(),
+            points: vec![(1.0, 2.0, 1.5, 2.5), (10.0, 3.0, 2.5, 3.5)],
+        }];
+        let (w, px) = pixels(&sweep("x", &series, &series, &laws, &laws, true));
+        assert_eq!((w, px.len() / w), (1400, 720));
+        let at = |x: usize, y: usize| px[y * w + x];
+        for (k, colour) in LAW_COLOURS.iter().enumerate() {
+            assert!(!LAW_COLOURS[..k].contains(colour), "law {k} shares a colour");
+            // Drawn inside the left panel's frame.
+            let inside = (80..540)
+                .flat_map(|y| (100..660).map(move |x| (x, y)))
+                .filter(|&(x, y)| at(x, y) == *colour)
+                .count();
+            assert!(inside > 50, "law {k}: {inside} pixels of its colour in the frame");
+            // Below the frame only as its legend swatch.
+            let stray = (541..720)
+                .flat_map(|y| (0..1400).map(move |x| (x, y)))
+                .filter(|&(x, y)| at(x, y) == *colour && !(100..=125).contains(&x) && !(800..=825).contains(&x))
+                .count();
+            assert_eq!(
+                stray, 0,
+                "law {k}: {stray} pixels below the frame outside the legend swatches"
+            );
+        }
+    }
 }

@@ -133,17 +133,19 @@ pub fn write(
             &[
                 "pieces",
                 &with_min,
-                "mean size (m)",
-                "median size (m)",
+                "mean equivalent diameter (m)",
+                "median equivalent diameter (m)",
                 "mean arc length (m)",
+                "median arc length (m)",
                 "largest mass fraction",
             ],
             &[vec![
                 f.count.to_string(),
                 f.count_min_particles.to_string(),
-                g(f.mean_size),
-                g(f.median_size),
+                g(f.mean_equivalent_diameter),
+                g(f.median_equivalent_diameter),
                 f.mean_arc_length.map_or("-".into(), g),
+                f.median_arc_length.map_or("-".into(), g),
                 format!("{:.3}", f.largest_mass_fraction),
             ]],
         );
@@ -172,11 +174,12 @@ pub fn write(
             g(l.s0)
         );
         let count = summary.fragments.as_ref().map_or(0, |f| f.count_min_particles);
-        let mut rows = vec![vec![
-            "simulated".to_string(),
-            g(l.simulated_mean_size),
-            count.to_string(),
-        ]];
+        let simulated = if summary.fragments.as_ref().is_some_and(|f| f.mean_arc_length.is_some()) {
+            "simulated (mean arc length)"
+        } else {
+            "simulated (mean equivalent diameter)"
+        };
+        let mut rows = vec![vec![simulated.to_string(), g(l.simulated_mean_size), count.to_string()]];
         for (name, s) in l.sizes() {
             let n = l.count(s).map_or("-".to_string(), |n| format!("{n:.0}"));
             rows.push(vec![name.to_string(), g(s), n]);
@@ -184,11 +187,14 @@ pub fn write(
         if let Some(c) = &l.chain {
             rows.push(vec![
                 "1D cohesive chain at the same time".to_string(),
-                g(c.mean_size),
+                g(c.mean_arc_length),
                 c.fragments.to_string(),
             ]);
         }
         table(&mut r, &["", "mean size (m)", "fragments"], &rows);
+        for n in &l.notes {
+            let _ = writeln!(r, "Note: {n}.\n");
+        }
     }
     write_atomic(&out.join("report.md"), r.as_bytes())
 }
