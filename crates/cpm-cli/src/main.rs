@@ -232,9 +232,16 @@ fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
     }
 }
 
-/// Refuses a case the plan found unfit to run (exit 2), naming every reason.
-fn refuse(case: &Case, p: &cpm::run::Plan) -> Result<(), Failure> {
+/// Refuses a case the plan found unfit to run (exit 2), naming every
+/// reason; with `--force` it only warns and runs (to see it fail).
+fn refuse(case: &Case, p: &cpm::run::Plan, force: bool) -> Result<(), Failure> {
     if p.errors.is_empty() {
+        return Ok(());
+    }
+    if force {
+        for e in &p.errors {
+            eprintln!("warning: {}: {e} (running anyway: --force)", case.source.name);
+        }
         return Ok(());
     }
     let what: Vec<String> = p
@@ -242,7 +249,10 @@ fn refuse(case: &Case, p: &cpm::run::Plan) -> Result<(), Failure> {
         .iter()
         .map(|e| format!("error: {}: {e}", case.source.name))
         .collect();
-    Err(Failure::Input(what.join("\n")))
+    Err(Failure::Input(format!(
+        "{}\n(pass --force to run it anyway)",
+        what.join("\n")
+    )))
 }
 
 fn main_inner(cli: Cli) -> Result<(), Failure> {
@@ -260,7 +270,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let model = build(&case)?;
             let p = plan(&case, &model, rayon::current_num_threads());
             print_plan(&case, &p, &default_out_dir(&case));
-            refuse(&case, &p)?;
+            refuse(&case, &p, args.force)?;
             say!("ok: the case is valid");
             Ok(())
         }
@@ -284,7 +294,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let model = build(&case)?;
             let p = plan(&case, &model, rayon::current_num_threads());
             print_plan(&case, &p, &out);
-            refuse(&case, &p)?;
+            refuse(&case, &p, args.force)?;
             execute(&case, &model, &p, &out, None, keep_checkpoint)
         }
         Command::Sweep {

@@ -37,6 +37,21 @@ fn broken_case(dir: &Path, from: &str, to: &str) -> (PathBuf, usize) {
     (path, line)
 }
 
+/// Width, height and RGB pixels of a PNG file.
+fn picture(path: &Path) -> (usize, usize, Vec<[u8; 3]>) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .expect("a PNG");
+    let mut buf = vec![0; reader.output_buffer_size().expect("a size")];
+    let info = reader.next_frame(&mut buf).expect("a frame");
+    let px = buf[..info.buffer_size()]
+        .chunks(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    (info.width as usize, info.height as usize, px)
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -139,8 +154,8 @@ fn bad_command_line_and_missing_file_exit_2() {
 fn a_blow_up_exits_1_naming_step_and_cause() {
     let d = temp_dir("blowup");
     let ring = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/breathing-ring.toml");
-    // Ten times the critical step.
-    let o = cpm(&[
+    // Ten times the critical step: refused before the run, run with --force.
+    let mut args = vec![
         "run",
         ring.to_str().unwrap(),
         "--set",
@@ -151,7 +166,12 @@ fn a_blow_up_exits_1_naming_step_and_cause() {
         "output.interval=0",
         "--out",
         d.to_str().unwrap(),
-    ]);
+    ];
+    let o = cpm(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is above the critical step"), "{}", stderr(&o));
+    args.push("--force");
+    let o = cpm(&args);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("blew up at step"), "{e}");
@@ -907,6 +927,8 @@ fn a_run_names_its_cracked_particles_and_prints_zero_as_zero() {
         "--out",
         dir.to_str().unwrap(),
         "--force",
+        "--set",
+        "output.picture_field=stress",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let said = String::from_utf8_lossy(&o.stdout);
@@ -945,4 +967,29 @@ fn a_run_names_its_cracked_particles_and_prints_zero_as_zero() {
     let mut found = Vec::new();
     negative_zeros(&summary_of(&dir), "", &mut found);
     assert!(found.is_empty(), "summary.json has -0 at {found:?}");
+    // The pictures: the final state coloured by the stress with its colour
+    // bar below (blue at the low end, red at the high end), the history
+    // with its fracture panel; two fragments are too few for a size fit,
+    // and the report says so.
+    let (w, h, px) = picture(&dir.join("final_state.png"));
+    assert_eq!((w, h), (900, 970));
+    let bar = |x: usize| px[(900 + 27) * w + x];
+    assert!(
+        bar(252)[2] > 100 && bar(252)[0] < 80,
+        "low end of the colour bar {:?}",
+        bar(252)
+    );
+    assert!(
+        bar(648)[0] > 150 && bar(648)[2] < 80,
+        "high end of the colour bar {:?}",
+        bar(648)
+    );
+    let (w, h, _) = picture(&dir.join("history.png"));
+    assert_eq!((w, h), (1000, 900));
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("](history.png)"), "{report}");
+    assert!(
+        report.contains("only 2 fragments: too few for a meaningful size distribution"),
+        "{report}"
+    );
 }

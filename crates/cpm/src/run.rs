@@ -818,7 +818,8 @@ pub fn run_from(
         Some(f) => f,
         None => identify(model, &state),
     };
-    crate::output::report::write(model, &state, &frag, &summary, out)?;
+    let field = crate::output::fields::picture_values(&stepper, &state, case.picture_field());
+    crate::output::report::write(model, &state, &frag, field.as_ref(), &summary, out)?;
     // The summary last: its presence marks a finished run.
     write_atomic(&out.join("summary.json"), &json)?;
     Ok(summary)

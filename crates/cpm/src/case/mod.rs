@@ -515,9 +515,31 @@ pub const DEFAULT_CFL_FRACTURE: f64 = 0.4;
 /// Default CFL factor (validated by the energy benchmark, BENCHMARKS.md B2).
 pub const DEFAULT_CFL: f64 = 0.8;
 
+/// What `final_state.png` colours the particles by (`[output]
+/// picture_field`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PictureField {
+    /// The fragment each particle belongs to (debris grey).
+    Fragment,
+    /// Bulk damage (kernel average of the points').
+    Damage,
+    /// The largest principal Cauchy stress (kernel average), Pa.
+    Stress,
+    /// Speed of the particle on its own side, m/s.
+    Velocity,
+    /// Displacement magnitude, m.
+    Displacement,
+}
+
+/// The names of [`PictureField`] in case files, in order.
+pub const PICTURE_FIELDS: [&str; 5] = ["fragment", "damage", "stress", "velocity", "displacement"];
+
 /// `[output]`.
 #[derive(Debug, Clone)]
 pub struct Output {
+    /// What the final-state picture shows; `None` takes the default of
+    /// [`Case::picture_field`].
+    pub picture_field: Option<PictureField>,
     /// Simulated seconds between snapshots; 0: the final state only.
     pub interval: f64,
     /// Simulated seconds between history rows.
@@ -543,6 +565,16 @@ impl Case {
         self.discretization
             .cell_division
             .unwrap_or(if self.fracture.is_some() { 2 } else { 1 })
+    }
+
+    /// What `final_state.png` shows: as given, else the fragments of a case
+    /// with fracture and the displacement of an elastic one.
+    pub fn picture_field(&self) -> PictureField {
+        self.output.picture_field.unwrap_or(if self.fracture.is_some() {
+            PictureField::Fragment
+        } else {
+            PictureField::Displacement
+        })
     }
 
     /// Reads a case from text; `file` names it in messages; `sets` are
@@ -629,6 +661,7 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
     let output = match top.table(r, "output") {
         Some(t) => read_output(r, t, time.as_ref()),
         None => time.map(|t| Output {
+            picture_field: None,
             interval: 0.0,
             history_interval: t.end / 2000.0,
             fields: FIELDS.iter().map(|s| s.to_string()).collect(),
@@ -638,6 +671,17 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
         }),
     };
     let fracture = read_fracture(r, &mut top);
+    if let (Some(o), Some(None)) = (&output, &fracture) {
+        if matches!(o.picture_field, Some(PictureField::Fragment | PictureField::Damage)) {
+            let span = top.get("output").map_or(top.span, |n| n.span);
+            r.error(
+                "output.picture_field",
+                span,
+                "picture_field = \"fragment\" or \"damage\" needs fracture (a [cohesive] table)",
+                Some("use \"stress\", \"velocity\" or \"displacement\"".into()),
+            );
+        }
+    }
     top.finish(r);
     let time = time.map(|mut t| {
         let default_cfl = if matches!(fracture, Some(Some(_))) {
@@ -1591,6 +1635,21 @@ fn read_output(r: &mut Reader, mut t: Table<'_>, time: Option<&Time>) -> Option<
     let directory = t
         .string(r, "directory", Some(""), "a directory path")
         .filter(|s| !s.is_empty());
+    let picture_field = if t.has("picture_field") {
+        t.choice(r, "picture_field", &PICTURE_FIELDS, None).map(|i| {
+            Some(
+                [
+                    PictureField::Fragment,
+                    PictureField::Damage,
+                    PictureField::Stress,
+                    PictureField::Velocity,
+                    PictureField::Displacement,
+                ][i],
+            )
+        })
+    } else {
+        Some(None)
+    };
     let checkpoint_interval = t.number(
         r,
         "checkpoint_interval",
@@ -1607,6 +1666,7 @@ fn read_output(r: &mut Reader, mut t: Table<'_>, time: Option<&Time>) -> Option<
     );
     t.finish(r);
     Some(Output {
+        picture_field: picture_field?,
         interval: interval?,
         history_interval: history_interval?,
         fields: fields?,

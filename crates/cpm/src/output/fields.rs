@@ -206,3 +206,51 @@ pub fn particle_arrays<'a>(
     }
     out
 }
+
+/// The values `final_state.png` colours the particles by, with their name
+/// and unit; `None` for [`crate::case::PictureField::Fragment`] (coloured
+/// by fragment id).
+pub fn picture_values(
+    stepper: &Stepper<'_, 2>,
+    s: &State<2>,
+    field: crate::case::PictureField,
+) -> Option<(Vec<f64>, &'static str)> {
+    use crate::case::PictureField;
+    let model = stepper.model();
+    let x = &model.particles.position;
+    match field {
+        PictureField::Fragment => None,
+        PictureField::Displacement => Some((
+            s.cracks.displayed(&s.u, x).iter().map(|u| u.norm()).collect(),
+            "displacement (m)",
+        )),
+        PictureField::Velocity => Some((
+            s.cracks.displayed_velocity(&s.v, x).iter().map(|v| v.norm()).collect(),
+            "speed (m/s)",
+        )),
+        PictureField::Damage | PictureField::Stress => {
+            let name = if field == PictureField::Damage {
+                "damage"
+            } else {
+                "stress"
+            };
+            let fields = [name.to_string()];
+            let arrays = particle_arrays(stepper, s, &fields, None);
+            let a = arrays.into_iter().find(|a| a.name == name)?;
+            if field == PictureField::Damage {
+                Some((a.values, "damage"))
+            } else {
+                // The largest principal value of each 3x3 (plane) tensor.
+                let v = a
+                    .values
+                    .chunks(9)
+                    .map(|t| {
+                        let (xx, xy, yy) = (t[0], t[1], t[4]);
+                        0.5 * (xx + yy) + (0.25 * (xx - yy).powi(2) + xy * xy).sqrt()
+                    })
+                    .collect();
+                Some((v, "largest principal stress (Pa)"))
+            }
+        }
+    }
+}

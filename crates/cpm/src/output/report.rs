@@ -15,6 +15,9 @@ use std::path::Path;
 pub const FINAL_STATE_PNG: &str = "final_state.png";
 /// Picture of the fragment size distribution.
 pub const SIZES_PNG: &str = "fragment_sizes.png";
+/// Picture of the energies (and, with fracture, fragments and cracked
+/// particles) against time.
+pub const HISTORY_PNG: &str = "history.png";
 
 /// Appends a Markdown table (header, rule, rows) and a blank line.
 pub fn table(r: &mut String, head: &[&str], rows: &[Vec<String>]) {
@@ -31,11 +34,12 @@ pub fn write(
     model: &Model<2>,
     s: &State<2>,
     frag: &Fragmentation,
+    field: Option<&(Vec<f64>, &str)>,
     summary: &Summary,
     out: &Path,
 ) -> Result<(), OutputError> {
     let min = model.fracture.as_ref().map_or(1, |f| f.min_particles);
-    let png = pictures::final_state(model, s, frag, min, &summary.case);
+    let png = pictures::final_state(model, s, frag, min, field, &summary.case);
     write_atomic(&out.join(FINAL_STATE_PNG), &png)?;
     let sizes = summary
         .fragments
@@ -43,6 +47,11 @@ pub fn write(
         .and_then(|f| pictures::size_distribution(f, &format!("{}: fragment sizes", summary.case)));
     if let Some(png) = &sizes {
         write_atomic(&out.join(SIZES_PNG), png)?;
+    }
+    // history.png from the history the run wrote (whole rows only).
+    let history = std::fs::read_to_string(out.join("history.csv")).unwrap_or_default();
+    if let Some(png) = pictures::history(&history, model.fracture.is_some(), &summary.case) {
+        write_atomic(&out.join(HISTORY_PNG), &png)?;
     }
     let g = |x: f64| format!("{x:.4e}");
     let mut r = String::new();
@@ -63,6 +72,7 @@ pub fn write(
         summary.particle_steps_per_second
     );
     let _ = writeln!(r, "![final state]({FINAL_STATE_PNG})\n");
+    let _ = writeln!(r, "![history]({HISTORY_PNG})\n");
     let e = &summary.energy;
     let _ = writeln!(r, "## Energy (J per m of thickness)\n");
     table(
@@ -159,6 +169,9 @@ pub fn write(
                 g(fit.weibull_scale),
                 fit.weibull_ks
             );
+        }
+        if let Some(w) = pictures::too_few_for_a_fit(f) {
+            let _ = writeln!(r, "**Warning: {w}.**\n");
         }
         if sizes.is_some() {
             let _ = writeln!(r, "![fragment sizes]({SIZES_PNG})\n");
