@@ -429,9 +429,12 @@ fn notched_glass(cfl: f64) -> (f64, cpm::output::summary::CrackSummary, f64, usi
 /// changing energies). Now the error is the explicit step's own, second
 /// order in the step at the cohesive law's kink: measured 5.2e-4, 1.2e-4,
 /// 3.0e-5 at cfl 0.4 (the default with fracture), 0.2, 0.1. Asserted: the
-/// error below 1e-3 at the default step and 1e-4 at cfl 0.1, falling at
+/// error below 1e-3 at the default step and 4e-5 at cfl 0.1, falling at
 /// least 8-fold; the dissipation split into fully and partly open parts
 /// sums to the total to round-off; the strip splits in two.
+/// Mutation-checked: with the work counted from a zero jump the error at
+/// the default step is 1.5e-3 (fails); with the born traction in the first
+/// increment it is 4.4e-5 at cfl 0.1 (fails the 4e-5 bound).
 #[test]
 fn a_notched_strip_under_a_sudden_pull_balances_its_energy_and_splits_its_dissipation_exactly() {
     let (coarse, c, total, pieces) = notched_glass(0.4);
@@ -445,7 +448,10 @@ fn a_notched_strip_under_a_sudden_pull_balances_its_energy_and_splits_its_dissip
     assert_eq!(pieces, 2, "the strip splits in two");
     assert!(coarse < 1e-3, "balance error {coarse:.2e} at the default step");
     let (fine, _, _, _) = notched_glass(0.1);
-    assert!(fine < 1e-4, "balance error {fine:.2e} at cfl 0.1");
+    // 3.0e-5 measured; 4.4e-5 when a newborn point's first increment uses
+    // the born traction that did not act (mutation-checked), 1.5e-3 at the
+    // default step when its work counts from a zero jump.
+    assert!(fine < 4e-5, "balance error {fine:.2e} at cfl 0.1");
     assert!(
         coarse / fine > 8.0,
         "not second order: {coarse:.2e} at cfl 0.4, {fine:.2e} at 0.1"
