@@ -91,4 +91,60 @@ mod tests {
         assert!(!z.covers(&centres, &Vector2::new(1.01e-3, 0.0), 1.0));
         assert!(z.covers(&centres, &Vector2::new(0.99e-3, 0.0), 1.0));
     }
+
+    #[test]
+    fn a_zone_is_the_open_disc_about_its_own_centre() {
+        // Exactly representable: radius 512 m at age 0.5 s.
+        let z = Zones {
+            speed: 1024.0,
+            max_radius: f64::INFINITY,
+        };
+        let centres = vec![(Vector2::new(1000.0, -2000.0), 1.0)];
+        let at = |dx: f64, dy: f64| z.covers(&centres, &Vector2::new(1000.0 + dx, -2000.0 + dy), 1.5);
+        assert!(at(511.0, 0.0) && at(0.0, -511.0), "inside, off the origin");
+        // On the edge a crack may nucleate: the zone is open.
+        assert!(!at(512.0, 0.0) && !at(0.0, 512.0));
+        // Far from the centre, though near the mirror point -c: not covered.
+        assert!(!z.covers(&centres, &Vector2::new(-1000.0, 2000.0), 1.5));
+    }
+
+    #[test]
+    fn the_zones_are_the_nucleations_and_only_they() {
+        let mut cracks = Cracks::<2>::new(4);
+        for (k, kind) in [
+            CrackKind::Notch,
+            CrackKind::Nucleation,
+            CrackKind::Propagation,
+            CrackKind::Cut,
+            CrackKind::Nucleation,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            cracks.list.push(crate::crack::Crack {
+                particle: k as u32 % 4,
+                point: Vector2::new(k as f64, 0.0),
+                normal: Vector2::new(1.0, 0.0),
+                time: 1e-9 * k as f64,
+                kind,
+                extent: [-1.0, 1.0],
+            });
+        }
+        let c = Zones::centres(&cracks);
+        assert_eq!(c, vec![(Vector2::new(1.0, 0.0), 1e-9), (Vector2::new(4.0, 0.0), 4e-9)]);
+        // Per position: inside the zone of a nucleation, not of the notch,
+        // the propagation or the cut (radius 0.5 m at t = 1 ms + 1 ns).
+        let z = Zones {
+            speed: 500.0,
+            max_radius: f64::INFINITY,
+        };
+        let at: Vec<Vector2<f64>> = [0.0, 1.2, 2.0, 3.0, 4.3, 6.0]
+            .iter()
+            .map(|&x| Vector2::new(x, 0.0))
+            .collect();
+        assert_eq!(
+            z.covered(&cracks, &at, 1e-3 + 1e-9),
+            vec![false, true, false, false, true, false]
+        );
+    }
 }
