@@ -40,16 +40,7 @@ fn broken_case(dir: &Path, from: &str, to: &str) -> (PathBuf, usize) {
 /// Width, height and RGB pixels of a PNG file.
 fn picture(path: &Path) -> (usize, usize, Vec<[u8; 3]>) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
-        .read_info()
-        .expect("a PNG");
-    let mut buf = vec![0; reader.output_buffer_size().expect("a size")];
-    let info = reader.next_frame(&mut buf).expect("a frame");
-    let px = buf[..info.buffer_size()]
-        .chunks(3)
-        .map(|p| [p[0], p[1], p[2]])
-        .collect();
-    (info.width as usize, info.height as usize, px)
+    cpm::output::canvas::decode_png(&bytes).unwrap_or_else(|| panic!("{}: not an RGB PNG", path.display()))
 }
 
 fn stderr(o: &Output) -> String {

@@ -28,6 +28,23 @@ pub const PALETTE: [Rgb; 10] = [
     [23, 190, 207],
 ];
 
+/// Width, height and RGB pixels of an 8-bit RGB PNG such as
+/// [`Canvas::png`] writes (for checks of the pictures); `None` when it is
+/// not one.
+pub fn decode_png(bytes: &[u8]) -> Option<(usize, usize, Vec<Rgb>)> {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().ok()?;
+    let mut buf = vec![0; reader.output_buffer_size()?];
+    let info = reader.next_frame(&mut buf).ok()?;
+    if info.color_type != png::ColorType::Rgb || info.bit_depth != png::BitDepth::Eight {
+        return None;
+    }
+    let px = buf[..info.buffer_size()]
+        .chunks(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    Some((info.width as usize, info.height as usize, px))
+}
+
 /// Pixel rows of the text font.
 const GLYPH: usize = 8;
 

@@ -563,14 +563,8 @@ mod tests {
 
     /// Decodes a PNG into its width and RGB pixels.
     fn pixels(png: &[u8]) -> (usize, Vec<Rgb>) {
-        let mut reader = png::Decoder::new(std::io::Cursor::new(png)).read_info().expect("a PNG");
-        let mut buf = vec![0; reader.output_buffer_size().expect("a size")];
-        let info = reader.next_frame(&mut buf).expect("a frame");
-        let px = buf[..info.buffer_size()]
-            .chunks(3)
-            .map(|p| [p[0], p[1], p[2]])
-            .collect();
-        (info.width as usize, px)
+        let (w, _, px) = super::super::canvas::decode_png(png).expect("an RGB PNG");
+        (w, px)
     }
 
     #[test]
