@@ -114,56 +114,47 @@ impl CrackSummary {
         law: &crate::crack::cohesive::Law,
     ) -> Self {
         use crate::crack::CrackKind;
-        let dissipated = |open: bool| -> f64 {
+        // Over the points (fully open or not, or all): an empty sum is
+        // -0 in Rust; the summary says 0.
+        let sum = |open: Option<bool>, f: &dyn Fn(&crate::crack::CohesivePoint<D>) -> f64| -> f64 {
             c.points
                 .iter()
-                .filter(|p| p.is_open(law) == open)
-                .map(|p| p.dissipated())
+                .filter(|p| open.is_none_or(|o| p.is_open(law) == o))
+                .map(f)
                 .sum::<f64>()
-                // An empty sum is -0; the summary says 0.
                 + 0.0
         };
-        let open_energy: f64 = c
-            .points
-            .iter()
-            .filter(|p| p.is_open(law))
-            .map(|p| p.weight * p.fracture_energy)
-            .sum();
-        let total: f64 = c.points.iter().map(|p| p.dissipated()).sum();
+        let (open, partly) = (
+            sum(Some(true), &|p| p.dissipated()),
+            sum(Some(false), &|p| p.dissipated()),
+        );
+        let open_energy = sum(Some(true), &|p| p.weight * p.fracture_energy);
+        // Particles enriched only because a crack segment cuts their support.
+        let mut primary = vec![false; c.own.len()];
+        let mut cut = vec![false; c.own.len()];
+        for k in &c.list {
+            let i = k.particle as usize;
+            if k.is_primary() {
+                primary[i] = true;
+            } else {
+                cut[i] = true;
+            }
+        }
         CrackSummary {
             cracked_particles: c.list.iter().filter(|k| k.is_primary()).count(),
             notched: c.list.iter().filter(|k| k.kind == CrackKind::Notch).count(),
             nucleations: c.list.iter().filter(|k| k.kind == CrackKind::Nucleation).count(),
             propagations: c.list.iter().filter(|k| k.kind == CrackKind::Propagation).count(),
-            cut: {
-                let mut cut: Vec<u32> = c
-                    .list
-                    .iter()
-                    .filter(|k| k.kind == CrackKind::Cut && c.own[k.particle as usize] == crate::crack::NONE)
-                    .map(|k| k.particle)
-                    .collect();
-                cut.sort_unstable();
-                cut.dedup();
-                cut.len()
-            },
+            cut: (0..cut.len()).filter(|&i| cut[i] && !primary[i]).count(),
             fully_open_segments: c.fully_open(law),
-            crack_length: c.points.iter().map(|p| p.weight).sum::<f64>() + 0.0,
-            open_length: c
-                .points
-                .iter()
-                .filter(|p| p.is_open(law))
-                .map(|p| p.weight)
-                .sum::<f64>()
-                + 0.0,
-            dissipated_open: dissipated(true),
-            dissipated_partly_open: dissipated(false),
-            dissipated_by_law: c
-                .points
-                .iter()
-                .map(|p| p.weight * law.dissipated(p.strength, p.fracture_energy, p.delta_max))
-                .sum::<f64>()
-                + 0.0,
-            dissipated_over_open: (open_energy > 0.0).then(|| total / open_energy),
+            crack_length: sum(None, &|p| p.weight),
+            open_length: sum(Some(true), &|p| p.weight),
+            dissipated_open: open,
+            dissipated_partly_open: partly,
+            dissipated_by_law: sum(None, &|p| {
+                p.weight * law.dissipated(p.strength, p.fracture_energy, p.delta_max)
+            }),
+            dissipated_over_open: (open_energy > 0.0).then(|| (open + partly) / open_energy),
             branch_points: crate::crack::initiation::branch_points(model, c)
                 .into_iter()
                 .map(|(p, t)| [p[0], p[1], t])
