@@ -142,6 +142,9 @@ pub struct FractureModel {
     pub min_particles: usize,
     /// Tip branching under the crack-tip rule, if on.
     pub branching: Option<Branching>,
+    /// Least half length of a crack segment (m); 0: a segment spans the
+    /// support of its particle (see [`FractureModel::segment_half_length`]).
+    pub min_segment_half_length: f64,
     /// Enrichments (crack lines) a particle may hold: [`crate::crack::MAX_ENRICHMENTS`],
     /// or [`crate::crack::ENRICHMENTS_WITH_BRANCHING`] with branching.
     pub enrichments: usize,
@@ -164,6 +167,13 @@ pub struct Branching {
 }
 
 impl FractureModel {
+    /// Half length of the crack segment of a particle of support radius
+    /// `support` (m): the support, or `[initiation] segment_length / 2`
+    /// where that is longer.
+    pub fn segment_half_length(&self, support: f64) -> f64 {
+        support.max(self.min_segment_half_length)
+    }
+
     /// Whether cracks grow by the crack-tip rule (`[initiation] propagation
     /// = "tip"` with a criterion): the stepper then keeps a map of the tips.
     pub fn grows_from_tips(&self) -> bool {
@@ -496,6 +506,11 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
             law: Law::new(&f.cohesive, 0.1 * case.material.youngs_modulus / spacing),
             criterion: f.initiation.as_ref().map(|i| i.criterion),
             propagation: f.initiation.as_ref().map_or(Default::default(), |i| i.propagation),
+            min_segment_half_length: f
+                .initiation
+                .as_ref()
+                .and_then(|i| i.segment_length)
+                .map_or(0.0, |l| 0.5 * l),
             damage: f.damage,
             strength,
             fracture_energy,

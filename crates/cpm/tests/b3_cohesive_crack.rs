@@ -457,3 +457,85 @@ fn a_notched_strip_under_a_sudden_pull_balances_its_energy_and_splits_its_dissip
         "not second order: {coarse:.2e} at cfl 0.4, {fine:.2e} at 0.1"
     );
 }
+
+/// `[initiation] segment_length`: a crack segment longer than the support
+/// enriches every particle whose support it cuts, over its whole length
+/// (and none beyond), and the enriched particles then open it uniformly:
+/// the jump of a rigid separation is measured exactly at every cohesive
+/// point whose row is fully enriched, over at least the segment's length.
+#[test]
+fn a_segment_length_longer_than_the_support_is_cut_and_opens_over_its_length() {
+    let length = 1.2e-3;
+    for key in [None, Some(length)] {
+        let sets: Vec<String> = key.iter().map(|l| format!("initiation.segment_length={l}")).collect();
+        let case = cpm::Case::from_text("b3.toml", CASE, &sets).unwrap_or_else(|e| panic!("{e}"));
+        let model = cpm::build(&case).unwrap_or_else(|e| panic!("{e}"));
+        let mut s = cpm::solver::State::initial(&model);
+        let i = common::nearest(&model, 0.005, 0.001);
+        let x = model.particles.position[i];
+        let h = model.particles.support[i];
+        let half = key.map_or(h, |l| 0.5 * l);
+        assert!(
+            half > 2.0 * h || key.is_none(),
+            "the test needs a segment longer than the support"
+        );
+        let n = nalgebra::Vector2::new(1.0, 0.0);
+        cpm::crack::insert(
+            &model,
+            &mut s.cracks,
+            i,
+            x,
+            n,
+            0.0,
+            cpm::crack::CrackKind::Nucleation,
+            300e6,
+            100.0,
+            nalgebra::Vector2::zeros(),
+        );
+        // Enriched exactly where the segment [x - half, x + half] (along y) cuts the support.
+        let mut wrong = 0;
+        for j in 0..model.particles.len() {
+            let r = model.particles.position[j] - x;
+            let along = r.y.clamp(-half, half);
+            let d = (r - nalgebra::Vector2::new(0.0, along)).norm();
+            let cut = d < model.particles.support[j] * (1.0 - 1e-9);
+            if cut != (s.cracks.of_particle[j] != cpm::crack::NONE) {
+                wrong += 1;
+            }
+        }
+        let e = cpm::crack::enrichment::Enrichment::build(&model, &s.cracks);
+        let delta = 1e-7;
+        let ue: Vec<_> = s
+            .cracks
+            .list
+            .iter()
+            .map(|c| nalgebra::Vector2::new(0.5 * delta * c.normal.x.signum(), 0.0))
+            .collect();
+        let enriched = |j: usize| s.cracks.of_particle[j] != cpm::crack::NONE;
+        let (mut covered, mut worst) = (0.0, 0.0f64);
+        for (p, pt) in s.cracks.points.iter().enumerate() {
+            let row = e.mls_offsets[p] as usize..e.mls_offsets[p + 1] as usize;
+            if row.clone().all(|k| enriched(e.mls_particle[k] as usize)) {
+                covered += pt.weight;
+                let j = e.jump(&ue, p);
+                worst = worst.max(((j.x - delta).abs() + j.y.abs()) / delta);
+            }
+        }
+        println!(
+            "segment half length {:.2} support radii: {} enriched, {wrong} wrong; opens uniformly over {:.3} mm (worst error {worst:.1e})",
+            half / h,
+            s.cracks.list.len(),
+            covered * 1e3
+        );
+        assert_eq!(
+            wrong, 0,
+            "enriched where the segment does not cut the support, or not where it does"
+        );
+        assert!(worst < 1e-9, "opening measured with relative error {worst:e}");
+        assert!(
+            covered >= 2.0 * half,
+            "a rigid opening over {covered} m only, segment {} m",
+            2.0 * half
+        );
+    }
+}

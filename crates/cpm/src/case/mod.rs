@@ -194,6 +194,9 @@ pub struct Initiation {
     pub weak_lines: Vec<WeakLine>,
     /// Tip branching under the crack-tip rule, if on.
     pub branching: Option<BranchingRule>,
+    /// Least length of a crack segment (m), centred on the particle that
+    /// cracks; `None`: the diameter of its support.
+    pub segment_length: Option<f64>,
 }
 
 /// `[initiation] branching_speed` and `branch_angles`: a tip that runs at
@@ -815,6 +818,21 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                     None
                 }
             };
+            let segment_length = t.opt_number(r, "segment_length", "least crack segment length (m)", |x| {
+                if x > 0.0 && x.is_finite() {
+                    Ok(())
+                } else {
+                    Err("a length > 0 (m)")
+                }
+            });
+            if segment_length.is_some() && propagation == Some(Propagation::Tip) {
+                t.key_error(
+                    r,
+                    "segment_length",
+                    "under the crack-tip rule a segment starts at the tip it grows from and spans the support: segment_length applies to propagation = \"neighbour\" only",
+                    Some("remove segment_length, or use propagation = \"neighbour\"".into()),
+                );
+            }
             let mut weak_lines = Vec::new();
             for mut w in t.tables(r, "weak_lines") {
                 let from = w.point::<2>(r, "from", None, "m");
@@ -838,6 +856,7 @@ fn read_fracture(r: &mut Reader, top: &mut Table<'_>) -> Option<Option<Fracture>
                     propagation,
                     weak_lines,
                     branching,
+                    segment_length,
                 })
             })
         }

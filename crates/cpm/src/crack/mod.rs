@@ -1,7 +1,8 @@
 //! Cracks of the cracking particles method (MODEL.md 3, 4.3, 4.4).
 //!
 //! A cracked particle owns one straight segment through it with a frozen
-//! normal, spanning its support. Every particle whose support the segment
+//! normal, spanning its support (or `[initiation] segment_length`, where
+//! that is longer). Every particle whose support the segment
 //! cuts (its own included) is enriched with the sign of that segment's line,
 //! `N_J(X) psi(X) u~_J`, `psi = sign((X - X_I) . n_I)`: the enriched
 //! particles around a crack then form a partition of unity there, so the
@@ -295,7 +296,10 @@ fn tangent_of<const D: usize>(normal: &SVector<f64, D>) -> SVector<f64, D> {
 /// Adds a crack at `particle` with unit `normal` at `time`, its line
 /// through `point` (the particle's position, or its projection on the line
 /// of the crack it continues): enriches the particle and every particle
-/// whose support its segment `[x - h t, x + h t]` (`x = point`) cuts, and places cohesive points (carrying `initial_traction` until the
+/// whose support its segment `[x - h t, x + h t]` cuts (`x = point`, `h`
+/// the [segment half length](crate::model::FractureModel::segment_half_length):
+/// the particle's support radius unless `[initiation] segment_length` is
+/// longer), and places cohesive points (carrying `initial_traction` until the
 /// crack opens; cohesive strength `strength`, fracture energy
 /// `fracture_energy`) on the part of the line where the enrichment makes the
 /// displacement jump (the chords of the enriched supports) that collinear
@@ -340,7 +344,8 @@ pub fn insert<const D: usize>(
     cracks.own[particle] = id;
     let tol = 0.5 * model.spacing;
     let mut near = Vec::new();
-    model.cells.query(&x, 2.0 * h, &mut near);
+    let hs = model.fracture.as_ref().map_or(h, |f| f.segment_half_length(h));
+    model.cells.query(&x, hs + model.particles.max_support(), &mut near);
     for &j in &near {
         let j = j as usize;
         // A particle already enriched with this line (a collinear crack)
@@ -357,7 +362,7 @@ pub fn insert<const D: usize>(
             continue;
         }
         let r = model.particles.position[j] - x;
-        let along = r.dot(&tangent).clamp(-h, h);
+        let along = r.dot(&tangent).clamp(-hs, hs);
         // A support that only touches the segment (one support radius
         // away, to round-off) is not cut: its shape function vanishes there.
         if (r - tangent * along).norm() < model.particles.support[j] * (1.0 - 1e-9) {
