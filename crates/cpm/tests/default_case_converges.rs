@@ -3,10 +3,11 @@
 //! 0.025, 0.0175 and 0.0125 mm (4, 5.7 and 8 spacings across the ring),
 //! the two finest counts lie within 10 % of each other (issue 18, item 1;
 //! docs/fragmentation.md, "Convergence of the default case"). With its
-//! `[initiation] segment_length` (the ring's thickness) the counts are
-//! 205, 208 and 181 (2026-12-17): the finest two 13 % apart, so the test
-//! is ignored until the rest of the cause is found; without the key they
-//! were 205, 180 and 88. About 11 minutes on 2 threads.
+//! `[initiation] segment_length = 0.25e-3` (a segment spans the ring's
+//! thickness from any particle) the counts are 223, 235 and 229
+//! (2026-12-17; the finest two 2.6 % apart); with 0.1e-3 they were 205,
+//! 208 and 181, without the key 205, 180 and 88. About 10 minutes on 2
+//! threads.
 
 /// 40 t_c of the default case (t_c = 10.9 ns).
 const END: f64 = 4.4e-7;
@@ -41,7 +42,6 @@ fn count(spacing: f64, extra: &[String]) -> (usize, usize, f64, f64) {
 }
 
 #[test]
-#[ignore = "fails: counted at 40 t_c the default case gives N = 205, 208, 181 at 0.025, 0.0175, 0.0125 mm (the finest two 13 % apart, 10 % asked; nucleations 287, 430, 607 still grow as 1/spacing); was 205, 180, 88 before segment_length. See docs/fragmentation.md, \"Convergence of the default case\""]
 fn the_default_case_counted_at_40_tc_converges_with_spacing() {
     let spacings = [0.025e-3, 0.0175e-3, 0.0125e-3];
     let mut counts = Vec::new();
