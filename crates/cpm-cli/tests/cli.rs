@@ -900,6 +900,30 @@ fn check_warns_about_shocks_unresolved_cohesive_zones_stray_notches_and_unused_k
         ],
         "`damage.A`, `damage.B`, `damage.eps0` not used: [damage] model = \"none\" switches damage off",
     );
+    // The default ring is quiet at every spacing with its segment_length,
+    // and warned about without it where a segment is shorter than the
+    // thickness (8 spacings at 0.0125 mm).
+    for spacing in ["0.025e-3", "0.0125e-3"] {
+        let o = cpm(&["check", "--set", &format!("discretization.spacing={spacing}")]);
+        assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    }
+    let mut without = String::new();
+    for line in cpm::case::DEFAULT_CASE
+        .lines()
+        .filter(|l| !l.starts_with("segment_length"))
+    {
+        without.push_str(line);
+        without.push('\n');
+    }
+    let path = temp_dir("ring-without-segment-length").join("ring.toml");
+    std::fs::write(&path, &without).unwrap();
+    let ring = path.to_str().unwrap();
+    let o = cpm(&["check", ring]);
+    assert!(!stderr(&o).contains("warning"), "4 spacings thick: {}", stderr(&o));
+    warned(
+        &["check", ring, "--set", "discretization.spacing=0.0125e-3"],
+        "the ring is 1.000e-4 m thick (8.0 spacings), thinner than the cohesive length 3.056e-4 m and longer than a crack segment (5.000e-5 m)",
+    );
     warned(
         &["check", "--set", "obscuration.enabled=false"],
         "`obscuration.speed_factor`, `obscuration.wave_speed` not used",

@@ -317,6 +317,28 @@ fn case_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
             "the cohesive length E G_f / sigma_c^2 = {cohesive_length:.3e} m is shorter than the particle spacing {h:.3e} m: a crack's cohesive zone is not resolved and the dissipation and fragment count depend on the spacing; refine [discretization] spacing below {cohesive_length:.3e} m"
         ));
     }
+    // A ring thinner than the cohesive length whose crack segments do not
+    // span its thickness (docs/fragmentation.md, "Convergence of the
+    // default case").
+    if let (
+        crate::geometry::shape::Shape::Annulus {
+            inner_radius,
+            outer_radius,
+            ..
+        },
+        Some(fr),
+    ) = (&case.geometry.shape, &model.fracture)
+    {
+        let t = outer_radius - inner_radius;
+        let segment = 2.0 * fr.segment_half_length(model.particles.max_support());
+        if fr.criterion.is_some() && !fr.grows_from_tips() && t < cohesive_length && t > segment {
+            warnings.push(format!(
+                "the ring is {t:.3e} m thick ({:.1} spacings), thinner than the cohesive length {cohesive_length:.3e} m and longer than a crack segment ({segment:.3e} m): its cracks must grow through the thickness particle by particle, and the fragment count then falls as the spacing shrinks (the default ring without segment_length: 205, 180, 88 fragments at 4, 5.7, 8 spacings thick); set [initiation] segment_length to about 2.5 times the thickness, {:.3e} m (docs/case-format.md)",
+                t / h,
+                2.5 * t
+            ));
+        }
+    }
     // The jump between a prescribed velocity at the first step and the
     // initial velocity there starts a stress wave of rho c |dv|.
     let c = (e / case.material.density).sqrt();

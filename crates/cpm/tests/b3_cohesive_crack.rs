@@ -356,37 +356,46 @@ fn a_line_of_two_offset_collinear_cracks_opens_uniformly() {
         (model.particles.position[second].y - 0.0006) / h
     );
     crack(&mut s.cracks, second, 0.04 * sp, 0.3f64.to_radians());
-    let e = cpm::crack::enrichment::Enrichment::build(&model, &s.cracks);
-    // A uniform opening delta along x: u~ = delta/2 on the normal's side.
-    let delta = 1e-7;
-    let ue: Vec<_> = s
-        .cracks
-        .list
-        .iter()
-        .map(|c| nalgebra::Vector2::new(0.5 * delta * c.normal.x.signum(), 0.0))
-        .collect();
-    let enriched = |j: usize| s.cracks.of_particle[j] != cpm::crack::NONE;
     let (mut checked, mut mixed, mut worst) = (0, 0, 0.0f64);
-    for (p, pt) in s.cracks.points.iter().enumerate() {
-        let row = e.mls_offsets[p] as usize..e.mls_offsets[p + 1] as usize;
-        if !row.clone().all(|k| enriched(e.mls_particle[k] as usize)) {
-            continue;
-        }
+    for (p, row, error) in rigid_opening(&model, &s.cracks) {
         checked += 1;
         // A point of the first crack whose row holds the second's enrichments.
-        if (pt.crack as usize) < of_first
-            && row
-                .clone()
-                .any(|k| s.cracks.of_particle[e.mls_particle[k] as usize] as usize >= of_first)
+        if (s.cracks.points[p].crack as usize) < of_first
+            && row.iter().any(|&j| s.cracks.of_particle[j] as usize >= of_first)
         {
             mixed += 1;
         }
-        let j = e.jump(&ue, p);
-        worst = worst.max(((j.x - delta).abs() + j.y.abs()) / delta);
+        worst = worst.max(error);
     }
     println!("two collinear cracks: {checked} fully enriched cohesive points ({mixed} of the first crack reaching the second's enrichments), worst relative error of the measured opening {worst:.1e}");
     assert!(mixed > 0, "the configuration tests nothing");
     assert!(worst < 1e-9, "opening measured with relative error {worst:e}");
+}
+
+/// A rigid opening `delta` along x of cracks with normals along x (each
+/// enrichment `u~ = delta / 2` on its normal's side) measured at the
+/// cohesive points whose rows hold only enriched particles: per such point,
+/// its index, the particles of its row, and the relative error of the
+/// measured jump.
+fn rigid_opening(model: &cpm::Model<2>, cracks: &cpm::crack::Cracks<2>) -> Vec<(usize, Vec<usize>, f64)> {
+    let e = cpm::crack::enrichment::Enrichment::build(model, cracks);
+    let delta = 1e-7;
+    let ue: Vec<_> = cracks
+        .list
+        .iter()
+        .map(|c| nalgebra::Vector2::new(0.5 * delta * c.normal.x.signum(), 0.0))
+        .collect();
+    (0..cracks.points.len())
+        .filter_map(|p| {
+            let row: Vec<usize> = (e.mls_offsets[p] as usize..e.mls_offsets[p + 1] as usize)
+                .map(|k| e.mls_particle[k] as usize)
+                .collect();
+            row.iter().all(|&j| cracks.of_particle[j] != cpm::crack::NONE).then(|| {
+                let j = e.jump(&ue, p);
+                (p, row, ((j.x - delta).abs() + j.y.abs()) / delta)
+            })
+        })
+        .collect()
 }
 
 /// The notched glass strip (examples/notched-glass-strip.toml: a sudden
@@ -503,23 +512,10 @@ fn a_segment_length_longer_than_the_support_is_cut_and_opens_over_its_length() {
                 wrong += 1;
             }
         }
-        let e = cpm::crack::enrichment::Enrichment::build(&model, &s.cracks);
-        let delta = 1e-7;
-        let ue: Vec<_> = s
-            .cracks
-            .list
-            .iter()
-            .map(|c| nalgebra::Vector2::new(0.5 * delta * c.normal.x.signum(), 0.0))
-            .collect();
-        let enriched = |j: usize| s.cracks.of_particle[j] != cpm::crack::NONE;
         let (mut covered, mut worst) = (0.0, 0.0f64);
-        for (p, pt) in s.cracks.points.iter().enumerate() {
-            let row = e.mls_offsets[p] as usize..e.mls_offsets[p + 1] as usize;
-            if row.clone().all(|k| enriched(e.mls_particle[k] as usize)) {
-                covered += pt.weight;
-                let j = e.jump(&ue, p);
-                worst = worst.max(((j.x - delta).abs() + j.y.abs()) / delta);
-            }
+        for (p, _, error) in rigid_opening(&model, &s.cracks) {
+            covered += s.cracks.points[p].weight;
+            worst = worst.max(error);
         }
         println!(
             "segment half length {:.2} support radii: {} enriched, {wrong} wrong; opens uniformly over {:.3} mm (worst error {worst:.1e})",
