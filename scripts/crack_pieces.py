@@ -22,6 +22,24 @@ from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
 
 
+def last_pieces(run, tool):
+    """The crack pieces of a run's last cracks_*.vtp: its name, the points,
+    each piece's two point indices and its `damage` (exits naming `tool`
+    when the run has none)."""
+    files = sorted(glob.glob(f"{run}/cracks_*.vtp"))
+    if not files:
+        print(f"{tool}: no cracks_*.vtp in {run}")
+        sys.exit(1)
+    r = vtkXMLPolyDataReader()
+    r.SetFileName(files[-1])
+    r.Update()
+    pd = r.GetOutput()
+    damage = vtk_to_numpy(pd.GetCellData().GetArray("damage"))
+    pts = vtk_to_numpy(pd.GetPoints().GetData())
+    ends = np.array([[pd.GetCell(i).GetPointId(0), pd.GetCell(i).GetPointId(1)] for i in range(pd.GetNumberOfCells())])
+    return files[-1], pts, ends, damage
+
+
 def lines_through(a, b, full, ri, ro, gap):
     """Crack lines (pieces grouped by midpoint angle) and their radial cover."""
     ra, rb = np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1])
@@ -69,20 +87,10 @@ def main():
         print(__doc__)
         sys.exit(2)
     run, g = args[0], float(args[1])
-    files = sorted(glob.glob(f"{run}/cracks_*.vtp"))
-    if not files:
-        print(f"crack_pieces: no cracks_*.vtp in {run}")
-        sys.exit(1)
-    r = vtkXMLPolyDataReader()
-    r.SetFileName(files[-1])
-    r.Update()
-    pd = r.GetOutput()
-    damage = vtk_to_numpy(pd.GetCellData().GetArray("damage"))
-    pts = vtk_to_numpy(pd.GetPoints().GetData())
-    ends = np.array([[pd.GetCell(i).GetPointId(0), pd.GetCell(i).GetPointId(1)] for i in range(pd.GetNumberOfCells())])
+    name, pts, ends, damage = last_pieces(run, "crack_pieces")
     length = np.linalg.norm(pts[ends[:, 1]] - pts[ends[:, 0]], axis=1)
     full = damage >= 1.0
-    print(f"{files[-1]}: {len(length)} pieces")
+    print(f"{name}: {len(length)} pieces")
     print(f"fully open: {length[full].sum() * 1e3:.3f} mm, G_c x length {g * length[full].sum():.4f}")
     partly = ~full
     print(f"partly open: {length[partly].sum() * 1e3:.3f} mm, dissipated {g * (length[partly] * damage[partly]).sum():.4f}")

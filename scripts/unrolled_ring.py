@@ -12,7 +12,6 @@ Usage: unrolled_ring.py RUN_DIR OUT.png ARC_FROM ARC_TO --ring INNER OUTER
 """
 import collections
 import csv
-import glob
 import math
 import os
 import sys
@@ -22,8 +21,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from vtkmodules.util.numpy_support import vtk_to_numpy
-from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from crack_pieces import last_pieces  # noqa: E402
 
 
 def events(run):
@@ -53,17 +53,7 @@ def main():
     inner, outer = float(args[k + 1]), float(args[k + 2])
     del args[k : k + 3]
     run, out, s0, s1 = args[0], args[1], float(args[2]), float(args[3])
-    files = sorted(glob.glob(os.path.join(run, "cracks_*.vtp")))
-    if not files:
-        print(f"unrolled_ring: no cracks_*.vtp in {run}")
-        sys.exit(1)
-    r = vtkXMLPolyDataReader()
-    r.SetFileName(files[-1])
-    r.Update()
-    pd = r.GetOutput()
-    pts = vtk_to_numpy(pd.GetPoints().GetData())
-    damage = vtk_to_numpy(pd.GetCellData().GetArray("damage"))
-    conn = vtk_to_numpy(pd.GetLines().GetConnectivityArray()).reshape(-1, 2)
+    name, pts, conn, damage = last_pieces(run, "unrolled_ring")
     mean = 0.5 * (inner + outer)
 
     def unroll(p):
@@ -79,7 +69,7 @@ def main():
     ax.set_ylim(-0.05 * (outer - inner) * 1e6, 1.05 * (outer - inner) * 1e6)
     ax.set_xlabel("arc (mm)")
     ax.set_ylabel("from the inner face (um)")
-    ax.set_title(f"{files[-1]}: red fully open, else by opening (dark shut)")
+    ax.set_title(f"{name}: red fully open, else by opening (dark shut)")
     fig.savefig(out, dpi=80, bbox_inches="tight")
     print(f"wrote {out}")
     events(run)
