@@ -58,6 +58,10 @@ enum Command {
         /// Keep `checkpoint.bin` after the run finishes (removed by default).
         #[arg(long)]
         keep_checkpoint: bool,
+        /// Print the time and bytes per stage of the step (always in
+        /// `summary.json`, `profile`).
+        #[arg(long)]
+        profile: bool,
     },
     /// Validate a case and print what the run will be, without running it.
     Check {
@@ -74,6 +78,9 @@ enum Command {
         /// Keep `checkpoint.bin` after the run finishes (removed by default).
         #[arg(long)]
         keep_checkpoint: bool,
+        /// Print the time and bytes per stage of the step.
+        #[arg(long)]
+        profile: bool,
     },
     /// Run a case over the Cartesian product of varied keys and seeds;
     /// rerunning the same command skips the runs already finished.
@@ -278,6 +285,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             args,
             out,
             keep_checkpoint,
+            profile,
         } => {
             let case = load(&args)?;
             let out = out.unwrap_or_else(|| default_out_dir(&case));
@@ -295,7 +303,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             let p = plan(&case, &model, rayon::current_num_threads());
             print_plan(&case, &p, &out);
             refuse(&case, &p, args.force)?;
-            execute(&case, &model, &p, &out, None, keep_checkpoint)
+            execute(&case, &model, &p, &out, None, keep_checkpoint, profile)
         }
         Command::Sweep {
             args,
@@ -308,6 +316,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             dir,
             threads,
             keep_checkpoint,
+            profile,
         } => {
             set_threads(threads)?;
             if dir.join("summary.json").exists() {
@@ -336,7 +345,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 p.steps,
                 ck.state.time
             );
-            execute(&case, &model, &p, &dir, Some(ck), keep_checkpoint)
+            execute(&case, &model, &p, &dir, Some(ck), keep_checkpoint, profile)
         }
     }
 }
@@ -415,6 +424,43 @@ fn sweep(
     Ok(())
 }
 
+/// The per-stage table of `--profile`: time, share, bytes per step and
+/// bandwidth of each stage, and the time per particle-step.
+fn print_profile(s: &cpm::output::summary::Summary) {
+    let steps = s
+        .profile
+        .iter()
+        .find(|r| r.stage == "kick_drift")
+        .map_or(0, |r| r.calls);
+    say!(
+        "profile              stage                calls   time (s)  share   MB per call   GB/s   ns per particle-step"
+    );
+    for r in &s.profile {
+        let per_call = if r.calls > 0 {
+            r.bytes / r.calls as f64 / 1e6
+        } else {
+            0.0
+        };
+        let ns = if steps > 0 {
+            1e9 * r.seconds / (steps as f64 * s.particles as f64)
+        } else {
+            0.0
+        };
+        let (mb, gbs) = if r.bytes > 0.0 {
+            (format!("{per_call:11.2}"), format!("{:6.2}", r.gigabytes_per_second))
+        } else {
+            (format!("{:>11}", "-"), format!("{:>6}", "-"))
+        };
+        say!(
+            "                     {:<20} {:>6} {:>10.3} {:>5.1} % {mb}   {gbs}   {ns:.1}",
+            r.stage,
+            r.calls,
+            r.seconds,
+            100.0 * r.share
+        );
+    }
+}
+
 /// Runs (or resumes) with the progress bar and prints the outcome.
 fn execute(
     case: &Case,
@@ -423,6 +469,7 @@ fn execute(
     out: &std::path::Path,
     resume: Option<cpm::output::checkpoint::Checkpoint>,
     keep_checkpoint: bool,
+    profile: bool,
 ) -> Result<(), Failure> {
     let resumed_at = resume.as_ref().map(|ck| ck.state.step);
     let bar = ProgressBar::with_draw_target(Some(p.steps), ProgressDrawTarget::stderr());
@@ -465,6 +512,9 @@ fn execute(
             s.particle_steps_per_second,
             s.threads
         ),
+    }
+    if profile {
+        print_profile(&s);
     }
     // A finished run needs no checkpoint: it cannot be resumed.
     let ck = out.join(cpm::output::checkpoint::FILE);

@@ -189,10 +189,63 @@ fn check_prints_the_plan_without_running() {
     }
 }
 
+/// `--profile` of a fracture run: every stage of the step and of the loop
+/// ran as often as the run says (steps, history rows, snapshots), their
+/// shares sum to one, and the console prints each with its bandwidth.
+fn profile_adds_up(summary: &serde_json::Value, d: &Path, said: &str) {
+    let rows = summary["profile"].as_array().expect("summary.json has profile");
+    let stage = |name: &str| rows.iter().find(|r| r["stage"] == name);
+    let calls = |name: &str| stage(name).map_or(0, |r| r["calls"].as_u64().unwrap());
+    let steps = summary["steps"].as_u64().unwrap();
+    assert_eq!(calls("kick_drift"), steps);
+    // The forces at t = 0 take a stress pass and a force pass too.
+    assert_eq!(calls("stress_damage"), steps + 1);
+    assert_eq!(calls("forces"), steps + 1);
+    assert_eq!(calls("crack_check"), steps);
+    let cracking = calls("enriched_forces");
+    assert!(cracking > 0 && cracking < steps, "{cracking} steps with cracks");
+    assert_eq!(calls("cohesive"), cracking);
+    let insertions = calls("insertion_rebuild");
+    assert!(insertions > 0 && insertions < cracking, "{insertions} insertions");
+    let history = std::fs::read_to_string(d.join("history.csv")).unwrap();
+    assert_eq!(calls("history"), history.lines().count() as u64 - 1);
+    let fragments = calls("fragments");
+    assert!(
+        fragments > 0 && fragments < calls("history"),
+        "{fragments} fragment counts"
+    );
+    let pvd = std::fs::read_to_string(d.join("particles.pvd")).unwrap();
+    assert_eq!(calls("output"), pvd.matches("part=\"0\"").count() as u64);
+    let share: f64 = rows.iter().map(|r| r["share"].as_f64().unwrap()).sum();
+    assert!((share - 1.0).abs() < 1e-9, "shares sum to {share}");
+    let wall = summary["wall_seconds"].as_f64().unwrap();
+    let seconds: f64 = rows.iter().map(|r| r["seconds"].as_f64().unwrap()).sum();
+    assert!(
+        seconds <= wall && seconds > 0.9 * wall,
+        "stages {seconds} s of a {wall} s loop"
+    );
+    // Bytes per call: the stress pass streams more than the kick, and
+    // each stage's bandwidth is its bytes over its time.
+    let per_call = |name: &str| {
+        let r = stage(name).unwrap();
+        r["bytes"].as_f64().unwrap() / r["calls"].as_f64().unwrap()
+    };
+    assert!(per_call("stress_damage") > 5.0 * per_call("kick_drift"));
+    for r in rows {
+        let (b, t) = (r["bytes"].as_f64().unwrap(), r["seconds"].as_f64().unwrap());
+        let gbs = r["gigabytes_per_second"].as_f64().unwrap();
+        assert!((gbs - b / t / 1e9).abs() <= 1e-9 * gbs.max(1.0), "{r}");
+        assert!(
+            said.contains(r["stage"].as_str().unwrap()),
+            "--profile does not print {r}"
+        );
+    }
+}
+
 #[test]
 fn default_run_writes_summary_history_and_snapshots() {
     let d = temp_dir("default");
-    let o = cpm(&["run", "--out", d.to_str().unwrap()]);
+    let o = cpm(&["run", "--out", d.to_str().unwrap(), "--profile"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let summary: serde_json::Value = summary_of(&d);
     for key in [
@@ -235,6 +288,7 @@ fn default_run_writes_summary_history_and_snapshots() {
     assert!(summary["laws"]["chain"]["fragments"].as_u64().unwrap() > 10);
     assert_eq!(summary["fragments"]["arc_lengths"].as_array().unwrap().len() as u64, n);
     let said = String::from_utf8_lossy(&o.stdout);
+    profile_adds_up(&summary, &d, &said);
     for w in [
         "fragments",
         "Zhou-Molinari-Ramesh",
@@ -469,7 +523,7 @@ fn a_killed_run_resumes_to_bitwise_the_same_outputs() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let summary = |d: &Path| {
         let mut v: serde_json::Value = summary_of(d);
-        for k in ["wall_seconds", "particle_steps_per_second", "threads"] {
+        for k in ["wall_seconds", "particle_steps_per_second", "threads", "profile"] {
             v.as_object_mut().unwrap().remove(k);
         }
         v

@@ -11,6 +11,7 @@ use crate::output::history::{FractureRow, History};
 use crate::output::summary::{CrackSummary, Summary, SCHEMA_VERSION};
 use crate::output::vtk::{vtp_lines_bytes, vtu_bytes, write_pvd, CellArray, PvdEntry};
 use crate::output::{write_atomic, OutputError};
+use crate::solver::profile::{Profile, Stage};
 use crate::solver::{critical_time_step, CriticalStep, Schedule, State, Stepper};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -661,11 +662,16 @@ pub fn run_from(
     let mut last_report = Instant::now();
     let mut last_checkpoint = Instant::now();
     let steps_at_start = state.step;
+    // The run loop's own stages (the step's are the stepper's).
+    let mut around = Profile::default();
     let record = |stepper: &Stepper<2>,
                   state: &State<2>,
                   history: &mut History,
-                  frag_cache: &mut ((usize, usize), usize, f64)|
+                  frag_cache: &mut ((usize, usize), usize, f64),
+                  around: &mut Profile|
      -> Result<(), RunError> {
+        let since = Instant::now();
+        let mut identifying = 0.0;
         let e = stepper.energy(state);
         let p = stepper.momentum(state);
         let finite = e.kinetic.is_finite() && e.strain.is_finite();
@@ -703,6 +709,7 @@ pub fn run_from(
                 let key = (state.cracks.list.len(), state.cracks.fully_open(&f.law));
                 let due = state.time >= frag_cache.2 + 0.01 * case.time.end || state.step >= plan.steps;
                 if frag_cache.0 != key && due {
+                    let start = Instant::now();
                     *frag_cache = (
                         key,
                         if key.0 == 0 {
@@ -712,6 +719,9 @@ pub fn run_from(
                         },
                         state.time,
                     );
+                    // The history stage's time is its own: it started before.
+                    identifying = start.elapsed().as_secs_f64();
+                    around.add(Stage::Fragments, start, 0);
                 }
                 FractureRow {
                     cracked_particles: state.cracks.list.iter().filter(|c| c.is_primary()).count(),
@@ -720,13 +730,14 @@ pub fn run_from(
             }
         };
         history.row(state.time, state.step, &e, [p.x, p.y], fr)?;
+        around.add_seconds(Stage::History, since.elapsed().as_secs_f64() - identifying, 0);
         Ok(())
     };
     loop {
         let t = state.time;
         let last = state.step >= plan.steps;
         if reached(t, next_hist, hist_every) || last {
-            if let Err(e) = record(&stepper, &state, &mut history, &mut frag_cache) {
+            if let Err(e) = record(&stepper, &state, &mut history, &mut frag_cache, &mut around) {
                 // Keep the blown-up state for inspection (best effort).
                 if matches!(e, RunError::NonFinite { .. }) {
                     let _ = snaps.write(&stepper, &state);
@@ -735,11 +746,14 @@ pub fn run_from(
             }
             advance_past(&mut next_hist, t, hist_every);
         }
+        let since = Instant::now();
         if reached(t, next_snap, snap_every) || (last && snap_every == 0.0) {
             snaps.write(&stepper, &state)?;
             advance_past(&mut next_snap, t, snap_every);
+            around.add(Stage::Output, since, 0);
         } else if last && snaps.entries.last().is_none_or(|e| e.time < t) {
             snaps.write(&stepper, &state)?;
+            around.add(Stage::Output, since, 0);
         }
         if last {
             break;
@@ -769,7 +783,9 @@ pub fn run_from(
                 },
                 state: state.clone(),
             };
+            let since = Instant::now();
             ck.write(out)?;
+            around.add(Stage::Output, since, 0);
             last_checkpoint = Instant::now();
             if stopping {
                 return Err(RunError::Interrupted {
@@ -792,6 +808,8 @@ pub fn run_from(
         }
     }
     let wall = started.elapsed().as_secs_f64();
+    let mut profile = stepper.profile().clone();
+    profile.merge(&around);
     let energy = stepper.energy(&state);
     let p = stepper.momentum(&state);
     let fragments = model
@@ -831,6 +849,7 @@ pub fn run_from(
             .as_ref()
             .map(|f| CrackSummary::of(model, &state.cracks, &f.law)),
         fragments,
+        profile: profile.rows(),
     };
     let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError {
         path: out.join("summary.json"),

@@ -173,7 +173,56 @@ fn stored_energies_and_updated_enrichment_rows_match_a_recomputation() {
             *st.enrichment() == cpm::crack::enrichment::Enrichment::build(&model, &s.cracks),
             "{tag}: the incrementally updated enrichment rows differ from a fresh build"
         );
+        transposes_agree(&model, &s.cracks, st.enrichment(), tag);
     }
+}
+
+/// The enrichment's transposed rows hold, in order, what the rows they are
+/// gathered in place of hold: each point's enriched gradients are the
+/// crack-major entries at that point in crack order (divided by the
+/// point's weight), and each crack's cohesive factors are the jump entries
+/// of that crack in point order (times the point's weight). Those orders
+/// make the parallel gathers bitwise the serial scatters they replaced.
+fn transposes_agree(
+    model: &cpm::Model<2>,
+    cracks: &cpm::crack::Cracks<2>,
+    e: &cpm::crack::enrichment::Enrichment<2>,
+    tag: &str,
+) {
+    let nq = model.quadrature.len();
+    let mut point_rows = vec![Vec::new(); nq];
+    for c in 0..cracks.list.len() {
+        for k in e.crack_offsets[c] as usize..e.crack_offsets[c + 1] as usize {
+            let q = e.crack_point[k] as usize;
+            point_rows[q].push((
+                c as u32,
+                (e.crack_grad[k] / model.quadrature.weight[q]).map(f64::to_bits),
+            ));
+        }
+    }
+    for (q, row) in point_rows.iter().enumerate() {
+        let range = e.point_offsets[q] as usize..e.point_offsets[q + 1] as usize;
+        let held: Vec<_> = range
+            .map(|k| (e.point_crack[k], e.point_grad[k].map(f64::to_bits)))
+            .collect();
+        assert_eq!(&held, row, "{tag}: point {q}'s enriched row");
+    }
+    let mut crack_rows = vec![Vec::new(); cracks.list.len()];
+    for (p, pt) in cracks.points.iter().enumerate() {
+        for j in e.jump_offsets[p] as usize..e.jump_offsets[p + 1] as usize {
+            crack_rows[e.jump_crack[j] as usize].push((p as u32, (pt.weight * e.jump_coef[j]).to_bits()));
+        }
+    }
+    let mut entries = 0;
+    for (c, row) in crack_rows.iter().enumerate() {
+        let range = e.jump_by_crack_offsets[c] as usize..e.jump_by_crack_offsets[c + 1] as usize;
+        let held: Vec<_> = range
+            .map(|j| (e.jump_by_crack_point[j], e.jump_by_crack_coef[j].to_bits()))
+            .collect();
+        assert_eq!(&held, row, "{tag}: crack {c}'s cohesive row");
+        entries += row.len();
+    }
+    assert!(entries > 0, "{tag}: no cohesive entries to check");
 }
 
 /// Two radial notches through a thin ring make two fragments, for notches

@@ -12,6 +12,7 @@ use super::Cracks;
 use crate::mls::{self, MlsRow};
 use crate::model::Model;
 use nalgebra::SVector;
+use rayon::prelude::*;
 
 /// Derived enrichment rows.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -36,6 +37,17 @@ pub struct Enrichment<const D: usize> {
     pub jump_crack: Vec<u32>,
     /// Jump coefficient of each entry.
     pub jump_coef: Vec<f64>,
+    /// The jump rows by crack (`len = cracks + 1` offsets): for each
+    /// enrichment, its cohesive points and coefficients in point order, so
+    /// that the cohesive forces are gathered per crack in parallel, in the
+    /// order a scatter over the points would add them.
+    pub jump_by_crack_offsets: Vec<u32>,
+    /// Cohesive point of each crack-major jump entry.
+    pub jump_by_crack_point: Vec<u32>,
+    /// Of each crack-major jump entry, its cohesive point's weight times
+    /// its jump coefficient: the factor of the point's traction in the
+    /// crack's cohesive force.
+    pub jump_by_crack_coef: Vec<f64>,
     /// Momentum coefficient of each enrichment, `int rho psi N_I dV` over
     /// the quadrature points (kg per m in 2D): the enriched degrees of
     /// freedom's share of the body's momentum is `sum_c m_c v~_c`.
@@ -96,29 +108,9 @@ impl<const D: usize> Enrichment<D> {
             self.momentum_mass
                 .push(psi_volume * model.particles.mass[i] / model.particles.volume[i]);
         }
+        let old = self.cracks;
         self.cracks = nc;
-        // Point-major by counting sort (cracks ascending within a point).
-        let mut per_point = vec![0u32; q.len() + 1];
-        for &qi in &self.crack_point {
-            per_point[qi as usize + 1] += 1;
-        }
-        for i in 0..q.len() {
-            per_point[i + 1] += per_point[i];
-        }
-        let total = self.crack_point.len();
-        self.point_crack = vec![0; total];
-        self.point_grad = vec![SVector::zeros(); total];
-        let mut fill = per_point.clone();
-        for c in 0..nc {
-            for k in self.crack_offsets[c] as usize..self.crack_offsets[c + 1] as usize {
-                let qi = self.crack_point[k] as usize;
-                let at = fill[qi] as usize;
-                self.point_crack[at] = c as u32;
-                self.point_grad[at] = self.crack_grad[k] / q.weight[qi];
-                fill[qi] += 1;
-            }
-        }
-        self.point_offsets = per_point;
+        self.merge_point_major(q, old);
         // Shape-function rows of the new cohesive points (the points do not move).
         if self.mls_offsets.is_empty() {
             self.mls_offsets.push(0);
@@ -143,40 +135,149 @@ impl<const D: usize> Enrichment<D> {
             }
             self.mls_offsets.push(self.mls_particle.len() as u32);
         }
-        // Jump coefficients at every cohesive point.
+        // Jump coefficients at every cohesive point (in parallel, joined in
+        // point order).
+        let eps = 1e-6 * model.spacing;
+        let tol = 0.5 * model.spacing;
+        let (offsets, ids) = cracks.by_particle();
+        let (mls_offsets, mls_particle, mls_value) = (&self.mls_offsets, &self.mls_particle, &self.mls_value);
+        let rows: Vec<Vec<(u32, f64)>> = cracks
+            .points
+            .par_iter()
+            .with_min_len(256)
+            .enumerate()
+            .map(|(p, pt)| {
+                let n = cracks.list[pt.crack as usize].normal;
+                let (above, below) = (pt.position + n * eps, pt.position - n * eps);
+                let mut row = Vec::new();
+                for k in mls_offsets[p] as usize..mls_offsets[p + 1] as usize {
+                    let j = mls_particle[k] as usize;
+                    for &c in &ids[offsets[j] as usize..offsets[j + 1] as usize] {
+                        let crack = &cracks.list[c as usize];
+                        // An enrichment with a line collinear to the point's
+                        // (near-parallel, within half a spacing) is the same
+                        // crack line, as `insert` treats it: particles enriched
+                        // with it are not enriched again, and the point's piece
+                        // may be the only one there, so it jumps across the
+                        // point whatever the small offset.
+                        let dpsi = if crack.collinear(&pt.position, &n, tol) {
+                            2.0 * crack.normal.dot(&n).signum()
+                        } else {
+                            crack.psi(&above) - crack.psi(&below)
+                        };
+                        if dpsi != 0.0 {
+                            row.push((c, mls_value[k] * dpsi));
+                        }
+                    }
+                }
+                row
+            })
+            .collect();
         self.jump_offsets.clear();
         self.jump_crack.clear();
         self.jump_coef.clear();
         self.jump_offsets.push(0);
-        let eps = 1e-6 * model.spacing;
-        let tol = 0.5 * model.spacing;
-        let (offsets, ids) = cracks.by_particle();
-        for (p, pt) in cracks.points.iter().enumerate() {
-            let n = cracks.list[pt.crack as usize].normal;
-            let (above, below) = (pt.position + n * eps, pt.position - n * eps);
-            for k in self.mls_offsets[p] as usize..self.mls_offsets[p + 1] as usize {
-                let j = self.mls_particle[k] as usize;
-                for &c in &ids[offsets[j] as usize..offsets[j + 1] as usize] {
-                    let crack = &cracks.list[c as usize];
-                    // An enrichment with a line collinear to the point's
-                    // (near-parallel, within half a spacing) is the same
-                    // crack line, as `insert` treats it: particles enriched
-                    // with it are not enriched again, and the point's piece
-                    // may be the only one there, so it jumps across the
-                    // point whatever the small offset.
-                    let dpsi = if crack.collinear(&pt.position, &n, tol) {
-                        2.0 * crack.normal.dot(&n).signum()
-                    } else {
-                        crack.psi(&above) - crack.psi(&below)
-                    };
-                    if dpsi != 0.0 {
-                        self.jump_crack.push(c);
-                        self.jump_coef.push(self.mls_value[k] * dpsi);
-                    }
-                }
+        for row in &rows {
+            for &(c, coef) in row {
+                self.jump_crack.push(c);
+                self.jump_coef.push(coef);
             }
             self.jump_offsets.push(self.jump_crack.len() as u32);
         }
+        // The same entries by crack, in point order (counting sort).
+        let mut by_crack = vec![0u32; nc + 1];
+        for &c in &self.jump_crack {
+            by_crack[c as usize + 1] += 1;
+        }
+        for k in 0..nc {
+            by_crack[k + 1] += by_crack[k];
+        }
+        let total = self.jump_crack.len();
+        self.jump_by_crack_point = vec![0; total];
+        self.jump_by_crack_coef = vec![0.0; total];
+        let mut fill = by_crack.clone();
+        for p in 0..cracks.points.len() {
+            for j in self.jump_offsets[p] as usize..self.jump_offsets[p + 1] as usize {
+                let c = self.jump_crack[j] as usize;
+                let at = fill[c] as usize;
+                self.jump_by_crack_point[at] = p as u32;
+                self.jump_by_crack_coef[at] = cracks.points[p].weight * self.jump_coef[j];
+                fill[c] += 1;
+            }
+        }
+        self.jump_by_crack_offsets = by_crack;
+    }
+
+    /// Point-major rows (cracks ascending within a point): each point's
+    /// entries of the cracks before `old` as they were, then those of the
+    /// cracks from `old` on, which only were appended. Points are filled
+    /// in parallel blocks, each writing its own part of the rows: the
+    /// result is that of a counting sort of all entries, bitwise.
+    fn merge_point_major(&mut self, q: &crate::quadrature::Quadrature<D>, old: usize) {
+        let nq = q.len();
+        let old_offsets = if self.point_offsets.is_empty() {
+            vec![0u32; nq + 1]
+        } else {
+            std::mem::take(&mut self.point_offsets)
+        };
+        // The new cracks' entries by point (counting sort of those only).
+        let first = self.crack_offsets[old] as usize;
+        let mut new_offsets = vec![0u32; nq + 1];
+        for &qi in &self.crack_point[first..] {
+            new_offsets[qi as usize + 1] += 1;
+        }
+        for i in 0..nq {
+            new_offsets[i + 1] += new_offsets[i];
+        }
+        let added = self.crack_point.len() - first;
+        let (mut new_crack, mut new_grad) = (vec![0u32; added], vec![SVector::<f64, D>::zeros(); added]);
+        let mut fill = new_offsets.clone();
+        for c in old..self.cracks {
+            for k in self.crack_offsets[c] as usize..self.crack_offsets[c + 1] as usize {
+                let qi = self.crack_point[k] as usize;
+                let at = fill[qi] as usize;
+                new_crack[at] = c as u32;
+                new_grad[at] = self.crack_grad[k] / q.weight[qi];
+                fill[qi] += 1;
+            }
+        }
+        let offsets: Vec<u32> = (0..=nq).map(|i| old_offsets[i] + new_offsets[i]).collect();
+        let total = offsets[nq] as usize;
+        let (old_crack, old_grad) = (
+            std::mem::take(&mut self.point_crack),
+            std::mem::take(&mut self.point_grad),
+        );
+        let mut crack_out = vec![0u32; total];
+        let mut grad_out = vec![SVector::<f64, D>::zeros(); total];
+        // Disjoint output blocks of BLOCK points each.
+        const BLOCK: usize = 1024;
+        let mut blocks = Vec::with_capacity(nq.div_ceil(BLOCK));
+        let (mut rest_c, mut rest_g) = (crack_out.as_mut_slice(), grad_out.as_mut_slice());
+        for b in (0..nq).step_by(BLOCK) {
+            let e = (b + BLOCK).min(nq);
+            let len = (offsets[e] - offsets[b]) as usize;
+            let (hc, tc) = std::mem::take(&mut rest_c).split_at_mut(len);
+            let (hg, tg) = std::mem::take(&mut rest_g).split_at_mut(len);
+            blocks.push((b..e, hc, hg));
+            rest_c = tc;
+            rest_g = tg;
+        }
+        blocks.into_par_iter().for_each(|(points, out_c, out_g)| {
+            let mut at = 0;
+            for p in points {
+                let (o0, o1) = (old_offsets[p] as usize, old_offsets[p + 1] as usize);
+                let (n0, n1) = (new_offsets[p] as usize, new_offsets[p + 1] as usize);
+                out_c[at..at + o1 - o0].copy_from_slice(&old_crack[o0..o1]);
+                out_g[at..at + o1 - o0].copy_from_slice(&old_grad[o0..o1]);
+                at += o1 - o0;
+                out_c[at..at + n1 - n0].copy_from_slice(&new_crack[n0..n1]);
+                out_g[at..at + n1 - n0].copy_from_slice(&new_grad[n0..n1]);
+                at += n1 - n0;
+            }
+        });
+        self.point_offsets = offsets;
+        self.point_crack = crack_out;
+        self.point_grad = grad_out;
     }
 
     /// Enriched part of the displacement gradient at point `q`.

@@ -10,12 +10,22 @@ use rayon::prelude::*;
 /// Kernel-weighted non-local average of a point field at particle `i`
 /// (MODEL.md eq. 14).
 pub fn nonlocal<const D: usize>(model: &Model<D>, field: &[SMatrix<f64, D, D>], i: usize) -> SMatrix<f64, D, D> {
+    nonlocal_of(model, |q| field[q], i)
+}
+
+/// [`nonlocal`] of a point field given by its value at each point.
+#[inline]
+pub fn nonlocal_of<const D: usize, F: Fn(usize) -> SMatrix<f64, D, D>>(
+    model: &Model<D>,
+    field: F,
+    i: usize,
+) -> SMatrix<f64, D, D> {
     let t = &model.quadrature.by_particle;
     let w = &model.quadrature.kernel_by_particle;
     let mut acc = SMatrix::<f64, D, D>::zeros();
     let mut wsum = 0.0;
     for k in t.range(i) {
-        acc += field[t.index[k] as usize] * w[k];
+        acc += field(t.index[k] as usize) * w[k];
         wsum += w[k];
     }
     acc / wsum
@@ -289,13 +299,15 @@ fn min_det<F: Fn(&SVector<f64, 2>) -> f64>(det: F) -> (f64, SVector<f64, 2>) {
 /// With `tips` (the crack-tip rule), a particle ahead of a free tip meets
 /// it when the non-local normal stress across the ray from the tip through
 /// it reaches its strength (its crack lies along the ray, from the tip),
-/// and a particle beside a crack does not crack.
+/// and a particle beside a crack does not crack. `cauchy` gives the Cauchy
+/// stress at a point (stored, or computed when asked: the stability
+/// criterion needs it only where it is met).
 #[allow(clippy::too_many_arguments)]
-pub fn candidates<const D: usize>(
+pub fn candidates<const D: usize, C: Fn(usize) -> SMatrix<f64, D, D> + Sync>(
     model: &Model<D>,
     criterion: Criterion,
     strength: &[f64],
-    cauchy: &[SMatrix<f64, D, D>],
+    cauchy: C,
     strain: &[SMatrix<f64, D, D>],
     kappa: &mut [f64],
     cracks: &Cracks<D>,
@@ -317,8 +329,8 @@ pub fn candidates<const D: usize>(
             if !cracks.can_crack(i) {
                 return None;
             }
-            let sigma = nonlocal(model, cauchy, i);
-            let found = |normal: SVector<f64, D>, from_tip| Candidate {
+            let stress = || nonlocal_of(model, &cauchy, i);
+            let found = |sigma: SMatrix<f64, D, D>, normal: SVector<f64, D>, from_tip| Candidate {
                 particle: i,
                 normal,
                 traction: sigma * normal,
@@ -327,6 +339,7 @@ pub fn candidates<const D: usize>(
             };
             if let Some(tips) = tips {
                 if let Some((end, dir)) = tips.ahead[i] {
+                    let sigma = stress();
                     let ray = (model.particles.position[i] - end).normalize();
                     let n = canonical(tangent_of(&ray));
                     let h = model.particles.support[i];
@@ -335,10 +348,10 @@ pub fn candidates<const D: usize>(
                     return if fast {
                         Some(Candidate {
                             fast_tip: Some(((end, dir), meets)),
-                            ..found(n, Some(end + ray * h))
+                            ..found(sigma, n, Some(end + ray * h))
                         })
                     } else {
-                        meets.then(|| found(n, Some(end + ray * h)))
+                        meets.then(|| found(sigma, n, Some(end + ray * h)))
                     };
                 }
                 if tips.beside[i] {
@@ -347,8 +360,9 @@ pub fn candidates<const D: usize>(
             }
             match criterion {
                 Criterion::Rankine => {
+                    let sigma = stress();
                     let (s1, n) = principal(&sigma);
-                    (s1 >= strength[i]).then(|| found(canonical(n), None))
+                    (s1 >= strength[i]).then(|| found(sigma, canonical(n), None))
                 }
                 Criterion::Stability => {
                     assert!(D == 2, "the stability scan is implemented in 2D");
@@ -360,21 +374,16 @@ pub fn candidates<const D: usize>(
                     let hist = *k;
                     let eff = m.effective(&e);
                     *k = hist.max(eff.0);
-                    // Undamaged (below the threshold) the tangent is elastic: stable.
+                    // Undamaged (below the threshold) the tangent is elastic:
+                    // stable; unloading it is the secant: stable.
                     if hist.max(eff.0) <= m.eps0 {
                         return None;
                     }
+                    let tangent = m.tangent(&model.material, &e, eff, hist);
+                    tangent.loading?;
                     let lift = |n: &SVector<f64, 2>| SVector::<f64, D>::from_fn(|c, _| n[c]);
-                    let (d, n2) = min_det(|n| {
-                        super::super::solver::step::determinant(&m.acoustic_with(
-                            &model.material,
-                            &e,
-                            eff,
-                            hist,
-                            &lift(n),
-                        ))
-                    });
-                    (d <= 0.0).then(|| found(canonical(lift(&n2)), None))
+                    let (d, n2) = min_det(|n| super::super::solver::step::determinant(&tangent.acoustic(&lift(n))));
+                    (d <= 0.0).then(|| found(stress(), canonical(lift(&n2)), None))
                 }
             }
         })

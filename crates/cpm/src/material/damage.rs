@@ -70,28 +70,52 @@ impl Mazars {
         kappa: f64,
         n: &SVector<f64, D>,
     ) -> SMatrix<f64, D, D> {
-        self.acoustic_with(mat, e, self.effective(e), kappa, n)
+        self.tangent(mat, e, self.effective(e), kappa).acoustic(n)
     }
 
-    /// [`Mazars::acoustic`] with the effective strain and its derivative
-    /// already computed (the scan over normals reuses them).
-    pub fn acoustic_with<const D: usize>(
+    /// The normal-independent parts of the tangent at strain `e` (with its
+    /// effective strain and derivative) and history `kappa`: a scan over
+    /// normals evaluates them once.
+    pub fn tangent<const D: usize>(
         &self,
         mat: &Elastic,
         e: &SMatrix<f64, D, D>,
         (eff, deff): (f64, SMatrix<f64, D, D>),
         kappa: f64,
-        n: &SVector<f64, D>,
-    ) -> SMatrix<f64, D, D> {
+    ) -> Tangent<D> {
         let k = kappa.max(eff);
         let d = self.damage(k);
-        let mut q = (n * n.transpose()) * ((1.0 - d) * (mat.lambda + mat.mu));
-        for i in 0..D {
-            q[(i, i)] += (1.0 - d) * mat.mu;
+        Tangent {
+            along: (1.0 - d) * (mat.lambda + mat.mu),
+            diagonal: (1.0 - d) * mat.mu,
+            loading: (eff >= kappa && eff > 0.0).then(|| (mat.stress(e), deff * self.slope(k))),
         }
-        if eff >= kappa && eff > 0.0 {
-            let sigma0 = mat.stress(e);
-            let dd = deff * self.slope(k);
+    }
+}
+
+/// The damage tangent `C_t = (1 - D) C - (C : eps) (x) dD/deps` in the
+/// parts its acoustic tensor needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tangent<const D: usize> {
+    /// `(1 - D)(lambda + mu)`, the factor of `n (x) n`.
+    pub along: f64,
+    /// `(1 - D) mu`, the factor of the identity.
+    pub diagonal: f64,
+    /// While loading: the undamaged stress `C : eps` and `dD/deps`.
+    pub loading: Option<(SMatrix<f64, D, D>, SMatrix<f64, D, D>)>,
+}
+
+impl<const D: usize> Tangent<D> {
+    /// Acoustic tensor `Q(n) = n . C_t . n`. Unloading it is the secant
+    /// `(1 - D)((lambda + mu) n (x) n + mu I)`, positive definite for
+    /// `D < 1`: only a loading point can lose stability.
+    #[inline]
+    pub fn acoustic(&self, n: &SVector<f64, D>) -> SMatrix<f64, D, D> {
+        let mut q = (n * n.transpose()) * self.along;
+        for i in 0..D {
+            q[(i, i)] += self.diagonal;
+        }
+        if let Some((sigma0, dd)) = &self.loading {
             q -= (sigma0 * n) * (dd * n).transpose();
         }
         q

@@ -55,6 +55,9 @@ pub struct Summary {
     /// and a strain-rate initial velocity).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub laws: Option<crate::laws::Comparison>,
+    /// Time and bytes per stage of the time loop (this session's steps
+    /// only after a resume; [`crate::solver::profile`]).
+    pub profile: Vec<crate::solver::profile::StageProfile>,
 }
 
 /// Crack statistics of a run.

@@ -1,6 +1,7 @@
 //! The explicit step: forces, lumped masses, the stable time step and the
 //! central-difference integrator.
 
+pub mod profile;
 pub mod state;
 pub mod step;
 pub mod timestep;

@@ -9,6 +9,7 @@
 //! Results are bitwise identical for any thread count: no pass scatters,
 //! and every reduction runs over fixed chunks combined in order.
 
+use super::profile::{bytes_of, Profile, Stage};
 use super::state::{Energy, State};
 use super::timestep::Schedule;
 use super::{deterministic_sum, deterministic_vector_sum};
@@ -19,6 +20,7 @@ use crate::material::damage::Mazars;
 use crate::model::Model;
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
+use std::time::Instant;
 
 /// Particles or points per parallel task: large enough to amortise scheduling.
 const MIN_LEN: usize = 512;
@@ -31,6 +33,9 @@ pub struct Workspace<const D: usize> {
     /// Per cohesive point: jump, traction and updated largest opening,
     /// evaluated in parallel before the (ordered, serial) force scatter.
     pub cohesive: Vec<(SVector<f64, D>, SVector<f64, D>, f64)>,
+    /// Per cohesive point: the work its traction did in the step, summed
+    /// in point order.
+    pub cohesive_work: Vec<f64>,
 }
 
 /// How stress is computed from the displacement gradient.
@@ -157,13 +162,13 @@ pub struct Stepper<'m, const D: usize> {
     /// The steps of the run.
     schedule: Schedule,
     work: Workspace<D>,
-    /// Cauchy stress per point (only with a crack criterion).
+    /// Cauchy stress per point (filled only for the Rankine check).
     cauchy: Vec<SMatrix<f64, D, D>>,
-    /// Green-Lagrange strain per point (only with the stability criterion).
+    /// Green-Lagrange strain per point (filled only for the stability check).
     strain: Vec<SMatrix<f64, D, D>>,
-    /// The crack check needs `cauchy` / `strain`. The stability criterion
-    /// needs damage, whose fused pass fills the strain; the buffers exist
-    /// under damage either way.
+    /// Whether the stress pass fills `cauchy` (Rankine) / `strain`
+    /// (stability). The stability criterion needs damage, whose fused pass
+    /// zips both buffers: they exist under damage either way.
     wants: (bool, bool),
     /// Enrichment rows of the current cracks.
     enrichment: Enrichment<D>,
@@ -182,6 +187,8 @@ pub struct Stepper<'m, const D: usize> {
     /// Whether the plain stress pass keeps the point energies (the damage
     /// pass computes them anyway and always keeps them).
     keep_energies: bool,
+    /// Time and bytes per stage of the steps taken.
+    profile: Profile,
 }
 
 /// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
@@ -222,7 +229,12 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// A stepper for `model` taking the steps of `schedule`.
     pub fn scheduled(model: &'m Model<D>, schedule: Schedule) -> Self {
         let dt = schedule.first;
-        let checks = model.fracture.as_ref().is_some_and(|f| f.criterion.is_some());
+        // The Cauchy stress is stored at every point for the Rankine check
+        // only; the stability check computes it where it is met.
+        let checks = model
+            .fracture
+            .as_ref()
+            .is_some_and(|f| f.criterion == Some(crate::case::Criterion::Rankine));
         let stability = model
             .fracture
             .as_ref()
@@ -245,6 +257,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
             work: Workspace {
                 pk1: vec![SMatrix::zeros(); model.quadrature.len()],
                 cohesive: Vec::new(),
+                cohesive_work: Vec::new(),
             },
             cauchy: buffer(checks || damage),
             strain: buffer(stability || damage),
@@ -255,6 +268,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
             point_energies: vec![0.0; model.quadrature.len()],
             energy_of: None,
             keep_energies: true,
+            profile: Profile::default(),
         }
     }
 
@@ -269,6 +283,8 @@ impl<'m, const D: usize> Stepper<'m, D> {
             vec![false; n]
         } else {
             (0..n)
+                .into_par_iter()
+                .with_min_len(MIN_LEN)
                 .map(|q| {
                     (e.point_offsets[q] as usize..e.point_offsets[q + 1] as usize)
                         .any(|k| cracks.list[e.point_crack[k] as usize].kind != crate::crack::CrackKind::Notch)
@@ -283,6 +299,16 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// turns it on only for the steps that end on a history row.
     pub fn keep_energies(&mut self, on: bool) {
         self.keep_energies = on;
+    }
+
+    /// Time and bytes per stage of the steps taken so far.
+    pub fn profile(&self) -> &Profile {
+        &self.profile
+    }
+
+    /// The counters, for the run loop's own stages (history, fragments, output).
+    pub fn profile_mut(&mut self) -> &mut Profile {
+        &mut self.profile
     }
 
     /// The model.
@@ -327,6 +353,55 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// Pass 2 on the state's displacements; with `update`, the damage
     /// histories advance (once per step) and the dissipation is booked.
     fn stresses(&mut self, s: &mut State<D>, update: bool) {
+        let since = Instant::now();
+        let bytes = self.stress_bytes(s, update);
+        self.stresses_untimed(s, update);
+        self.profile.add(Stage::Stress, since, bytes);
+    }
+
+    /// Bytes the stress pass streams: the rows, the displacements, and the
+    /// point arrays it reads or writes (written ones twice).
+    fn stress_bytes(&self, s: &State<D>, update: bool) -> usize {
+        let model = self.model;
+        let q = &model.quadrature;
+        let mut b = bytes_of(&q.rows.offsets)
+            + bytes_of(&q.rows.index)
+            + bytes_of(&q.rows.grad)
+            + bytes_of(&s.u)
+            + bytes_of(&s.damage)
+            + 2 * bytes_of(&self.work.pk1)
+            + bytes_of(&model.stiffness);
+        if !s.cracks.list.is_empty() {
+            let e = &self.enrichment;
+            b +=
+                bytes_of(&e.point_offsets) + bytes_of(&e.point_crack) + bytes_of(&e.point_grad) + bytes_of(&s.cracks.u);
+        }
+        if self.wants.0 {
+            b += 2 * bytes_of(&self.cauchy);
+        }
+        let damage = update
+            && model
+                .fracture
+                .as_ref()
+                .is_some_and(|f| matches!(f.damage, crate::case::Damage::Mazars { .. }));
+        if damage {
+            let f = model.fracture.as_ref().map_or(0, |f| bytes_of(&f.point_eps0));
+            b += 2
+                * (bytes_of(&s.kappa) + bytes_of(&s.damage_work) + bytes_of(&s.damage_driving) + bytes_of(&s.damage))
+                + 2 * bytes_of(&self.point_energies)
+                + bytes_of(&self.frozen)
+                + bytes_of(&q.weight)
+                + f;
+            if self.wants.1 {
+                b += 2 * bytes_of(&self.strain);
+            }
+        } else if self.keep_energies {
+            b += 2 * bytes_of(&self.point_energies) + bytes_of(&q.weight);
+        }
+        b
+    }
+
+    fn stresses_untimed(&mut self, s: &mut State<D>, update: bool) {
         let model = self.model;
         let enriched = (!s.cracks.list.is_empty()).then_some((&self.enrichment, s.cracks.u.as_slice()));
         let cauchy = self.wants.0.then_some(self.cauchy.as_mut_slice());
@@ -413,6 +488,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
         self.stresses(s, kick);
         let mass = &model.particles.mass;
         let half = if kick { 0.5 * self.dt } else { 0.0 };
+        let since = Instant::now();
         let pk1 = &self.work.pk1;
         s.force
             .par_iter_mut()
@@ -430,24 +506,27 @@ impl<'m, const D: usize> Stepper<'m, D> {
             s.force[i] += f;
             s.v[i] += f * (half / mass[i]);
         }
+        let t = &model.quadrature.by_particle;
+        let bytes = bytes_of(&t.offsets)
+            + bytes_of(&t.index)
+            + bytes_of(&t.grad)
+            + bytes_of(pk1)
+            + 2 * bytes_of(&s.force)
+            + 2 * bytes_of(&s.v)
+            + bytes_of(mass);
+        self.profile.add(Stage::Forces, since, bytes);
         if s.cracks.list.is_empty() {
             return;
         }
-        // Enriched internal forces: -sum_q P_q psi V_q grad N_I.
         let e = &self.enrichment;
         let c = &mut s.cracks;
-        c.force.par_iter_mut().enumerate().for_each(|(k, f)| {
-            let mut acc = SVector::<f64, D>::zeros();
-            for j in e.crack_offsets[k] as usize..e.crack_offsets[k + 1] as usize {
-                acc += pk1[e.crack_point[j] as usize] * e.crack_grad[j];
-            }
-            *f = -acc;
-        });
-        // Cohesive tractions on the enriched degrees of freedom.
-        if let Some(fr) = &model.fracture {
-            // The law at every point in parallel (each point reads only its
-            // own history), then the scatter and the work sum in point order.
-            let per_point = &mut self.work.cohesive;
+        // The cohesive law at every point in parallel (each point reads
+        // only its own history); with `kick`, the histories advance and the
+        // work increments are summed in point order.
+        let since = Instant::now();
+        let per_point = &mut self.work.cohesive;
+        let fracture = model.fracture.as_ref();
+        if let Some(fr) = fracture {
             per_point.resize(c.points.len(), (SVector::zeros(), SVector::zeros(), 0.0));
             let (points, list, ue) = (&c.points, &c.list, &c.u);
             per_point
@@ -471,36 +550,79 @@ impl<'m, const D: usize> Stepper<'m, D> {
                     );
                     *out = (jump, t, dmax);
                 });
-            let mut work = 0.0;
-            for p in 0..c.points.len() {
-                let (jump, t, dmax) = per_point[p];
-                let pt = c.points[p];
-                for j in e.jump_offsets[p] as usize..e.jump_offsets[p + 1] as usize {
-                    c.force[e.jump_crack[j] as usize] -= t * (pt.weight * e.jump_coef[j]);
+            if kick {
+                let increments = &mut self.work.cohesive_work;
+                increments.resize(c.points.len(), 0.0);
+                c.points
+                    .par_iter_mut()
+                    .zip(increments.par_iter_mut())
+                    .zip(per_point.par_iter())
+                    .with_min_len(MIN_LEN)
+                    .for_each(|((q, dw), &(jump, t, dmax))| {
+                        // Trapezoidal in the tractions that acted: a point born at
+                        // the end of the last step did not act in its first half kick.
+                        let before = if q.acted { q.traction } else { SVector::zeros() };
+                        *dw = q.weight * 0.5 * (t + before).dot(&(jump - q.jump));
+                        q.work += *dw;
+                        q.acted = true;
+                        q.delta_max = dmax;
+                        q.jump = jump;
+                        q.traction = t;
+                    });
+                let mut work = 0.0;
+                for dw in increments.iter() {
+                    work += dw;
+                }
+                c.cohesive_work += work;
+            }
+        }
+        let bytes = 2 * bytes_of(&c.points)
+            + bytes_of(&c.u)
+            + 2 * bytes_of(&self.work.cohesive)
+            + if kick {
+                2 * bytes_of(&self.work.cohesive_work)
+            } else {
+                0
+            }
+            + bytes_of(&e.jump_offsets)
+            + bytes_of(&e.jump_crack)
+            + bytes_of(&e.jump_coef);
+        self.profile.add(Stage::Cohesive, since, bytes);
+        // Per enrichment, in parallel: the enriched internal force
+        // -sum_q P_q psi V_q grad N_I, the cohesive tractions in point order
+        // (as a scatter over the points would add them), and with `kick`
+        // the half kick.
+        let since = Instant::now();
+        let per_point = fracture.map(|_| self.work.cohesive.as_slice());
+        let list = &c.list;
+        c.force
+            .par_iter_mut()
+            .zip(c.v.par_iter_mut())
+            .enumerate()
+            .for_each(|(k, (f, v))| {
+                let mut acc = SVector::<f64, D>::zeros();
+                for j in e.crack_offsets[k] as usize..e.crack_offsets[k + 1] as usize {
+                    acc += pk1[e.crack_point[j] as usize] * e.crack_grad[j];
+                }
+                *f = -acc;
+                if let Some(law) = per_point {
+                    for j in e.jump_by_crack_offsets[k] as usize..e.jump_by_crack_offsets[k + 1] as usize {
+                        *f -= law[e.jump_by_crack_point[j] as usize].1 * e.jump_by_crack_coef[j];
+                    }
                 }
                 if kick {
-                    // Trapezoidal in the tractions that acted: a point born at
-                    // the end of the last step did not act in its first half kick.
-                    let before = if pt.acted { pt.traction } else { SVector::zeros() };
-                    let dw = pt.weight * 0.5 * (t + before).dot(&(jump - pt.jump));
-                    work += dw;
-                    let q = &mut c.points[p];
-                    q.work += dw;
-                    q.acted = true;
-                    q.delta_max = dmax;
-                    q.jump = jump;
-                    q.traction = t;
+                    *v += *f * (half / mass[list[k].particle as usize]);
                 }
-            }
-            c.cohesive_work += work;
-        }
-        if kick {
-            for k in 0..c.list.len() {
-                let m = mass[c.list[k].particle as usize];
-                let f = c.force[k];
-                c.v[k] += f * (half / m);
-            }
-        }
+            });
+        let bytes = bytes_of(&e.crack_offsets)
+            + bytes_of(&e.crack_point)
+            + bytes_of(&e.crack_grad)
+            + bytes_of(&e.jump_by_crack_offsets)
+            + bytes_of(&e.jump_by_crack_point)
+            + bytes_of(&e.jump_by_crack_coef)
+            + 2 * bytes_of(&c.force)
+            + if kick { 2 * bytes_of(&c.v) } else { 0 };
+        self.profile.add(Stage::Enriched, since, bytes);
     }
 
     /// One step, of the schedule's length at the state's step.
@@ -514,6 +636,7 @@ impl<'m, const D: usize> Stepper<'m, D> {
         let t1 = self.schedule.time(s.step + 1);
 
         // Pass 1: kick + drift.
+        let since = Instant::now();
         s.v.par_iter_mut()
             .zip(s.u.par_iter_mut())
             .zip(s.force.par_iter())
@@ -523,13 +646,16 @@ impl<'m, const D: usize> Stepper<'m, D> {
                 *v += f * (half / m);
                 *u += *v * dt;
             });
-        for k in 0..s.cracks.list.len() {
-            let m = mass[s.cracks.list[k].particle as usize];
-            let f = s.cracks.force[k];
-            s.cracks.v[k] += f * (half / m);
-            let v = s.cracks.v[k];
-            s.cracks.u[k] += v * dt;
-        }
+        let c = &mut s.cracks;
+        c.v.par_iter_mut()
+            .zip(c.u.par_iter_mut())
+            .zip(c.force.par_iter())
+            .zip(c.list.par_iter())
+            .with_min_len(MIN_LEN)
+            .for_each(|(((v, u), f), crack)| {
+                *v += f * (half / mass[crack.particle as usize]);
+                *u += *v * dt;
+            });
         // Prescribed velocities at t + dt/2; the reaction of the first half
         // kick enters the external work (trapezoidal rule on dt v_half . g).
         let mut work = 0.0;
@@ -548,6 +674,12 @@ impl<'m, const D: usize> Stepper<'m, D> {
             let factor = 0.5 * (tfs[l.time_function].at(t0) + tfs[l.time_function].at(t1));
             work += dt * factor * l.force.dot(&s.v[l.particle as usize]);
         }
+        let c = &s.cracks;
+        let bytes = 2 * (bytes_of(&s.v) + bytes_of(&s.u) + bytes_of(&c.v) + bytes_of(&c.u))
+            + bytes_of(&s.force)
+            + bytes_of(&c.force)
+            + bytes_of(mass);
+        self.profile.add(Stage::KickDrift, since, bytes);
 
         // Passes 2 and 3 at the new time.
         s.time = t1;
@@ -567,16 +699,48 @@ impl<'m, const D: usize> Stepper<'m, D> {
         // Crack check on the new stresses.
         if let Some(fr) = &model.fracture {
             if let Some(criterion) = fr.criterion {
+                let since = Instant::now();
+                // The Cauchy stress at a point: stored by the stress pass
+                // (Rankine reads it everywhere), else from the point's
+                // stress and gradient, as that pass would have stored it.
+                let (stored, pk1, u, en) = (
+                    self.wants.0.then_some(self.cauchy.as_slice()),
+                    &self.work.pk1,
+                    &s.u,
+                    (!s.cracks.list.is_empty()).then_some((&self.enrichment, s.cracks.u.as_slice())),
+                );
+                let cauchy_at = |q: usize| match stored {
+                    Some(c) => c[q],
+                    None => {
+                        let mut h = displacement_gradient(model, u, q);
+                        if let Some((e, ue)) = en {
+                            h += e.gradient(ue, q);
+                        }
+                        let f = SMatrix::<f64, D, D>::identity() + h;
+                        pk1[q] * f.transpose() / determinant(&f)
+                    }
+                };
                 let found = candidates(
                     model,
                     criterion,
                     &fr.strength,
-                    &self.cauchy,
+                    cauchy_at,
                     &self.strain,
                     &mut s.kappa_particle,
                     &s.cracks,
                     self.tips.as_ref(),
                 );
+                let t = &model.quadrature.by_particle;
+                let mut bytes = bytes_of(&t.offsets)
+                    + bytes_of(&t.index)
+                    + bytes_of(&model.quadrature.kernel_by_particle)
+                    + if self.wants.0 { bytes_of(&self.cauchy) } else { 0 }
+                    + 2 * bytes_of(&s.kappa_particle);
+                if self.wants.1 {
+                    bytes += bytes_of(&self.strain);
+                }
+                self.profile.add(Stage::CrackCheck, since, bytes);
+                let since = Instant::now();
                 if !found.is_empty() {
                     let accepted = apply_rules(model, &s.cracks, found, s.time);
                     if !accepted.is_empty() {
@@ -615,6 +779,17 @@ impl<'m, const D: usize> Stepper<'m, D> {
                             c.points[p].jump = self.enrichment.jump(&c.u, p);
                         }
                     }
+                    // What the rebuild wrote: the point-major and jump rows
+                    // (redone at every insertion) and the frozen flags.
+                    let e = &self.enrichment;
+                    let bytes = bytes_of(&e.point_offsets)
+                        + bytes_of(&e.point_crack)
+                        + bytes_of(&e.point_grad)
+                        + bytes_of(&e.jump_offsets)
+                        + bytes_of(&e.jump_crack)
+                        + bytes_of(&e.jump_coef)
+                        + bytes_of(&self.frozen);
+                    self.profile.add(Stage::Insertion, since, bytes);
                 }
             }
         }
