@@ -400,6 +400,31 @@ fn check_warns_when_the_step_does_not_resolve_the_loading() {
         "{}",
         stderr(&o)
     );
+    // A small cfl to the end is hinted at too: the default case as it was
+    // before it took dt_until (3298 steps of cfl 0.05 to 20 t_c).
+    let o = cpm(&["default-case"]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        text.contains("dt = 6.67e-11\ndt_until = 2.2e-8\n"),
+        "the default case takes dt_until"
+    );
+    let path = temp_dir("small-cfl").join("default.toml");
+    std::fs::write(
+        &path,
+        text.replace("dt = 6.67e-11\ndt_until = 2.2e-8\n", "cfl = 0.05\n"),
+    )
+    .unwrap();
+    let o = cpm(&["check", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("hint: the step (cfl = 0.05) is 8 times shorter than the CFL step")
+            && stderr(&o).contains("`[time] dt = 6.6707e-11` with `dt_until = 2.182e-8` in place of `cfl`")
+            && stderr(&o).contains("instead of 3298"),
+        "{}",
+        stderr(&o)
+    );
+    let o = cpm(&["check"]);
+    assert!(!stderr(&o).contains("hint"), "{}", stderr(&o));
 }
 
 /// A run whose `dt_until` ends before its cracks have formed says so after

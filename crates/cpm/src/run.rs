@@ -361,12 +361,12 @@ fn case_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
     warnings
 }
 
-/// A fixed step much shorter than the CFL step under an initial strain
-/// rate, to the end, with fracture: the short step is needed only while
-/// cracks nucleate (about t_c = sigma_c / (E eps_dot)), and `[time]
-/// dt_until` would keep it only until then (docs/decisions.md).
+/// A step (fixed, or a small `cfl`) much shorter than the CFL step of
+/// fracture under an initial strain rate, to the end: the short step is
+/// needed only while cracks nucleate (about t_c = sigma_c / (E eps_dot)),
+/// and `[time] dt_until` would keep it only until then (docs/decisions.md).
 fn step_hints(case: &Case, critical: &CriticalStep, dt: f64, steps: u64) -> Vec<String> {
-    let (TimeStep::Fixed(_), None, Some(t_c)) = (case.time.step, case.time.until, t_c(case)) else {
+    let (None, Some(t_c)) = (case.time.until, t_c(case)) else {
         return Vec::new();
     };
     let cfl = crate::case::DEFAULT_CFL_FRACTURE * critical.dt_critical;
@@ -375,9 +375,16 @@ fn step_hints(case: &Case, critical: &CriticalStep, dt: f64, steps: u64) -> Vec<
         return Vec::new();
     }
     let (_, fewer) = phased(case.time.end, dt, until, cfl);
+    let (what, keys) = match case.time.step {
+        TimeStep::Fixed(_) => ("the fixed step".to_string(), format!("`[time] dt_until = {until:.3e}`")),
+        TimeStep::Cfl(c) => (
+            format!("the step (cfl = {c})"),
+            format!("`[time] dt = {dt:.4e}` with `dt_until = {until:.3e}` in place of `cfl`"),
+        ),
+    };
     vec![format!(
-        "the fixed step is {:.0} times shorter than the CFL step; cracks nucleate near t_c = {t_c:.3e} s: \
-         `[time] dt_until = {until:.3e}` (2 t_c) would take {fewer} steps instead of {steps} (docs/case-format.md)",
+        "{what} is {:.0} times shorter than the CFL step; cracks nucleate near t_c = {t_c:.3e} s: \
+         {keys} (2 t_c) would take {fewer} steps instead of {steps} (docs/case-format.md)",
         cfl / dt
     )]
 }

@@ -4,10 +4,11 @@
 //! the two finest counts lie within 10 % of each other (issue 18, item 1;
 //! docs/fragmentation.md, "Convergence of the default case"). With its
 //! `[initiation] segment_length = 0.25e-3` (a segment spans the ring's
-//! thickness from any particle) the counts are 223, 235 and 229
-//! (2026-12-17; the finest two 2.6 % apart); with 0.1e-3 they were 205,
-//! 208 and 181, without the key 205, 180 and 88. About 10 minutes on 2
-//! threads.
+//! thickness from any particle) and its `[time] dt_until` (the rise-rule
+//! step to 2 t_c, then the CFL step) the counts are 222, 234 and 233
+//! (2026-12-17; the finest two 0.4 % apart; 223, 235 and 229 with its
+//! earlier `cfl = 0.05` to the end); with 0.1e-3 they were 205, 208 and
+//! 181, without the key 205, 180 and 88. About 100 s on 2 threads.
 
 /// 40 t_c of the default case (t_c = 10.9 ns).
 const END: f64 = 4.4e-7;
