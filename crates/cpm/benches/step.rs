@@ -122,8 +122,9 @@ fn triad(c: &mut Criterion) {
 }
 
 /// One step of the default case (9232 particles, 42 422 points) from the
-/// state at t = 1.2e-7 s (11 t_c: thousands of enrichments, cracks still
-/// appearing), as the run loop takes it between history rows.
+/// state at t = 1.2e-7 s (11 t_c: nearly every particle enriched, the
+/// cracks opening), as the run loop takes it between history rows; the
+/// case's first (rise-rule) step throughout.
 fn fracture_step(c: &mut Criterion) {
     let mut group = group(c, "fracture_step");
     let case = Case::default_case(&[]).unwrap_or_else(|e| panic!("{e}"));
