@@ -256,6 +256,11 @@ fn ends_of<const D: usize>(s: &Segment<D>) -> [SVector<f64, D>; 2] {
     [s.0 + s.1 * s.2, s.0 - s.1 * s.2]
 }
 
+/// How far above zero, in units of the squared tangent scale, the
+/// closed-form minimum of `det Q(n)` must lie for the scan to be skipped
+/// (round-off of either is below 1e-12 of it).
+const STABLE_MARGIN: f64 = 1e-6;
+
 /// Angles scanned for the minimum of `det Q(n)` (then refined).
 const SCAN: usize = 90;
 
@@ -381,6 +386,16 @@ pub fn candidates<const D: usize, C: Fn(usize) -> SMatrix<f64, D, D> + Sync>(
                     }
                     let tangent = m.tangent(&model.material, &e, eff, hist);
                     tangent.loading?;
+                    // The closed form's minimum first: clearly positive, no
+                    // normal of the scan can reach zero (the scan samples
+                    // what the closed form minimises exactly), so the
+                    // verdict is the scan's without it.
+                    let e2 = SMatrix::<f64, 2, 2>::from_fn(|r, c| e[(r, c)]);
+                    let t2 = m.tangent(&model.material, &e2, m.effective(&e2), hist);
+                    let (least, _) = t2.least_stable(&e2);
+                    if least > STABLE_MARGIN * (t2.diagonal + t2.along).powi(2) {
+                        return None;
+                    }
                     let lift = |n: &SVector<f64, 2>| SVector::<f64, D>::from_fn(|c, _| n[c]);
                     let (d, n2) = min_det(|n| super::super::solver::step::determinant(&tangent.acoustic(&lift(n))));
                     (d <= 0.0).then(|| found(stress(), canonical(lift(&n2)), None))

@@ -122,6 +122,49 @@ impl<const D: usize> Tangent<D> {
     }
 }
 
+impl Tangent<2> {
+    /// The least stable normal in closed form (docs/fracture.md, "The
+    /// stability criterion in closed form"): `min_n det Q(n)` and a normal
+    /// that attains it, given the strain `e` the tangent was formed at.
+    ///
+    /// With `A = along n (x) n + diagonal I` and, while loading,
+    /// `Q = A - (sigma0 n) (x) (dd n)`: `det Q = det A (1 - b . A^-1 a)`
+    /// with `det A = diagonal (diagonal + along)` independent of `n`, so the
+    /// least stable normal maximises `F(n) = b . a - r (b . n)(a . n)`,
+    /// `r = along / (diagonal + along)`, and `det Q = (diagonal + along)
+    /// (diagonal - F)`. `sigma0` and `dd` are coaxial with the strain
+    /// (Mazars), so in its principal frame `F` is a quadratic in `x = n_1^2`
+    /// on [0, 1]: its maximum is at an end or at the vertex. Of the two
+    /// mirror normals `(+-sqrt(x), sqrt(1 - x))` it returns the one with
+    /// the `+` sign; both are equally critical.
+    pub fn least_stable(&self, e: &SMatrix<f64, 2, 2>) -> (f64, SVector<f64, 2>) {
+        let (_, vecs) = super::symmetric_eigen(e);
+        let (v1, v2) = (vecs.column(0).into_owned(), vecs.column(1).into_owned());
+        let scale = self.diagonal + self.along;
+        let Some((sigma0, dd)) = &self.loading else {
+            // Unloading: Q = A, positive definite; every normal alike.
+            return (self.diagonal * scale, v1);
+        };
+        let (s1, s2) = (v1.dot(&(sigma0 * v1)), v2.dot(&(sigma0 * v2)));
+        let (g1, g2) = (v1.dot(&(dd * v1)), v2.dot(&(dd * v2)));
+        let r = self.along / scale;
+        // F(x) = c0 + c1 x + c2 x^2, x = (n . v1)^2.
+        let c2 = -r * (g1 - g2) * (s1 - s2);
+        let c1 = (g1 * s1 - g2 * s2) - r * (g2 * (s1 - s2) + s2 * (g1 - g2));
+        let c0 = g2 * s2 * (1.0 - r);
+        let f = |x: f64| c0 + x * (c1 + x * c2);
+        let mut best = if f(1.0) > f(0.0) { 1.0 } else { 0.0 };
+        if c2 < 0.0 {
+            let vertex = -c1 / (2.0 * c2);
+            if vertex > 0.0 && vertex < 1.0 && f(vertex) > f(best) {
+                best = vertex;
+            }
+        }
+        let n = v1 * best.sqrt() + v2 * (1.0 - best).sqrt();
+        (scale * (self.diagonal - f(best)), n)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,6 +203,93 @@ mod tests {
         ] {
             assert_eq!(m.equivalent(&e), m.effective(&e).0);
         }
+    }
+
+    /// The closed form against a fine scan of `det Q(n)` over 20 000
+    /// normals, on random loading strain states of Mazars softening with
+    /// Poisson coupling: the same minimum (to 1e-6 of the tangent's scale
+    /// squared) and a normal within a degree of one of the two mirror
+    /// minimisers; and the same verdict (stable or not) in every state.
+    #[test]
+    fn the_least_stable_normal_in_closed_form_is_that_of_a_fine_scan() {
+        let (e_mod, nu) = (275e9, 0.3);
+        let mu = e_mod / (2.0 * (1.0 + nu));
+        let lambda3 = e_mod * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        let mat = Elastic {
+            lambda: 2.0 * lambda3 * mu / (lambda3 + 2.0 * mu),
+            mu,
+            density: 2750.0,
+            youngs_modulus: e_mod,
+            poisson_ratio: nu,
+        };
+        let m = Mazars {
+            a: 1.0,
+            b: 3000.0,
+            eps0: 1.09e-3,
+        };
+        let mut seed = 12345u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut unstable, mut inclined) = (0, 0);
+        for _ in 0..300 {
+            // Principal strains from -0.5 to 3 eps0, either order, rotated.
+            let (a, b) = (m.eps0 * (3.5 * uniform() - 0.5), m.eps0 * (3.5 * uniform() - 0.5));
+            let th = std::f64::consts::PI * uniform();
+            let (c, s) = (th.cos(), th.sin());
+            let rot = Matrix2::new(c, -s, s, c);
+            let e = rot * Matrix2::new(a, 0.0, 0.0, b) * rot.transpose();
+            let eff = m.effective(&e);
+            // Loading from a history just below the current effective strain.
+            let t = m.tangent(&mat, &e, eff, 0.99 * eff.0);
+            let (det, n) = t.least_stable(&e);
+            let scan = 20_000;
+            let (mut best, mut th_best) = (f64::INFINITY, 0.0);
+            for k in 0..scan {
+                let th = std::f64::consts::PI * k as f64 / scan as f64;
+                let v = t.acoustic(&nalgebra::Vector2::new(th.cos(), th.sin())).determinant();
+                if v < best {
+                    best = v;
+                    th_best = th;
+                }
+            }
+            let unit = (t.diagonal + t.along).powi(2);
+            assert!(
+                (det - best).abs() <= 1e-6 * unit,
+                "strains {a:e}, {b:e}: closed form {det:e}, scan {best:e}"
+            );
+            assert!(
+                (t.acoustic(&n).determinant() - det).abs() <= 1e-9 * unit,
+                "the normal does not attain the minimum"
+            );
+            assert_eq!(det <= 0.0, best <= 0.0, "strains {a:e}, {b:e}: verdicts differ");
+            // Within a degree of the scan's normal or of its mirror about
+            // the first principal direction (the same x = (n . v1)^2).
+            let ns = nalgebra::Vector2::new(th_best.cos(), th_best.sin());
+            let v1 = super::super::symmetric_eigen(&e).1.column(0).into_owned();
+            let mirror = v1 * (2.0 * ns.dot(&v1)) - ns;
+            let angle = |u: &nalgebra::Vector2<f64>| u.dot(&n).abs().min(1.0).acos().to_degrees();
+            // A flat minimum (the loading part vanishing) leaves the normal free.
+            if (best - t.diagonal * (t.diagonal + t.along)).abs() > 1e-6 * unit {
+                assert!(
+                    angle(&ns).min(angle(&mirror)) < 1.0,
+                    "strains {a:e}, {b:e}: closed-form normal {n:?}, scan {ns:?}"
+                );
+            }
+            if det <= 0.0 {
+                unstable += 1;
+                let off = n.dot(&v1).abs().min(1.0).acos().to_degrees();
+                if off > 5.0 {
+                    inclined += 1;
+                }
+            }
+        }
+        println!("{unstable} of 300 states unstable, {inclined} of them with normals inclined by over 5 degrees");
+        assert!(
+            unstable > 30 && inclined > 10,
+            "{unstable} unstable, {inclined} inclined: the states do not test the vertex"
+        );
     }
 
     #[test]
