@@ -61,6 +61,19 @@ pub struct Enrichment<const D: usize> {
     pub mls_value: Vec<f64>,
 }
 
+/// Offsets (`len = n + 1`) of the entries grouped by key (each below `n`):
+/// the first half of a counting sort.
+fn offsets_by_key(keys: &[u32], n: usize) -> Vec<u32> {
+    let mut offsets = vec![0u32; n + 1];
+    for &k in keys {
+        offsets[k as usize + 1] += 1;
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    offsets
+}
+
 impl<const D: usize> Enrichment<D> {
     /// Builds the rows for the current cracks.
     pub fn build(model: &Model<D>, cracks: &Cracks<D>) -> Self {
@@ -185,13 +198,7 @@ impl<const D: usize> Enrichment<D> {
             self.jump_offsets.push(self.jump_crack.len() as u32);
         }
         // The same entries by crack, in point order (counting sort).
-        let mut by_crack = vec![0u32; nc + 1];
-        for &c in &self.jump_crack {
-            by_crack[c as usize + 1] += 1;
-        }
-        for k in 0..nc {
-            by_crack[k + 1] += by_crack[k];
-        }
+        let by_crack = offsets_by_key(&self.jump_crack, nc);
         let total = self.jump_crack.len();
         self.jump_by_crack_point = vec![0; total];
         self.jump_by_crack_coef = vec![0.0; total];
@@ -222,13 +229,7 @@ impl<const D: usize> Enrichment<D> {
         };
         // The new cracks' entries by point (counting sort of those only).
         let first = self.crack_offsets[old] as usize;
-        let mut new_offsets = vec![0u32; nq + 1];
-        for &qi in &self.crack_point[first..] {
-            new_offsets[qi as usize + 1] += 1;
-        }
-        for i in 0..nq {
-            new_offsets[i + 1] += new_offsets[i];
-        }
+        let new_offsets = offsets_by_key(&self.crack_point[first..], nq);
         let added = self.crack_point.len() - first;
         let (mut new_crack, mut new_grad) = (vec![0u32; added], vec![SVector::<f64, D>::zeros(); added]);
         let mut fill = new_offsets.clone();

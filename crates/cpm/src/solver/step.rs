@@ -780,7 +780,8 @@ impl<'m, const D: usize> Stepper<'m, D> {
                         }
                     }
                     // What the rebuild wrote: the point-major and jump rows
-                    // (redone at every insertion) and the frozen flags.
+                    // and their crack-major copy (redone at every
+                    // insertion) and the frozen flags.
                     let e = &self.enrichment;
                     let bytes = bytes_of(&e.point_offsets)
                         + bytes_of(&e.point_crack)
@@ -788,6 +789,8 @@ impl<'m, const D: usize> Stepper<'m, D> {
                         + bytes_of(&e.jump_offsets)
                         + bytes_of(&e.jump_crack)
                         + bytes_of(&e.jump_coef)
+                        + bytes_of(&e.jump_by_crack_point)
+                        + bytes_of(&e.jump_by_crack_coef)
                         + bytes_of(&self.frozen);
                     self.profile.add(Stage::Insertion, since, bytes);
                 }
