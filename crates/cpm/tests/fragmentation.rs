@@ -515,6 +515,8 @@ fn b7_reduced_the_more_heterogeneous_material_breaks_into_fewer_fragments() {
             "discretization.spacing=0.04e-3".to_string(),
             "initial_velocity.strain_rate=3e4".to_string(),
             "time.end=7.333e-7".to_string(),
+            // The default's rise-rule step until 2 t_c at this rate.
+            "time.dt_until=7.333e-8".to_string(),
             "output.interval=7.333e-8".to_string(),
             format!("cohesive.strength.modulus={m}"),
             format!("damage.eps0.modulus={m}"),

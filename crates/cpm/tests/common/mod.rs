@@ -43,7 +43,7 @@ pub fn run_tracking_peak<'m>(
     f: impl Fn(&cpm::solver::Stepper<'m, 2>, &cpm::solver::State<2>) -> f64,
 ) -> (cpm::solver::State<2>, cpm::solver::Stepper<'m, 2>, f64) {
     let mut s = cpm::solver::State::initial(model);
-    let mut st = cpm::solver::Stepper::new(model, plan.dt);
+    let mut st = cpm::solver::Stepper::scheduled(model, plan.schedule);
     st.initialize(&mut s);
     let mut peak = f64::NEG_INFINITY;
     for k in 0..plan.steps {
