@@ -220,8 +220,12 @@ fn profile_adds_up(summary: &serde_json::Value, d: &Path, said: &str) {
     assert!((share - 1.0).abs() < 1e-9, "shares sum to {share}");
     let wall = summary["wall_seconds"].as_f64().unwrap();
     let seconds: f64 = rows.iter().map(|r| r["seconds"].as_f64().unwrap()).sum();
+    // The stages cover the loop; the forces at t = 0 (one stress and one
+    // force pass, counted above) are computed before the loop's clock starts.
+    let per_pass = |name: &str| stage(name).unwrap()["seconds"].as_f64().unwrap() / (steps + 1) as f64;
+    let first = per_pass("stress_damage") + per_pass("forces");
     assert!(
-        seconds <= wall && seconds > 0.9 * wall,
+        seconds <= wall + 10.0 * first && seconds > 0.9 * wall,
         "stages {seconds} s of a {wall} s loop"
     );
     // Bytes per call: the stress pass streams more than the kick, and
@@ -329,10 +333,38 @@ fn default_run_writes_summary_history_and_snapshots() {
         header.starts_with("time,kinetic,strain,external_work,dissipated,total,balance_error,momentum_x,momentum_y"),
         "{header}"
     );
-    // A row every end/2000 s, here shorter than dt: one per step, and t = 0.
-    let rows = history.lines().count() - 1;
-    let steps = summary["steps"].as_u64().unwrap() as usize;
-    assert_eq!(rows, steps.min(2000) + 1, "{rows} history rows for {steps} steps");
+    // A row every end/2000 s (t = 0 and the last step included): about
+    // every second step of the rise-rule phase (dt = 6.67e-11 s against
+    // 1.1e-10 s), every step of the CFL phase (its steps are longer).
+    let every = summary["time"].as_f64().unwrap() / 2000.0;
+    let dt_max = summary["dt_after"].as_f64().unwrap();
+    let steps = summary["steps"].as_u64().unwrap();
+    let rows: Vec<(f64, u64)> = history
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[9].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(
+        (rows[0].1, rows.last().unwrap().1),
+        (0, steps),
+        "history's first and last steps"
+    );
+    for w in rows.windows(2) {
+        let ((t0, s0), (t1, s1)) = (w[0], w[1]);
+        assert!(s1 > s0 && t1 - t0 < every + dt_max, "history rows {w:?} too far apart");
+        if s1 - s0 > 1 {
+            assert!(t1 - t0 >= 0.999 * every, "history rows {w:?} closer than the interval");
+        }
+    }
+    let gaps = rows.windows(2).filter(|w| w[1].1 - w[0].1 > 1).count();
+    assert!(
+        gaps > 100 && rows.len() > 500,
+        "{} rows, {gaps} skipping steps",
+        rows.len()
+    );
     let pvd = std::fs::read_to_string(d.join("particles.pvd")).unwrap();
     let files: Vec<&str> = pvd
         .split("file=\"")
@@ -502,7 +534,7 @@ fn every_bad_case_exits_2_with_its_message() {
 fn a_run_refuses_a_directory_holding_another_run_unless_forced() {
     let d = temp_dir("rundir");
     let out = d.to_str().unwrap();
-    let short = ["--set", "time.end=1e-8"];
+    let short = ["--set", "time.end=1e-8", "--set", "time.dt_until=5e-9"];
     let first = cpm(&[&["run", "--out", out][..], &short[..]].concat());
     assert_eq!(first.status.code(), Some(0), "{}", stderr(&first));
     let again = cpm(&[&["run", "--out", out][..], &short[..]].concat());
