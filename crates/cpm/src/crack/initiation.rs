@@ -384,21 +384,22 @@ pub fn candidates<const D: usize, C: Fn(usize) -> SMatrix<f64, D, D> + Sync>(
                     if hist.max(eff.0) <= m.eps0 {
                         return None;
                     }
-                    let tangent = m.tangent(&model.material, &e, eff, hist);
+                    // The 2D tensors of the scan and the closed form.
+                    let two = |a: &SMatrix<f64, D, D>| SMatrix::<f64, 2, 2>::from_fn(|r, c| a[(r, c)]);
+                    let e2 = two(&e);
+                    let tangent = m.tangent(&model.material, &e2, (eff.0, two(&eff.1)), hist);
                     tangent.loading?;
                     // The closed form's minimum first: clearly positive, no
                     // normal of the scan can reach zero (the scan samples
                     // what the closed form minimises exactly), so the
                     // verdict is the scan's without it.
-                    let e2 = SMatrix::<f64, 2, 2>::from_fn(|r, c| e[(r, c)]);
-                    let t2 = m.tangent(&model.material, &e2, m.effective(&e2), hist);
-                    let (least, _) = t2.least_stable(&e2);
-                    if least > STABLE_MARGIN * (t2.diagonal + t2.along).powi(2) {
+                    let (least, _) = tangent.least_stable(&e2);
+                    if least > STABLE_MARGIN * (tangent.diagonal + tangent.along).powi(2) {
                         return None;
                     }
-                    let lift = |n: &SVector<f64, 2>| SVector::<f64, D>::from_fn(|c, _| n[c]);
-                    let (d, n2) = min_det(|n| super::super::solver::step::determinant(&tangent.acoustic(&lift(n))));
-                    (d <= 0.0).then(|| found(stress(), canonical(lift(&n2)), None))
+                    let (d, n2) = min_det(|n| super::super::solver::step::determinant(&tangent.acoustic(n)));
+                    let lift = SVector::<f64, D>::from_fn(|c, _| n2[c]);
+                    (d <= 0.0).then(|| found(stress(), canonical(lift), None))
                 }
             }
         })
