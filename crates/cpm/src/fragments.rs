@@ -4,6 +4,7 @@
 //! components (union-find), measured in the current configuration.
 
 use crate::crack::{CrackKind, Cracks};
+use crate::dim::{Dim, Dimension};
 use crate::model::Model;
 use crate::solver::State;
 use nalgebra::SVector;
@@ -111,7 +112,10 @@ fn cuts(p: [f64; 2], q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> bool {
 }
 
 /// Open crack pieces as 2D segments: fully open cohesive pieces and notches.
-fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f64; 2], [f64; 2])> {
+fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f64; 2], [f64; 2])>
+where
+    Dim: Dimension<D>,
+{
     let mut out = Vec::new();
     if let Some(f) = &model.fracture {
         for p in &cracks.points {
@@ -158,7 +162,10 @@ fn sides<const D: usize>(
     model: &Model<D>,
     state: &State<D>,
     of_particle: &[usize],
-) -> Vec<(usize, f64, SVector<f64, D>, SVector<f64, D>)> {
+) -> Vec<(usize, f64, SVector<f64, D>, SVector<f64, D>)>
+where
+    Dim: Dimension<D>,
+{
     let pos = &model.particles.position;
     let cracks = &state.cracks;
     let (offsets, ids) = cracks.by_particle();
@@ -222,7 +229,10 @@ fn sides<const D: usize>(
 }
 
 /// Identifies the fragments of a state.
-pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmentation {
+pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmentation
+where
+    Dim: Dimension<D>,
+{
     let n = model.particles.len();
     let pos = &model.particles.position;
     let mut parent: Vec<usize> = (0..n).collect();
@@ -308,22 +318,15 @@ pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmenta
         }
         a.5 += 0.5 * m * v.norm_squared();
     }
-    let arcs: Option<Vec<f64>> = match model.shape {
-        crate::geometry::Shape::Annulus {
-            center,
-            inner_radius,
-            outer_radius,
-        } => {
-            let mut angles = vec![Vec::new(); count];
-            for i in 0..n {
-                let x = &model.particles.position[i];
-                angles[of_particle[i]].push((x[1] - center.y).atan2(x[0] - center.x));
-            }
-            let r = 0.5 * (inner_radius + outer_radius);
-            Some(angles.into_iter().map(|a| angular_span(a) * r).collect())
+    let arcs: Option<Vec<f64>> = Dim::annulus(&model.shape).map(|(center, inner_radius, outer_radius)| {
+        let mut angles = vec![Vec::new(); count];
+        for i in 0..n {
+            let x = &model.particles.position[i];
+            angles[of_particle[i]].push((x[1] - center[1]).atan2(x[0] - center[0]));
         }
-        _ => None,
-    };
+        let r = 0.5 * (inner_radius + outer_radius);
+        angles.into_iter().map(|a| angular_span(a) * r).collect()
+    });
     let fragments = acc
         .into_iter()
         .enumerate()

@@ -353,7 +353,7 @@ impl Comparison {
                 },
                 Some(zones),
             ) => {
-                let v0 = reference_volume.unwrap_or(model.area / model.particles.len() as f64);
+                let v0 = reference_volume.unwrap_or(model.measure / model.particles.len() as f64);
                 Some(mott_obscuration(
                     p.youngs_modulus,
                     strain_rate,

@@ -17,6 +17,7 @@
 pub mod case;
 pub mod chain;
 pub mod crack;
+pub mod dim;
 pub mod fragments;
 pub mod geometry;
 pub mod kernel;

@@ -3,8 +3,8 @@
 
 use crate::case::{BoundaryKind, Case, Criterion, Damage, InitialVelocity, Region, TimeFunction};
 use crate::crack::cohesive::Law;
-use crate::geometry::Shape;
-use crate::geometry::{cell::Cell, discretize, Notch, P2};
+use crate::dim::{CloudOf, Dim, Dimension, ShapeOf};
+use crate::geometry::{discretize, Notch, P2};
 use crate::material::Elastic;
 use crate::mls::{self, MlsRow};
 use crate::neighbours::{morton_key, CellList};
@@ -69,7 +69,10 @@ pub struct NodalLoad<const D: usize> {
 
 /// The discretised body.
 #[derive(Debug, Clone)]
-pub struct Model<const D: usize> {
+pub struct Model<const D: usize>
+where
+    Dim: Dimension<D>,
+{
     /// Case name.
     pub name: String,
     /// Seed of the random streams.
@@ -95,12 +98,12 @@ pub struct Model<const D: usize> {
     pub notches: Vec<Notch>,
     /// Nominal particle spacing used (m).
     pub spacing: f64,
-    /// Area of the body (m^2).
-    pub area: f64,
+    /// Area (2D, m^2) or volume (3D, m^3) of the body.
+    pub measure: f64,
     /// Initial particle velocities (m/s).
     pub initial_velocity: Vec<SVector<f64, D>>,
-    /// The body's shape (2D).
-    pub shape: Shape,
+    /// The body's shape.
+    pub shape: ShapeOf<D>,
     /// Cell list of the particles (cell = largest support radius), for
     /// searches during the run.
     pub cells: CellList<D>,
@@ -108,7 +111,10 @@ pub struct Model<const D: usize> {
     pub fracture: Option<FractureModel>,
 }
 
-impl<const D: usize> Model<D> {
+impl<const D: usize> Model<D>
+where
+    Dim: Dimension<D>,
+{
     /// Stiffness factor `E_q / E` of quadrature point `q`.
     #[inline]
     pub fn stiffness_at(&self, q: usize) -> f64 {
@@ -198,10 +204,10 @@ pub enum BuildError {
         source: mls::MlsError,
     },
     /// A particle got a non-positive lumped mass.
-    #[error("particle at [{:e}, {:e}] has a non-positive lumped volume {volume:e} m^2; the lattice is too coarse for the geometry there (refine [discretization] spacing)", position[0], position[1])]
+    #[error("particle at [{}] has a non-positive lumped volume {volume:e} (m^2 in 2D, m^3 in 3D); the lattice is too coarse for the geometry there (refine [discretization] spacing)", position.iter().map(|c| format!("{c:e}")).collect::<Vec<_>>().join(", "))]
     NonPositiveMass {
         /// Where.
-        position: [f64; 2],
+        position: Vec<f64>,
         /// Its volume.
         volume: f64,
     },
@@ -254,6 +260,86 @@ fn sample(d: &crate::stochastic::Distribution, seed: u64, stream: u64, id: &[u64
         .collect()
 }
 
+/// The discretised body without loads or fracture: particles and
+/// quadrature points sorted along a Morton curve of cells of one support
+/// radius (`dilation` times the spacing), shape-function rows, lumped
+/// volumes and masses.
+pub fn assemble<const D: usize>(
+    name: &str,
+    seed: u64,
+    shape: ShapeOf<D>,
+    cloud: CloudOf<D>,
+    dilation: f64,
+    material: Elastic,
+) -> Result<Model<D>, BuildError>
+where
+    Dim: Dimension<D>,
+{
+    let spacing = cloud.spacing;
+    let h = dilation * spacing;
+    let (lo, _) = Dim::bbox(&shape);
+    let origin = lo - SVector::<f64, D>::repeat(h);
+    let mut order: Vec<usize> = (0..cloud.particles.len()).collect();
+    order.sort_by_key(|&i| (morton_key(&cloud.particles[i], &origin, h), i));
+    let position: Vec<SVector<f64, D>> = order.iter().map(|&i| cloud.particles[i]).collect();
+    let id: Vec<u64> = order.iter().map(|&i| i as u64).collect();
+    let mut qorder: Vec<usize> = (0..cloud.points.len()).collect();
+    qorder.sort_by_key(|&i| (morton_key(&cloud.points[i], &origin, h), i));
+    let qpos: Vec<SVector<f64, D>> = qorder.iter().map(|&i| cloud.points[i]).collect();
+    let qw: Vec<f64> = qorder.iter().map(|&i| cloud.weights[i]).collect();
+    let qcells: Vec<<Dim as Dimension<D>>::Cell> = if cloud.cells.is_empty() {
+        Vec::new()
+    } else {
+        qorder.iter().map(|&i| cloud.cells[i]).collect()
+    };
+    let contour = |q: usize| Dim::contour(&qcells[q], &shape);
+
+    let support = vec![h; position.len()];
+    let quadrature = Quadrature::build(
+        qpos,
+        qw,
+        &position,
+        &support,
+        spacing,
+        (!qcells.is_empty()).then_some(&contour as ContourFn<'_, D>),
+    )?;
+    let volume = quadrature.lumped_volumes(position.len());
+    if let Some(i) = volume.iter().position(|&v| v <= 0.0 || !v.is_finite()) {
+        return Err(BuildError::NonPositiveMass {
+            position: position[i].iter().copied().collect(),
+            volume: volume[i],
+        });
+    }
+    let mass: Vec<f64> = volume.iter().map(|v| v * material.density).collect();
+    let cells = CellList::new(&position, h);
+    let n = position.len();
+    Ok(Model {
+        name: name.to_string(),
+        seed,
+        particles: Particles {
+            position,
+            volume,
+            mass,
+            support,
+            id,
+        },
+        quadrature,
+        material,
+        youngs_modulus: vec![material.youngs_modulus; n],
+        stiffness: Vec::new(),
+        time_functions: Vec::new(),
+        prescribed: Vec::new(),
+        loads: Vec::new(),
+        notches: Vec::new(),
+        spacing,
+        measure: Dim::measure(&shape),
+        initial_velocity: vec![SVector::zeros(); n],
+        shape,
+        cells,
+        fracture: None,
+    })
+}
+
 /// Builds the 2D model of a case.
 pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     let disc = &case.discretization;
@@ -267,50 +353,23 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
         disc.jitter,
         case.seed,
     );
-    let spacing = cloud.spacing;
-    let h = disc.dilation * spacing;
-
-    // Sort particles and points along a Morton curve of cells of one support radius.
-    let (lo, _) = shape.bbox();
-    let origin = lo - P2::repeat(h);
-    let mut order: Vec<usize> = (0..cloud.particles.len()).collect();
-    order.sort_by_key(|&i| (morton_key(&cloud.particles[i], &origin, h), i));
-    let position: Vec<P2> = order.iter().map(|&i| cloud.particles[i]).collect();
-    let id: Vec<u64> = order.iter().map(|&i| i as u64).collect();
-    let mut qorder: Vec<usize> = (0..cloud.points.len()).collect();
-    qorder.sort_by_key(|&i| (morton_key(&cloud.points[i], &origin, h), i));
-    let qpos: Vec<P2> = qorder.iter().map(|&i| cloud.points[i]).collect();
-    let qw: Vec<f64> = qorder.iter().map(|&i| cloud.weights[i]).collect();
-    let qcells: Vec<Cell> = if cloud.cells.is_empty() {
-        Vec::new()
-    } else {
-        qorder.iter().map(|&i| cloud.cells[i]).collect()
-    };
-    let contour = |q: usize| qcells[q].contour(shape);
-
-    let support = vec![h; position.len()];
-    let quadrature = Quadrature::build(
-        qpos,
-        qw,
-        &position,
-        &support,
-        spacing,
-        (!qcells.is_empty()).then_some(&contour as ContourFn<'_, 2>),
-    )?;
-    let volume = quadrature.lumped_volumes(position.len());
-    if let Some(i) = volume.iter().position(|&v| v <= 0.0 || !v.is_finite()) {
-        return Err(BuildError::NonPositiveMass {
-            position: [position[i].x, position[i].y],
-            volume: volume[i],
-        });
-    }
     let material = Elastic::new(&case.material, 2);
-    let mass: Vec<f64> = volume.iter().map(|v| v * material.density).collect();
+    let mut model = assemble::<2>(&case.name, case.seed, shape.clone(), cloud, disc.dilation, material)?;
+    let spacing = model.spacing;
+    let h = disc.dilation * spacing;
+    let (position, volume, id, support) = (
+        &model.particles.position,
+        &model.particles.volume,
+        &model.particles.id,
+        &model.particles.support,
+    );
+    let quadrature = &model.quadrature;
+    let cells = &model.cells;
     use crate::stochastic::{
         Distribution, STREAM_EPS0, STREAM_FRACTURE_ENERGY, STREAM_STRENGTH, STREAM_YOUNGS_MODULUS,
     };
     let e_dist = &case.material.youngs_modulus_distribution;
-    let youngs_modulus = sample(e_dist, case.seed, STREAM_YOUNGS_MODULUS, &id, &volume);
+    let youngs_modulus = sample(e_dist, case.seed, STREAM_YOUNGS_MODULUS, id, volume);
     let varies = |d: &Distribution| !matches!(d, Distribution::Constant(_));
     let nearest = if varies(e_dist)
         || case
@@ -318,7 +377,7 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
             .as_ref()
             .is_some_and(|f| matches!(f.damage, Damage::Mazars { eps0_distribution: d, .. } if varies(&d)))
     {
-        nearest_particles(&quadrature, &position)
+        nearest_particles(quadrature, position)
     } else {
         Vec::new()
     };
@@ -363,7 +422,6 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     let mut time_functions = Vec::new();
     let mut prescribed: Vec<Prescribed> = Vec::new();
     let mut loads = Vec::new();
-    let cells = CellList::new(&position, h);
     for b in &case.boundaries {
         let tf = time_functions.len();
         time_functions.push(b.time_function);
@@ -425,7 +483,7 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
                                 BoundaryKind::Velocity(_) => unreachable!(),
                             };
                             cells.query(&p, h, &mut cand);
-                            mls::evaluate(&p, &cand, &position, &support, spacing, &mut row).map_err(|source| {
+                            mls::evaluate(&p, &cand, position, support, spacing, &mut row).map_err(|source| {
                                 BuildError::BoundaryPoint {
                                     boundary: b.index,
                                     position: [p.x, p.y],
@@ -461,21 +519,21 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
             &f.cohesive.strength_distribution,
             case.seed,
             STREAM_STRENGTH,
-            &id,
-            &volume,
+            id,
+            volume,
         );
         let fracture_energy = sample(
             &f.cohesive.fracture_energy_distribution,
             case.seed,
             STREAM_FRACTURE_ENERGY,
-            &id,
-            &volume,
+            id,
+            volume,
         );
         let (eps0, point_eps0) = match &f.damage {
             Damage::Mazars {
                 eps0_distribution: d, ..
             } => {
-                let e = sample(d, case.seed, STREAM_EPS0, &id, &volume);
+                let e = sample(d, case.seed, STREAM_EPS0, id, volume);
                 let p = if nearest.is_empty() {
                     vec![d.nominal(); quadrature.len()]
                 } else {
@@ -530,29 +588,13 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
         }
     });
 
-    Ok(Model {
-        name: case.name.clone(),
-        seed: case.seed,
-        particles: Particles {
-            position,
-            volume,
-            mass,
-            support,
-            id,
-        },
-        quadrature,
-        material,
-        youngs_modulus,
-        stiffness,
-        time_functions,
-        prescribed,
-        loads,
-        notches: case.geometry.notches.clone(),
-        spacing,
-        area: shape.area(),
-        initial_velocity,
-        shape: shape.clone(),
-        cells,
-        fracture,
-    })
+    model.youngs_modulus = youngs_modulus;
+    model.stiffness = stiffness;
+    model.time_functions = time_functions;
+    model.prescribed = prescribed;
+    model.loads = loads;
+    model.notches = case.geometry.notches.clone();
+    model.initial_velocity = initial_velocity;
+    model.fracture = fracture;
+    Ok(model)
 }

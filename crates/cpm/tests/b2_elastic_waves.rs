@@ -5,7 +5,6 @@
 
 mod common;
 
-use cpm::solver::step::{displacement_gradient, internal_force, stress_pass, Kinematics};
 use cpm::solver::{deterministic_sum, State, Stepper};
 use nalgebra::{Matrix2, Vector2};
 
@@ -138,11 +137,8 @@ fn breathing_ring_conserves_energy_and_momentum() {
     assert!(dp < 1e-12, "momentum changed by {dp:e} of sum m|v|");
 }
 
-/// Patch test: particles whose support reaches the boundary carry the
-/// linear field `u = G X` (they are the ones with `N_I != 0` on the
-/// boundary); the rest are solved for static equilibrium by conjugate
-/// gradients on the stiffness operator. Returns the worst relative strain
-/// error over all quadrature points.
+/// Patch test ([`common::patch_test_error`]) on a 2D body: particles within a
+/// support radius of the boundary carry the linear field.
 fn patch_test(
     geometry: &str,
     lattice: &str,
@@ -172,60 +168,13 @@ end = 1e-3
     let (_, model, _) = common::model(&text);
     let g = Matrix2::new(1e-3, 2e-4, -5e-4, 3e-4);
     let h = model.particles.support[0];
-    let pos = &model.particles.position;
-    let n = pos.len();
-    let fixed: Vec<bool> = pos.iter().map(|p| distance_to_boundary(p) < h).collect();
-    assert!(fixed.iter().filter(|f| !**f).count() > 20, "too few free particles");
-    let nq = model.quadrature.len();
-    let damage = vec![0.0; nq];
-    let mut pk1 = vec![Matrix2::zeros(); nq];
-    let mut apply = |x: &[Vector2<f64>]| -> Vec<Vector2<f64>> {
-        stress_pass(&model, x, None, &damage, &mut pk1, None, None, Kinematics::Linear);
-        (0..n).map(|i| internal_force(&model, &pk1, i)).collect()
-    };
-    let exact: Vec<Vector2<f64>> = pos.iter().map(|p| g * p).collect();
-    // Free part: K_ff u_f = -K_fp u_p.
-    let mut u: Vec<Vector2<f64>> = (0..n)
-        .map(|i| if fixed[i] { exact[i] } else { Vector2::zeros() })
+    let fixed: Vec<bool> = model
+        .particles
+        .position
+        .iter()
+        .map(|p| distance_to_boundary(p) < h)
         .collect();
-    let mask = |v: &mut Vec<Vector2<f64>>| {
-        for i in 0..n {
-            if fixed[i] {
-                v[i] = Vector2::zeros();
-            }
-        }
-    };
-    let mut r: Vec<Vector2<f64>> = apply(&u).into_iter().map(|f| -f).collect();
-    mask(&mut r);
-    let mut p = r.clone();
-    let dot = |a: &[Vector2<f64>], b: &[Vector2<f64>]| (0..n).map(|i| a[i].dot(&b[i])).sum::<f64>();
-    let mut rr = dot(&r, &r);
-    let rr0 = rr;
-    let mut iters = 0;
-    while rr > 1e-30 * rr0 && iters < 5000 {
-        iters += 1;
-        let mut kp = apply(&p);
-        mask(&mut kp);
-        let alpha = rr / dot(&p, &kp);
-        for i in 0..n {
-            u[i] += p[i] * alpha;
-            r[i] -= kp[i] * alpha;
-        }
-        let rr_new = dot(&r, &r);
-        let beta = rr_new / rr;
-        rr = rr_new;
-        for i in 0..n {
-            p[i] = r[i] + p[i] * beta;
-        }
-    }
-    assert!(rr <= 1e-28 * rr0, "CG did not converge in {iters} iterations");
-    let want = (g + g.transpose()) * 0.5;
-    (0..nq)
-        .map(|q| {
-            let hq = displacement_gradient(&model, &u, q);
-            ((hq + hq.transpose()) * 0.5 - want).abs().max() / want.abs().max()
-        })
-        .fold(0.0, f64::max)
+    common::patch_test_error(&model, &g, &fixed)
 }
 
 const SQUARE: &str = "shape = \"rectangle\"\nwidth = 1.0\nheight = 1.0";

@@ -9,6 +9,7 @@
 //!   `N_J(x) (psi_J(x + e n) - psi_J(x - e n))` so that `[[u]] = sum c_J u~_J`.
 
 use super::Cracks;
+use crate::dim::{Dim, Dimension};
 use crate::mls::{self, MlsRow};
 use crate::model::Model;
 use nalgebra::SVector;
@@ -76,7 +77,10 @@ fn offsets_by_key(keys: &[u32], n: usize) -> Vec<u32> {
 
 impl<const D: usize> Enrichment<D> {
     /// Builds the rows for the current cracks.
-    pub fn build(model: &Model<D>, cracks: &Cracks<D>) -> Self {
+    pub fn build(model: &Model<D>, cracks: &Cracks<D>) -> Self
+    where
+        Dim: Dimension<D>,
+    {
         let mut e = Enrichment::default();
         e.update(model, cracks);
         e
@@ -89,7 +93,10 @@ impl<const D: usize> Enrichment<D> {
     /// earlier cohesive points are kept; the point-major rows and the jump
     /// coefficients (new enrichments reach old points) are redone. The
     /// result is bitwise that of [`Enrichment::build`].
-    pub fn update(&mut self, model: &Model<D>, cracks: &Cracks<D>) {
+    pub fn update(&mut self, model: &Model<D>, cracks: &Cracks<D>)
+    where
+        Dim: Dimension<D>,
+    {
         let nc = cracks.list.len();
         if nc < self.cracks || cracks.points.len() + 1 < self.mls_offsets.len() {
             *self = Enrichment::default();

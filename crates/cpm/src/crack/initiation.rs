@@ -3,13 +3,17 @@
 use super::obscuration::Zones;
 use super::{lift, tangent_of, CrackKind, Cracks, NONE};
 use crate::case::Criterion;
+use crate::dim::{Dim, Dimension};
 use crate::model::Model;
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
 /// Kernel-weighted non-local average of a point field at particle `i`
 /// (MODEL.md eq. 14).
-pub fn nonlocal<const D: usize>(model: &Model<D>, field: &[SMatrix<f64, D, D>], i: usize) -> SMatrix<f64, D, D> {
+pub fn nonlocal<const D: usize>(model: &Model<D>, field: &[SMatrix<f64, D, D>], i: usize) -> SMatrix<f64, D, D>
+where
+    Dim: Dimension<D>,
+{
     nonlocal_of(model, |q| field[q], i)
 }
 
@@ -19,7 +23,10 @@ pub fn nonlocal_of<const D: usize, F: Fn(usize) -> SMatrix<f64, D, D>>(
     model: &Model<D>,
     field: F,
     i: usize,
-) -> SMatrix<f64, D, D> {
+) -> SMatrix<f64, D, D>
+where
+    Dim: Dimension<D>,
+{
     let t = &model.quadrature.by_particle;
     let w = &model.quadrature.kernel_by_particle;
     let mut acc = SMatrix::<f64, D, D>::zeros();
@@ -100,7 +107,10 @@ impl<const D: usize> Tips<D> {
     /// of a segment is free (a tip) if it lies in the body and no other
     /// segment passes within half a spacing of it: a crack continued from
     /// a tip no longer grows there, nor one that has reached the boundary.
-    pub fn new(model: &Model<D>, cracks: &Cracks<D>) -> Self {
+    pub fn new(model: &Model<D>, cracks: &Cracks<D>) -> Self
+    where
+        Dim: Dimension<D>,
+    {
         let n = model.particles.len();
         let h_max = model.particles.max_support();
         let tol = 0.5 * model.spacing;
@@ -201,7 +211,7 @@ impl<const D: usize> Tips<D> {
                         && of_crack(own as usize).is_some_and(|s| distance(&end, &s) < tol)
                 });
                 // An end outside the body: the crack has reached the boundary.
-                let inside = model.shape.contains(&p2(&end), 0.0);
+                let inside = Dim::contains(&model.shape, &end, 0.0);
                 if on_notch || on_crack || !inside {
                     continue;
                 }
@@ -241,7 +251,10 @@ type Segment<const D: usize> = (SVector<f64, D>, SVector<f64, D>, f64);
 /// The segment of a primary crack: along its line, a support radius of
 /// its particle either side of its point; `None` for a notch's or a cut
 /// particle's enrichment.
-fn segment_of<const D: usize>(model: &Model<D>, c: &super::Crack<D>) -> Option<Segment<D>> {
+fn segment_of<const D: usize>(model: &Model<D>, c: &super::Crack<D>) -> Option<Segment<D>>
+where
+    Dim: Dimension<D>,
+{
     matches!(c.kind, CrackKind::Nucleation | CrackKind::Propagation).then(|| {
         (
             c.point,
@@ -317,7 +330,10 @@ pub fn candidates<const D: usize, C: Fn(usize) -> SMatrix<f64, D, D> + Sync>(
     kappa: &mut [f64],
     cracks: &Cracks<D>,
     tips: Option<&Tips<D>>,
-) -> Vec<Candidate<D>> {
+) -> Vec<Candidate<D>>
+where
+    Dim: Dimension<D>,
+{
     let fracture = model
         .fracture
         .as_ref()
@@ -410,7 +426,10 @@ pub fn candidates<const D: usize, C: Fn(usize) -> SMatrix<f64, D, D> + Sync>(
 /// the time of each pair of continuations that start at the same tip in
 /// the same step (derived from the cracks, so a resumed run reports the
 /// same). Empty without branching.
-pub fn branch_points<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<(SVector<f64, D>, f64)> {
+pub fn branch_points<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<(SVector<f64, D>, f64)>
+where
+    Dim: Dimension<D>,
+{
     if model.fracture.as_ref().is_none_or(|f| f.branching.is_none()) {
         return Vec::new();
     }
@@ -444,7 +463,10 @@ pub fn branch_points<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Ve
 }
 
 /// Whether a particle accepted before lies within `c`'s support.
-fn crowded<const D: usize>(model: &Model<D>, accepted: &[Accepted<D>], c: &Candidate<D>) -> bool {
+fn crowded<const D: usize>(model: &Model<D>, accepted: &[Accepted<D>], c: &Candidate<D>) -> bool
+where
+    Dim: Dimension<D>,
+{
     let x = model.particles.position[c.particle];
     let h = model.particles.support[c.particle];
     accepted
@@ -466,7 +488,10 @@ fn branch_pair<const D: usize>(
     (end, dir): Tip<D>,
     b: &crate::model::Branching,
     accepted: &[Accepted<D>],
-) -> Option<(Candidate<D>, Candidate<D>)> {
+) -> Option<(Candidate<D>, Candidate<D>)>
+where
+    Dim: Dimension<D>,
+{
     let strength = &model.fracture.as_ref().expect("a fracture model").strength;
     let (pos, support) = (&model.particles.position, &model.particles.support);
     let ratio = |c: &Candidate<D>| c.traction.dot(&c.normal) / strength[c.particle];
@@ -531,7 +556,10 @@ pub fn apply_rules<const D: usize>(
     cracks: &Cracks<D>,
     mut candidates: Vec<Candidate<D>>,
     t: f64,
-) -> Vec<Accepted<D>> {
+) -> Vec<Accepted<D>>
+where
+    Dim: Dimension<D>,
+{
     let zones = model.fracture.as_ref().and_then(|f| f.obscuration);
     let tip_rule = model.fracture.as_ref().is_some_and(|f| f.grows_from_tips());
     if tip_rule {

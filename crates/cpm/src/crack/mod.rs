@@ -18,6 +18,7 @@ pub mod enrichment;
 pub mod initiation;
 pub mod obscuration;
 
+use crate::dim::{Dim, Dimension};
 use crate::model::Model;
 use nalgebra::SVector;
 
@@ -315,7 +316,9 @@ pub fn insert<const D: usize>(
     strength: f64,
     fracture_energy: f64,
     initial_traction: SVector<f64, D>,
-) {
+) where
+    Dim: Dimension<D>,
+{
     assert!(D == 2, "crack segments are implemented in 2D");
     assert!(
         cracks.can_crack(particle),
@@ -410,7 +413,7 @@ pub fn insert<const D: usize>(
         .collect();
     let inside = |u: f64| {
         let p = x + tangent * u;
-        model.shape.contains(&crate::geometry::P2::new(p[0], p[1]), 0.0)
+        Dim::contains(&model.shape, &p, 0.0)
     };
     for (a0, b0) in uncovered(lo, hi, covered) {
         for (a, b) in inside_intervals(&inside, a0, b0, 0.25 * model.spacing) {
@@ -512,7 +515,10 @@ pub(crate) fn lift<const D: usize>(p: crate::geometry::P2) -> SVector<f64, D> {
 /// particle whose support the notch cuts (closer than its support radius to
 /// the notch line, projection on the notch), with the notch's line as its
 /// crack line, so the faces separate completely (as a Heaviside enrichment).
-pub fn seed_notches<const D: usize>(model: &Model<D>, cracks: &mut Cracks<D>) {
+pub fn seed_notches<const D: usize>(model: &Model<D>, cracks: &mut Cracks<D>)
+where
+    Dim: Dimension<D>,
+{
     for notch in &model.notches {
         let d = notch.to - notch.from;
         let len = d.norm();

@@ -14,6 +14,21 @@ pub enum Lattice {
     Hexagonal,
     /// Concentric circles with equal arc spacing on each (annulus and disc).
     Polar,
+    /// 3D: simple cubic grid.
+    Cubic,
+    /// 3D: face-centred cubic (nearest neighbours a spacing apart, sqrt 2
+    /// times as many particles as the cubic lattice).
+    FaceCentredCubic,
+}
+
+impl Lattice {
+    /// The dimension the lattice fills.
+    pub fn dimension(self) -> usize {
+        match self {
+            Lattice::Square | Lattice::Hexagonal | Lattice::Polar => 2,
+            Lattice::Cubic | Lattice::FaceCentredCubic => 3,
+        }
+    }
 }
 
 /// Quadrature rule in each background cell.
@@ -33,7 +48,7 @@ pub enum QuadratureRule {
 }
 
 impl QuadratureRule {
-    fn gauss(self) -> &'static [(f64, f64)] {
+    pub(crate) fn gauss(self) -> &'static [(f64, f64)] {
         const G1: [(f64, f64); 1] = [(0.0, 2.0)];
         const G2: [(f64, f64); 2] = [(-0.577_350_269_189_625_8, 1.0), (0.577_350_269_189_625_8, 1.0)];
         const G3: [(f64, f64); 3] = [
@@ -49,18 +64,20 @@ impl QuadratureRule {
     }
 }
 
-/// Particles and quadrature points of a discretised body.
+/// Particles and quadrature points of a discretised body, with points of
+/// type `V` and background cells of type `C`.
 #[derive(Debug, Clone)]
-pub struct Cloud {
+pub struct Cloud<V, C> {
     /// Particle reference positions, in generation order.
-    pub particles: Vec<P2>,
+    pub particles: Vec<V>,
     /// Quadrature point positions.
-    pub points: Vec<P2>,
-    /// Quadrature weights (areas, m^2); they sum to the body's area.
+    pub points: Vec<V>,
+    /// Quadrature weights (areas in 2D, m^2; volumes in 3D, m^3); they sum
+    /// to the body's area or volume.
     pub weights: Vec<f64>,
     /// For [`QuadratureRule::CellCentre`]: the cell of each point (its
     /// gradient is the cell mean); empty for the other rules.
-    pub cells: Vec<Cell>,
+    pub cells: Vec<C>,
     /// Nominal particle spacing actually used (m).
     pub spacing: f64,
 }
@@ -78,10 +95,12 @@ pub fn discretize(
     division: usize,
     jitter: f64,
     seed: u64,
-) -> Cloud {
+) -> Cloud<P2, Cell> {
     let mut cloud = match lattice {
         Lattice::Polar => polar(shape, spacing, rule, division),
         Lattice::Square | Lattice::Hexagonal => rows(shape, spacing, lattice, rule, division),
+        // The case reader refuses a 3D lattice in a 2D case; the square grid stands in.
+        Lattice::Cubic | Lattice::FaceCentredCubic => rows(shape, spacing, Lattice::Square, rule, division),
     };
     if jitter > 0.0 {
         let s = cloud.spacing;
@@ -99,7 +118,7 @@ pub fn discretize(
 }
 
 /// Square and hexagonal lattices with a rectangular background grid.
-fn rows(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule, division: usize) -> Cloud {
+fn rows(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule, division: usize) -> Cloud<P2, Cell> {
     let (lo, hi) = shape.bbox();
     let ext = hi - lo;
     let row_factor = if lattice == Lattice::Hexagonal {
@@ -243,7 +262,7 @@ fn inside_centroid(shape: &Shape, x0: f64, x1: f64, y0: f64, y1: f64) -> P2 {
 
 /// Polar lattice: particles on concentric circles with equal arc spacing,
 /// background cells are annular sectors (exact areas).
-fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule, division: usize) -> Cloud {
+fn polar(shape: &Shape, spacing: f64, rule: QuadratureRule, division: usize) -> Cloud<P2, Cell> {
     let (center, r_in, r_out) = match shape {
         Shape::Annulus {
             center,

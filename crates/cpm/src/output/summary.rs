@@ -1,5 +1,6 @@
 //! `summary.json`: what the run was and where it ended.
 
+use crate::dim::{Dim, Dimension};
 use crate::solver::Energy;
 use serde::Serialize;
 
@@ -115,7 +116,10 @@ impl CrackSummary {
         model: &crate::model::Model<D>,
         c: &crate::crack::Cracks<D>,
         law: &crate::crack::cohesive::Law,
-    ) -> Self {
+    ) -> Self
+    where
+        Dim: Dimension<D>,
+    {
         use crate::crack::CrackKind;
         // Over the points (fully open or not, or all): an empty sum is
         // -0 in Rust; the summary says 0.

@@ -1,6 +1,7 @@
 //! The State: where the body is now. It is what a checkpoint saves.
 
 use crate::crack::Cracks;
+use crate::dim::{Dim, Dimension};
 use crate::model::Model;
 use nalgebra::SVector;
 
@@ -61,7 +62,10 @@ impl<const D: usize> State<D> {
     /// The state at t = 0: undeformed, moving with the model's initial
     /// velocity. Forces and the initial energy are filled in by
     /// [`crate::solver::Stepper::initialize`].
-    pub fn initial(model: &Model<D>) -> Self {
+    pub fn initial(model: &Model<D>) -> Self
+    where
+        Dim: Dimension<D>,
+    {
         let n = model.particles.len();
         State {
             time: 0.0,

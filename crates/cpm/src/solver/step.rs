@@ -16,6 +16,7 @@ use super::{deterministic_sum, deterministic_vector_sum};
 use crate::crack::enrichment::Enrichment;
 use crate::crack::initiation::{apply_rules, candidates, Tips};
 use crate::crack::{insert, seed_notches};
+use crate::dim::{Dim, Dimension};
 use crate::material::damage::Mazars;
 use crate::model::Model;
 use nalgebra::{SMatrix, SVector};
@@ -49,7 +50,10 @@ pub enum Kinematics {
 
 /// Displacement gradient `H = sum_I u_I (x) grad N_I` at point `q`.
 #[inline]
-pub fn displacement_gradient<const D: usize>(model: &Model<D>, u: &[SVector<f64, D>], q: usize) -> SMatrix<f64, D, D> {
+pub fn displacement_gradient<const D: usize>(model: &Model<D>, u: &[SVector<f64, D>], q: usize) -> SMatrix<f64, D, D>
+where
+    Dim: Dimension<D>,
+{
     let rows = &model.quadrature.rows;
     let mut h = SMatrix::<f64, D, D>::zeros();
     for e in rows.range(q) {
@@ -103,7 +107,9 @@ pub fn stress_pass<const D: usize>(
     cauchy: Option<&mut [SMatrix<f64, D, D>]>,
     energy: Option<&mut [f64]>,
     kin: Kinematics,
-) {
+) where
+    Dim: Dimension<D>,
+{
     let mat = model.material;
     let weights = &model.quadrature.weight;
     let n = pk1.len();
@@ -142,7 +148,10 @@ pub fn stress_pass<const D: usize>(
 
 /// Internal force of particle `i`, `sum_q P_q V_q grad N_I(X_q)`.
 #[inline]
-pub fn internal_force<const D: usize>(model: &Model<D>, pk1: &[SMatrix<f64, D, D>], i: usize) -> SVector<f64, D> {
+pub fn internal_force<const D: usize>(model: &Model<D>, pk1: &[SMatrix<f64, D, D>], i: usize) -> SVector<f64, D>
+where
+    Dim: Dimension<D>,
+{
     let t = &model.quadrature.by_particle;
     let mut f = SVector::<f64, D>::zeros();
     for e in t.range(i) {
@@ -155,7 +164,10 @@ pub fn internal_force<const D: usize>(model: &Model<D>, pk1: &[SMatrix<f64, D, D
 /// [`Schedule`] (kick-drift-kick: each step is whole with its own length,
 /// so the length may change between steps).
 #[derive(Debug, Clone)]
-pub struct Stepper<'m, const D: usize> {
+pub struct Stepper<'m, const D: usize>
+where
+    Dim: Dimension<D>,
+{
     model: &'m Model<D>,
     /// Length of the current (or last) step (s).
     pub dt: f64,
@@ -220,14 +232,23 @@ pub fn determinant<const D: usize>(m: &SMatrix<f64, D, D>) -> f64 {
     det
 }
 
-impl<'m, const D: usize> Stepper<'m, D> {
+impl<'m, const D: usize> Stepper<'m, D>
+where
+    Dim: Dimension<D>,
+{
     /// A stepper for `model` with step `dt`.
-    pub fn new(model: &'m Model<D>, dt: f64) -> Self {
+    pub fn new(model: &'m Model<D>, dt: f64) -> Self
+    where
+        Dim: Dimension<D>,
+    {
         Self::scheduled(model, Schedule::uniform(dt))
     }
 
     /// A stepper for `model` taking the steps of `schedule`.
-    pub fn scheduled(model: &'m Model<D>, schedule: Schedule) -> Self {
+    pub fn scheduled(model: &'m Model<D>, schedule: Schedule) -> Self
+    where
+        Dim: Dimension<D>,
+    {
         let dt = schedule.first;
         // The Cauchy stress is stored at every point for the Rankine check
         // only; the stability check computes it where it is met.
@@ -273,7 +294,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
     }
 
     /// Rebuilds the rows derived from the cracks.
-    fn rebuild(&mut self, cracks: &crate::crack::Cracks<D>) {
+    fn rebuild(&mut self, cracks: &crate::crack::Cracks<D>)
+    where
+        Dim: Dimension<D>,
+    {
         self.enrichment.update(self.model, cracks);
         let tip_rule = self.model.fracture.as_ref().is_some_and(|f| f.grows_from_tips());
         self.tips = tip_rule.then(|| Tips::new(self.model, cracks));
@@ -297,31 +321,49 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// [`Stepper::energy`] (default on). Off, an elastic step writes 8 bytes
     /// less per point and `energy` gathers the gradients again: the run loop
     /// turns it on only for the steps that end on a history row.
-    pub fn keep_energies(&mut self, on: bool) {
+    pub fn keep_energies(&mut self, on: bool)
+    where
+        Dim: Dimension<D>,
+    {
         self.keep_energies = on;
     }
 
     /// Time and bytes per stage of the steps taken so far.
-    pub fn profile(&self) -> &Profile {
+    pub fn profile(&self) -> &Profile
+    where
+        Dim: Dimension<D>,
+    {
         &self.profile
     }
 
     /// The counters, for the run loop's own stages (history, fragments, output).
-    pub fn profile_mut(&mut self) -> &mut Profile {
+    pub fn profile_mut(&mut self) -> &mut Profile
+    where
+        Dim: Dimension<D>,
+    {
         &mut self.profile
     }
 
     /// The model.
-    pub fn model(&self) -> &'m Model<D> {
+    pub fn model(&self) -> &'m Model<D>
+    where
+        Dim: Dimension<D>,
+    {
         self.model
     }
 
     /// The enrichment rows in use.
-    pub fn enrichment(&self) -> &Enrichment<D> {
+    pub fn enrichment(&self) -> &Enrichment<D>
+    where
+        Dim: Dimension<D>,
+    {
         &self.enrichment
     }
 
-    fn prescribed_velocity(&self, k: usize, t: f64) -> f64 {
+    fn prescribed_velocity(&self, k: usize, t: f64) -> f64
+    where
+        Dim: Dimension<D>,
+    {
         let p = &self.model.prescribed[k];
         p.velocity * self.model.time_functions[p.time_function].at(t)
     }
@@ -329,7 +371,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// Completes a fresh [`State::initial`]: cracks the notches, applies
     /// prescribed velocities at t = 0, computes the forces at t = 0 and
     /// records the initial energy.
-    pub fn initialize(&mut self, s: &mut State<D>) {
+    pub fn initialize(&mut self, s: &mut State<D>)
+    where
+        Dim: Dimension<D>,
+    {
         if s.step == 0 && s.cracks.list.is_empty() && self.model.fracture.is_some() {
             seed_notches(self.model, &mut s.cracks);
         }
@@ -346,13 +391,19 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// Prepares a State read from a checkpoint: rebuilds the enrichment
     /// rows (derived from the cracks). The State carries its forces, so the
     /// next step continues bitwise as if never interrupted.
-    pub fn resume(&mut self, s: &mut State<D>) {
+    pub fn resume(&mut self, s: &mut State<D>)
+    where
+        Dim: Dimension<D>,
+    {
         self.rebuild(&s.cracks);
     }
 
     /// Pass 2 on the state's displacements; with `update`, the damage
     /// histories advance (once per step) and the dissipation is booked.
-    fn stresses(&mut self, s: &mut State<D>, update: bool) {
+    fn stresses(&mut self, s: &mut State<D>, update: bool)
+    where
+        Dim: Dimension<D>,
+    {
         let since = Instant::now();
         let bytes = self.stress_bytes(s, update);
         self.stresses_untimed(s, update);
@@ -361,7 +412,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
 
     /// Bytes the stress pass streams: the rows, the displacements, and the
     /// point arrays it reads or writes (written ones twice).
-    fn stress_bytes(&self, s: &State<D>, update: bool) -> usize {
+    fn stress_bytes(&self, s: &State<D>, update: bool) -> usize
+    where
+        Dim: Dimension<D>,
+    {
         let model = self.model;
         let q = &model.quadrature;
         let mut b = bytes_of(&q.rows.offsets)
@@ -401,7 +455,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
         b
     }
 
-    fn stresses_untimed(&mut self, s: &mut State<D>, update: bool) {
+    fn stresses_untimed(&mut self, s: &mut State<D>, update: bool)
+    where
+        Dim: Dimension<D>,
+    {
         let model = self.model;
         let enriched = (!s.cracks.list.is_empty()).then_some((&self.enrichment, s.cracks.u.as_slice()));
         let cauchy = self.wants.0.then_some(self.cauchy.as_mut_slice());
@@ -483,7 +540,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// Internal, cohesive and external forces at the state's time into
     /// `force` (and the enriched forces); with `kick`, also the second half
     /// kick `v += dt/2 f/m`. Cohesive histories advance only when `kick`.
-    fn compute_forces(&mut self, s: &mut State<D>, kick: bool) {
+    fn compute_forces(&mut self, s: &mut State<D>, kick: bool)
+    where
+        Dim: Dimension<D>,
+    {
         let model = self.model;
         self.stresses(s, kick);
         let mass = &model.particles.mass;
@@ -626,7 +686,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
     }
 
     /// One step, of the schedule's length at the state's step.
-    pub fn step(&mut self, s: &mut State<D>) {
+    pub fn step(&mut self, s: &mut State<D>)
+    where
+        Dim: Dimension<D>,
+    {
         let model = self.model;
         let mass = &model.particles.mass;
         let tfs = &model.time_functions;
@@ -801,7 +864,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// Displacement gradient at point `q`, enriched part included (the
     /// state's cracks must be those of the current enrichment rows).
     #[inline]
-    pub fn gradient(&self, s: &State<D>, q: usize) -> SMatrix<f64, D, D> {
+    pub fn gradient(&self, s: &State<D>, q: usize) -> SMatrix<f64, D, D>
+    where
+        Dim: Dimension<D>,
+    {
         let mut h = displacement_gradient(self.model, &s.u, q);
         if !s.cracks.list.is_empty() {
             h += self.enrichment.gradient(&s.cracks.u, q);
@@ -813,7 +879,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// it saw this state, else by [`Stepper::strain_energy_recomputed`]).
     /// The strain energy includes the recoverable part of the cohesive
     /// tractions; `dissipated` is the rest of the cohesive work.
-    pub fn energy(&self, s: &State<D>) -> Energy {
+    pub fn energy(&self, s: &State<D>) -> Energy
+    where
+        Dim: Dimension<D>,
+    {
         let model = self.model;
         let mass = &model.particles.mass;
         let c = &s.cracks;
@@ -849,7 +918,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// The bulk strain energy the last stress pass kept for this state, or
     /// `None` when that pass did not keep its point energies
     /// ([`Stepper::keep_energies`]) or saw another state.
-    pub fn stored_strain_energy(&self, s: &State<D>) -> Option<f64> {
+    pub fn stored_strain_energy(&self, s: &State<D>) -> Option<f64>
+    where
+        Dim: Dimension<D>,
+    {
         (self.energy_of == Some(s.time.to_bits()))
             .then(|| deterministic_sum(self.point_energies.len(), |k| self.point_energies[k]))
     }
@@ -858,7 +930,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// gathers the gradients again (what [`Stepper::energy`] does when the
     /// last stress pass was not on this state: after a resume, or before
     /// any pass).
-    pub fn strain_energy_recomputed(&self, s: &State<D>) -> f64 {
+    pub fn strain_energy_recomputed(&self, s: &State<D>) -> f64
+    where
+        Dim: Dimension<D>,
+    {
         let model = self.model;
         let q = &model.quadrature;
         deterministic_sum(q.len(), |k| {
@@ -878,7 +953,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
     /// lumped scheme conserves the first sum exactly (the gradients sum to
     /// zero); the second is what the lumping of the enriched mass leaves out
     /// of that balance (see [`Stepper::standard_momentum`]).
-    pub fn momentum(&self, s: &State<D>) -> SVector<f64, D> {
+    pub fn momentum(&self, s: &State<D>) -> SVector<f64, D>
+    where
+        Dim: Dimension<D>,
+    {
         let m = &self.enrichment.momentum_mass;
         let enriched = (0..s.cracks.v.len().min(m.len())).fold(SVector::zeros(), |acc, k| acc + s.cracks.v[k] * m[k]);
         self.standard_momentum(s) + enriched
@@ -886,7 +964,10 @@ impl<'m, const D: usize> Stepper<'m, D> {
 
     /// `sum_I m_I v_I` over the standard degrees of freedom (kg m/s per m in
     /// 2D): conserved to round-off without external forces.
-    pub fn standard_momentum(&self, s: &State<D>) -> SVector<f64, D> {
+    pub fn standard_momentum(&self, s: &State<D>) -> SVector<f64, D>
+    where
+        Dim: Dimension<D>,
+    {
         let mass = &self.model.particles.mass;
         deterministic_vector_sum(mass.len(), |i| s.v[i] * mass[i])
     }

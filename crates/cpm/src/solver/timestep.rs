@@ -2,6 +2,7 @@
 
 use super::deterministic_sum;
 use super::step::{internal_force, stress_pass, Kinematics};
+use crate::dim::{Dim, Dimension};
 use crate::model::Model;
 use crate::stochastic::{uniform, STREAM_POWER_ITERATION};
 use nalgebra::{SMatrix, SVector};
@@ -29,7 +30,10 @@ pub struct CriticalStep {
 /// Power iteration (Rayleigh quotient in the mass inner product) on the
 /// linearised stiffness at the reference state. Stops when the estimate
 /// changes by less than `tol` relative, or after `max_iter`.
-pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol: f64) -> CriticalStep {
+pub fn critical_time_step<const D: usize>(model: &Model<D>, max_iter: usize, tol: f64) -> CriticalStep
+where
+    Dim: Dimension<D>,
+{
     let n = model.particles.len();
     let mass = &model.particles.mass;
     let damage = vec![0.0; model.quadrature.len()];

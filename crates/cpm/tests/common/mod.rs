@@ -1,8 +1,11 @@
 //! Helpers shared by the validation tests.
 #![allow(dead_code)]
 
+use cpm::dim::{Dim, Dimension};
 use cpm::run::{plan, Plan};
+use cpm::solver::step::{displacement_gradient, internal_force, stress_pass, Kinematics};
 use cpm::{build, Case, Model};
+use nalgebra::{SMatrix, SVector};
 
 /// Reads a case from TOML text, panicking with the rendered errors.
 pub fn case(text: &str) -> Case {
@@ -67,4 +70,68 @@ pub fn nearest(model: &cpm::Model<2>, x: f64, y: f64) -> usize {
             da.total_cmp(&db)
         })
         .expect("particles")
+}
+
+/// Patch test: the `fixed` particles (those whose support reaches the
+/// boundary, so that `N_I != 0` there) carry the linear field `u = G X`;
+/// the rest are solved for static equilibrium by conjugate gradients on the
+/// stiffness operator. Returns the worst relative error of the symmetric
+/// strain over all quadrature points.
+pub fn patch_test_error<const D: usize>(model: &Model<D>, g: &SMatrix<f64, D, D>, fixed: &[bool]) -> f64
+where
+    Dim: Dimension<D>,
+{
+    let pos = &model.particles.position;
+    let n = pos.len();
+    assert!(fixed.iter().filter(|f| !**f).count() > 20, "too few free particles");
+    let nq = model.quadrature.len();
+    let damage = vec![0.0; nq];
+    let mut pk1 = vec![SMatrix::<f64, D, D>::zeros(); nq];
+    let mut apply = |x: &[SVector<f64, D>]| -> Vec<SVector<f64, D>> {
+        stress_pass(model, x, None, &damage, &mut pk1, None, None, Kinematics::Linear);
+        (0..n).map(|i| internal_force(model, &pk1, i)).collect()
+    };
+    let exact: Vec<SVector<f64, D>> = pos.iter().map(|p| g * p).collect();
+    // Free part: K_ff u_f = -K_fp u_p.
+    let mut u: Vec<SVector<f64, D>> = (0..n)
+        .map(|i| if fixed[i] { exact[i] } else { SVector::zeros() })
+        .collect();
+    let mask = |v: &mut Vec<SVector<f64, D>>| {
+        for i in 0..n {
+            if fixed[i] {
+                v[i] = SVector::zeros();
+            }
+        }
+    };
+    let mut r: Vec<SVector<f64, D>> = apply(&u).into_iter().map(|f| -f).collect();
+    mask(&mut r);
+    let mut p = r.clone();
+    let dot = |a: &[SVector<f64, D>], b: &[SVector<f64, D>]| (0..n).map(|i| a[i].dot(&b[i])).sum::<f64>();
+    let mut rr = dot(&r, &r);
+    let rr0 = rr;
+    let mut iters = 0;
+    while rr > 1e-30 * rr0 && iters < 5000 {
+        iters += 1;
+        let mut kp = apply(&p);
+        mask(&mut kp);
+        let alpha = rr / dot(&p, &kp);
+        for i in 0..n {
+            u[i] += p[i] * alpha;
+            r[i] -= kp[i] * alpha;
+        }
+        let rr_new = dot(&r, &r);
+        let beta = rr_new / rr;
+        rr = rr_new;
+        for i in 0..n {
+            p[i] = r[i] + p[i] * beta;
+        }
+    }
+    assert!(rr <= 1e-28 * rr0, "CG did not converge in {iters} iterations");
+    let want = (g + g.transpose()) * 0.5;
+    (0..nq)
+        .map(|q| {
+            let hq = displacement_gradient(model, &u, q);
+            ((hq + hq.transpose()) * 0.5 - want).abs().max() / want.abs().max()
+        })
+        .fold(0.0, f64::max)
 }

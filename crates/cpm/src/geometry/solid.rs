@@ -1,0 +1,681 @@
+//! Bodies in 3D: shapes, their faces, particle lattices and background
+//! quadrature cells.
+//!
+//! A background cell is an axis-aligned box. A cell inside the body
+//! integrates the cell-mean gradient over its six faces; a cell cut by the
+//! body's surface is divided into [`VOXELS`]^3 voxels, the voxels whose
+//! centres lie inside make up its part of the body, and its contour is the
+//! exposed voxel faces (a closed surface, so the linear patch test holds
+//! exactly; the normalisation by `G = oint (x - x_q) (x) n` in
+//! [`crate::quadrature`] makes it exact to round-off). Neighbouring cells
+//! compute shared faces from the same global voxel indices, so their
+//! contributions cancel. The cut cells' weights are scaled together so that
+//! the weights sum to the body's exact volume.
+
+use super::lattice::{Cloud, Lattice, QuadratureRule};
+use crate::stochastic::{uniform, STREAM_JITTER};
+use nalgebra::SVector;
+use std::f64::consts::PI;
+
+/// A point or vector in 3D (m).
+pub type P3 = SVector<f64, 3>;
+
+/// Voxels along each side of a cut background cell.
+pub const VOXELS: usize = 4;
+
+/// A 3D body.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Solid {
+    /// Axis-aligned box from `origin` to `origin + size`.
+    Box {
+        /// Lower corner (m).
+        origin: P3,
+        /// Width, height, depth along x, y, z (m).
+        size: P3,
+    },
+    /// Solid circular cylinder.
+    Cylinder {
+        /// Middle of the axis (m).
+        center: P3,
+        /// Radius (m).
+        radius: f64,
+        /// Length along the axis (m).
+        length: f64,
+        /// Axis: 0 = x, 1 = y, 2 = z.
+        axis: usize,
+    },
+    /// Circular tube.
+    Tube {
+        /// Middle of the axis (m).
+        center: P3,
+        /// Inner radius (m).
+        inner_radius: f64,
+        /// Outer radius (m).
+        outer_radius: f64,
+        /// Length along the axis (m).
+        length: f64,
+        /// Axis: 0 = x, 1 = y, 2 = z.
+        axis: usize,
+    },
+    /// Solid sphere.
+    Sphere {
+        /// Centre (m).
+        center: P3,
+        /// Radius (m).
+        radius: f64,
+    },
+    /// Spherical shell.
+    SphericalShell {
+        /// Centre (m).
+        center: P3,
+        /// Inner radius (m).
+        inner_radius: f64,
+        /// Outer radius (m).
+        outer_radius: f64,
+    },
+}
+
+/// The distance from `p` to the axis through `c` along `axis`, and the axial offset.
+fn axial(p: &P3, c: &P3, axis: usize) -> (f64, f64) {
+    let d = p - c;
+    let along = d[axis];
+    let mut r2 = 0.0;
+    for k in 0..3 {
+        if k != axis {
+            r2 += d[k] * d[k];
+        }
+    }
+    (r2.sqrt(), along)
+}
+
+impl Solid {
+    /// Volume (m^3).
+    pub fn volume(&self) -> f64 {
+        match *self {
+            Solid::Box { size, .. } => size.x * size.y * size.z,
+            Solid::Cylinder { radius, length, .. } => PI * radius * radius * length,
+            Solid::Tube {
+                inner_radius,
+                outer_radius,
+                length,
+                ..
+            } => PI * (outer_radius * outer_radius - inner_radius * inner_radius) * length,
+            Solid::Sphere { radius, .. } => 4.0 / 3.0 * PI * radius.powi(3),
+            Solid::SphericalShell {
+                inner_radius,
+                outer_radius,
+                ..
+            } => 4.0 / 3.0 * PI * (outer_radius.powi(3) - inner_radius.powi(3)),
+        }
+    }
+
+    /// Bounding box (lower, upper corner).
+    pub fn bbox(&self) -> (P3, P3) {
+        match *self {
+            Solid::Box { origin, size } => (origin, origin + size),
+            Solid::Cylinder {
+                center,
+                radius: r,
+                length,
+                axis,
+            }
+            | Solid::Tube {
+                center,
+                outer_radius: r,
+                length,
+                axis,
+                ..
+            } => {
+                let mut e = P3::repeat(r);
+                e[axis] = 0.5 * length;
+                (center - e, center + e)
+            }
+            Solid::Sphere { center, radius: r }
+            | Solid::SphericalShell {
+                center,
+                outer_radius: r,
+                ..
+            } => (center - P3::repeat(r), center + P3::repeat(r)),
+        }
+    }
+
+    /// Whether `p` is inside the body grown by `tol` (shrunk for `tol < 0`).
+    pub fn contains(&self, p: &P3, tol: f64) -> bool {
+        match *self {
+            Solid::Box { origin, size } => (0..3).all(|k| p[k] >= origin[k] - tol && p[k] <= origin[k] + size[k] + tol),
+            Solid::Cylinder {
+                center,
+                radius,
+                length,
+                axis,
+            } => {
+                let (r, a) = axial(p, &center, axis);
+                r <= radius + tol && a.abs() <= 0.5 * length + tol
+            }
+            Solid::Tube {
+                center,
+                inner_radius,
+                outer_radius,
+                length,
+                axis,
+            } => {
+                let (r, a) = axial(p, &center, axis);
+                r >= inner_radius - tol && r <= outer_radius + tol && a.abs() <= 0.5 * length + tol
+            }
+            Solid::Sphere { center, radius } => (p - center).norm() <= radius + tol,
+            Solid::SphericalShell {
+                center,
+                inner_radius,
+                outer_radius,
+            } => {
+                let r = (p - center).norm();
+                r >= inner_radius - tol && r <= outer_radius + tol
+            }
+        }
+    }
+
+    /// Names of the faces that boundary regions may select.
+    pub fn face_names(&self) -> &'static [&'static str] {
+        match self {
+            Solid::Box { .. } => &["left", "right", "bottom", "top", "back", "front"],
+            Solid::Cylinder { .. } => &["outer", "ends"],
+            Solid::Tube { .. } => &["inner", "outer", "ends"],
+            Solid::Sphere { .. } => &["outer"],
+            Solid::SphericalShell { .. } => &["inner", "outer"],
+        }
+    }
+
+    /// Distance from `p` to the named face (`None` if the shape has no such face).
+    pub fn face_distance(&self, face: &str, p: &P3) -> Option<f64> {
+        match *self {
+            Solid::Box { origin, size } => {
+                let (k, at) = match face {
+                    "left" => (0, origin.x),
+                    "right" => (0, origin.x + size.x),
+                    "bottom" => (1, origin.y),
+                    "top" => (1, origin.y + size.y),
+                    "back" => (2, origin.z),
+                    "front" => (2, origin.z + size.z),
+                    _ => return None,
+                };
+                Some((p[k] - at).abs())
+            }
+            Solid::Cylinder {
+                center,
+                radius,
+                length,
+                axis,
+            } => {
+                let (r, a) = axial(p, &center, axis);
+                match face {
+                    "outer" => Some((r - radius).abs()),
+                    "ends" => Some((a.abs() - 0.5 * length).abs()),
+                    _ => None,
+                }
+            }
+            Solid::Tube {
+                center,
+                inner_radius,
+                outer_radius,
+                length,
+                axis,
+            } => {
+                let (r, a) = axial(p, &center, axis);
+                match face {
+                    "inner" => Some((r - inner_radius).abs()),
+                    "outer" => Some((r - outer_radius).abs()),
+                    "ends" => Some((a.abs() - 0.5 * length).abs()),
+                    _ => None,
+                }
+            }
+            Solid::Sphere { center, radius } => match face {
+                "outer" => Some(((p - center).norm() - radius).abs()),
+                _ => None,
+            },
+            Solid::SphericalShell {
+                center,
+                inner_radius,
+                outer_radius,
+            } => {
+                let r = (p - center).norm();
+                match face {
+                    "inner" => Some((r - inner_radius).abs()),
+                    "outer" => Some((r - outer_radius).abs()),
+                    _ => None,
+                }
+            }
+        }
+    }
+
+    /// The smallest extent of the body (m): the thickness of a wall, else the
+    /// smallest side or diameter.
+    pub fn smallest_extent(&self) -> f64 {
+        match *self {
+            Solid::Box { size, .. } => size.min(),
+            Solid::Cylinder { radius, length, .. } => (2.0 * radius).min(length),
+            Solid::Tube {
+                inner_radius,
+                outer_radius,
+                length,
+                ..
+            } => (outer_radius - inner_radius).min(length),
+            Solid::Sphere { radius, .. } => 2.0 * radius,
+            Solid::SphericalShell {
+                inner_radius,
+                outer_radius,
+                ..
+            } => outer_radius - inner_radius,
+        }
+    }
+}
+
+/// A background quadrature cell in 3D: an axis-aligned box, given by the
+/// global indices of its voxels (so that neighbours compute shared faces
+/// identically).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Block {
+    /// Lower corner of the background grid (m).
+    pub origin: P3,
+    /// Edge of a cell (m).
+    pub edge: P3,
+    /// Cell index along each axis.
+    pub index: [usize; 3],
+    /// Entirely inside the body.
+    pub full: bool,
+}
+
+/// Gauss-Legendre points and weights on `[0, 1]`.
+const GAUSS2: [(f64, f64); 2] = [(0.211_324_865_405_187_1, 0.5), (0.788_675_134_594_812_9, 0.5)];
+
+impl Block {
+    /// The corner of voxel `v` (global voxel index: cell index times [`VOXELS`] plus the voxel's).
+    fn voxel_corner(&self, v: [usize; 3]) -> P3 {
+        P3::from_fn(|k, _| self.origin[k] + v[k] as f64 * self.edge[k] / VOXELS as f64)
+    }
+
+    /// The voxels of the cell inside `solid` (by their centres), as a
+    /// `VOXELS^3` mask in x-fastest order.
+    fn inside_voxels(&self, solid: &Solid) -> Vec<bool> {
+        let n = VOXELS;
+        let mut mask = vec![false; n * n * n];
+        for c in 0..n {
+            for b in 0..n {
+                for a in 0..n {
+                    let g = [self.index[0] * n + a, self.index[1] * n + b, self.index[2] * n + c];
+                    let lo = self.voxel_corner(g);
+                    let hi = self.voxel_corner([g[0] + 1, g[1] + 1, g[2] + 1]);
+                    mask[a + n * (b + n * c)] = solid.contains(&((lo + hi) * 0.5), 0.0);
+                }
+            }
+        }
+        mask
+    }
+
+    /// Volume and centroid of the cell's part inside the body (voxelised for cut cells).
+    pub fn inside(&self, solid: &Solid) -> (f64, P3) {
+        let lo = self.voxel_corner(self.index.map(|i| i * VOXELS));
+        if self.full {
+            return (self.edge.x * self.edge.y * self.edge.z, lo + self.edge * 0.5);
+        }
+        let n = VOXELS;
+        let mask = self.inside_voxels(solid);
+        let vox = self.edge / n as f64;
+        let mut sum = P3::zeros();
+        let mut count = 0usize;
+        for c in 0..n {
+            for b in 0..n {
+                for a in 0..n {
+                    if mask[a + n * (b + n * c)] {
+                        sum += lo
+                            + P3::new(
+                                (a as f64 + 0.5) * vox.x,
+                                (b as f64 + 0.5) * vox.y,
+                                (c as f64 + 0.5) * vox.z,
+                            );
+                        count += 1;
+                    }
+                }
+            }
+        }
+        let v = count as f64 * vox.x * vox.y * vox.z;
+        (
+            v,
+            if count > 0 {
+                sum / count as f64
+            } else {
+                lo + self.edge * 0.5
+            },
+        )
+    }
+
+    /// The contour rule of the cell's part inside the body: points with `n dA`.
+    pub fn contour(&self, solid: &Solid) -> Vec<(P3, P3)> {
+        let mut out = Vec::new();
+        if self.full {
+            let lo = self.voxel_corner(self.index.map(|i| i * VOXELS));
+            let hi = self.voxel_corner(self.index.map(|i| (i + 1) * VOXELS));
+            for k in 0..3 {
+                for (side, at) in [(-1.0, lo[k]), (1.0, hi[k])] {
+                    push_face(k, at, side, &lo, &hi, &mut out);
+                }
+            }
+            return out;
+        }
+        let n = VOXELS;
+        let mask = self.inside_voxels(solid);
+        let inside = |a: isize, b: isize, c: isize| -> bool {
+            let n = n as isize;
+            (0..n).contains(&a) && (0..n).contains(&b) && (0..n).contains(&c) && mask[(a + n * (b + n * c)) as usize]
+        };
+        for c in 0..n {
+            for b in 0..n {
+                for a in 0..n {
+                    if !mask[a + n * (b + n * c)] {
+                        continue;
+                    }
+                    let g = [self.index[0] * n + a, self.index[1] * n + b, self.index[2] * n + c];
+                    let lo = self.voxel_corner(g);
+                    let hi = self.voxel_corner([g[0] + 1, g[1] + 1, g[2] + 1]);
+                    let (ai, bi, ci) = (a as isize, b as isize, c as isize);
+                    for k in 0..3 {
+                        for side in [-1isize, 1] {
+                            let mut o = [ai, bi, ci];
+                            o[k] += side;
+                            // A face between two inside voxels of this cell is interior.
+                            if inside(o[0], o[1], o[2]) {
+                                continue;
+                            }
+                            // A face on the cell's side: kept when the
+                            // neighbouring voxel (in the next cell) is inside
+                            // the body too, so that the neighbour's face cancels it;
+                            // on the body's surface otherwise.
+                            let at = if side < 0 { lo[k] } else { hi[k] };
+                            push_face(k, at, side as f64, &lo, &hi, &mut out);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A face normal to axis `k` at coordinate `at`, spanning `lo..hi` in the
+/// other two axes, with outward sign `side`: 2 x 2 Gauss points.
+fn push_face(k: usize, at: f64, side: f64, lo: &P3, hi: &P3, out: &mut Vec<(P3, P3)>) {
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+    let area = (hi[i] - lo[i]) * (hi[j] - lo[j]);
+    let mut n = P3::zeros();
+    n[k] = side;
+    for (s, ws) in GAUSS2 {
+        for (t, wt) in GAUSS2 {
+            let mut p = P3::zeros();
+            p[k] = at;
+            p[i] = lo[i] + s * (hi[i] - lo[i]);
+            p[j] = lo[j] + t * (hi[j] - lo[j]);
+            out.push((p, n * (ws * wt * area)));
+        }
+    }
+}
+
+/// Particles and quadrature points of a 3D body.
+pub type Cloud3 = Cloud<P3, Block>;
+
+/// Whether a lattice is one of the 3D ones.
+pub fn is_3d_lattice(lattice: Lattice) -> bool {
+    matches!(lattice, Lattice::Cubic | Lattice::FaceCentredCubic)
+}
+
+/// Generates particles and quadrature points of a 3D body. `cubic`:
+/// particles at the nodes of a grid of `spacing`; `face_centred_cubic`:
+/// the nodes of a grid of `spacing / sqrt 2` whose index sum is even
+/// (nearest neighbours `spacing` apart, sqrt 2 times as many particles).
+/// Background cells are the grid's cells, each split into `division^3`.
+/// A box is fitted exactly (the grid adjusted per axis); other shapes keep
+/// the grid on their bounding box.
+pub fn discretize_solid(
+    solid: &Solid,
+    spacing: f64,
+    lattice: Lattice,
+    rule: QuadratureRule,
+    division: usize,
+    jitter: f64,
+    seed: u64,
+) -> Cloud3 {
+    let (lo, hi) = solid.bbox();
+    let ext = hi - lo;
+    let fcc = lattice == Lattice::FaceCentredCubic;
+    let grid = if fcc { spacing / 2f64.sqrt() } else { spacing };
+    let fitted = matches!(solid, Solid::Box { .. });
+    let n: [usize; 3] = std::array::from_fn(|k| {
+        let m = ext[k] / grid;
+        let m = if fitted { m.round() } else { m.ceil() } as usize;
+        // An even count keeps the face-centred lattice symmetric on a box.
+        if fcc && m % 2 == 1 {
+            m + 1
+        } else {
+            m.max(2)
+        }
+    });
+    let step = P3::from_fn(|k, _| if fitted { ext[k] / n[k] as f64 } else { grid });
+    let tol = 1e-9 * spacing;
+    let mut particles = Vec::new();
+    for c in 0..=n[2] {
+        for b in 0..=n[1] {
+            for a in 0..=n[0] {
+                if fcc && (a + b + c) % 2 == 1 {
+                    continue;
+                }
+                let p = lo + P3::new(a as f64 * step.x, b as f64 * step.y, c as f64 * step.z);
+                if solid.contains(&p, tol) {
+                    particles.push(p);
+                }
+            }
+        }
+    }
+    if jitter > 0.0 {
+        for (k, p) in particles.iter_mut().enumerate() {
+            let d = P3::from_fn(|c, _| (uniform(seed, STREAM_JITTER, k as u64, c as u64) - 0.5) * jitter * grid);
+            let q = *p + d;
+            if solid.contains(&q, -tol) {
+                *p = q;
+            }
+        }
+    }
+    let cell_edge = step / division as f64;
+    let mut points = Vec::new();
+    let mut weights = Vec::new();
+    let mut cells = Vec::new();
+    let mut cut = Vec::new();
+    let m = [n[0] * division, n[1] * division, n[2] * division];
+    for c in 0..m[2] {
+        for b in 0..m[1] {
+            for a in 0..m[0] {
+                let mut block = Block {
+                    origin: lo,
+                    edge: cell_edge,
+                    index: [a, b, c],
+                    full: false,
+                };
+                let corner = |d: [usize; 3]| {
+                    lo + P3::new(
+                        (a + d[0]) as f64 * cell_edge.x,
+                        (b + d[1]) as f64 * cell_edge.y,
+                        (c + d[2]) as f64 * cell_edge.z,
+                    )
+                };
+                // Convex pieces aside, a cell is full when its corners and
+                // voxel centres are all inside: the shapes here have no
+                // feature smaller than a cell that could slip between them.
+                let corners_in = (0..8).all(|i| solid.contains(&corner([i & 1, (i >> 1) & 1, (i >> 2) & 1]), tol));
+                block.full = corners_in && block.inside_voxels(solid).iter().all(|&v| v);
+                let (v, centroid) = block.inside(solid);
+                if v <= 0.0 {
+                    continue;
+                }
+                match rule {
+                    QuadratureRule::CellCentre | QuadratureRule::CentrePoint => {
+                        if !block.full {
+                            cut.push(points.len());
+                        }
+                        points.push(centroid);
+                        weights.push(v);
+                        if rule == QuadratureRule::CellCentre {
+                            cells.push(block);
+                        }
+                    }
+                    QuadratureRule::Gauss2 | QuadratureRule::Gauss3 => {
+                        let g = rule.gauss();
+                        let cl = corner([0, 0, 0]);
+                        let start = points.len();
+                        for &(x, wx) in g {
+                            for &(y, wy) in g {
+                                for &(z, wz) in g {
+                                    let p = cl
+                                        + P3::new(
+                                            0.5 * (x + 1.0) * cell_edge.x,
+                                            0.5 * (y + 1.0) * cell_edge.y,
+                                            0.5 * (z + 1.0) * cell_edge.z,
+                                        );
+                                    if block.full || solid.contains(&p, 0.0) {
+                                        points.push(p);
+                                        weights.push(wx * wy * wz / 8.0 * cell_edge.x * cell_edge.y * cell_edge.z);
+                                    }
+                                }
+                            }
+                        }
+                        if !block.full {
+                            if points.len() == start {
+                                points.push(centroid);
+                                weights.push(v);
+                            } else {
+                                let s: f64 = weights[start..].iter().sum();
+                                for w in &mut weights[start..] {
+                                    *w *= v / s;
+                                }
+                            }
+                            cut.extend(start..points.len());
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // The cut cells' weights scaled together to the exact volume.
+    let full: f64 = (0..weights.len())
+        .filter(|q| cut.binary_search(q).is_err())
+        .map(|q| weights[q])
+        .sum();
+    let cut_sum: f64 = cut.iter().map(|&q| weights[q]).sum();
+    if cut_sum > 0.0 {
+        let f = (solid.volume() - full) / cut_sum;
+        for &q in &cut {
+            weights[q] *= f;
+        }
+    }
+    Cloud3 {
+        particles,
+        points,
+        weights,
+        cells,
+        spacing,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shapes() -> Vec<Solid> {
+        let c = P3::new(0.1, -0.2, 0.3);
+        vec![
+            Solid::Box {
+                origin: c,
+                size: P3::new(1.0, 0.5, 0.25),
+            },
+            Solid::Cylinder {
+                center: c,
+                radius: 0.3,
+                length: 0.8,
+                axis: 1,
+            },
+            Solid::Tube {
+                center: c,
+                inner_radius: 0.3,
+                outer_radius: 0.5,
+                length: 0.6,
+                axis: 2,
+            },
+            Solid::Sphere { center: c, radius: 0.4 },
+            Solid::SphericalShell {
+                center: c,
+                inner_radius: 0.35,
+                outer_radius: 0.5,
+            },
+        ]
+    }
+
+    #[test]
+    fn weights_sum_to_the_volume_and_contours_close() {
+        for s in shapes() {
+            for lattice in [Lattice::Cubic, Lattice::FaceCentredCubic] {
+                let cloud = discretize_solid(&s, 0.05, lattice, QuadratureRule::CellCentre, 1, 0.0, 1);
+                let sum: f64 = cloud.weights.iter().sum();
+                assert!(
+                    ((sum - s.volume()) / s.volume()).abs() < 1e-12,
+                    "{s:?} {lattice:?}: {sum} vs {}",
+                    s.volume()
+                );
+                assert!(cloud.particles.iter().all(|p| s.contains(p, 1e-9)));
+                // Every contour is closed: oint n dA = 0, and oint x (x) n dA = V I
+                // for the voxelised volume.
+                for cell in cloud.cells.iter().step_by(7) {
+                    let c = cell.contour(&s);
+                    let n: P3 = c.iter().map(|(_, n)| n).sum();
+                    let (v, _) = cell.inside(&s);
+                    assert!(n.norm() < 1e-12 * v.powf(2.0 / 3.0), "{cell:?}: {n}");
+                    let g: nalgebra::Matrix3<f64> = c.iter().map(|(x, n)| x * n.transpose()).sum();
+                    assert!((g - nalgebra::Matrix3::identity() * v).norm() < 1e-9 * v, "{cell:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_face_centred_lattice_is_denser_and_its_neighbours_a_spacing_apart() {
+        let s = Solid::Box {
+            origin: P3::zeros(),
+            size: P3::repeat(1.0),
+        };
+        let cubic = discretize_solid(&s, 0.1, Lattice::Cubic, QuadratureRule::CellCentre, 1, 0.0, 1);
+        let fcc = discretize_solid(
+            &s,
+            0.1,
+            Lattice::FaceCentredCubic,
+            QuadratureRule::CellCentre,
+            1,
+            0.0,
+            1,
+        );
+        assert_eq!(cubic.particles.len(), 11 * 11 * 11);
+        let ratio = fcc.particles.len() as f64 / cubic.particles.len() as f64;
+        assert!((ratio - 2f64.sqrt()).abs() < 0.15, "{ratio}");
+        let p = fcc.particles[fcc.particles.len() / 2];
+        let nearest = fcc
+            .particles
+            .iter()
+            .filter(|q| **q != p)
+            .map(|q| (q - p).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!((nearest - 0.1).abs() < 0.01, "{nearest}");
+    }
+
+    #[test]
+    fn faces_are_named_per_shape() {
+        let s = &shapes()[2];
+        let p = P3::new(0.1 + 0.5, -0.2, 0.3);
+        assert!(s.face_distance("outer", &p).unwrap() < 1e-12);
+        assert!(s.face_distance("left", &p).is_none());
+        assert_eq!(s.face_names(), &["inner", "outer", "ends"]);
+    }
+}
