@@ -8,6 +8,7 @@
 mod common;
 
 use cpm::case::TimeFunction;
+use cpm::geometry::solid::VOXELS;
 use cpm::geometry::{discretize_solid, Lattice, QuadratureRule, Solid, P3};
 use cpm::material::Elastic;
 use cpm::mls::{evaluate, MlsRow};
@@ -136,8 +137,21 @@ fn patch_test_gives_the_exact_uniform_strain_in_3d() {
         (Solid::Sphere { center, radius: 0.5 }, Lattice::Cubic, 0.0),
     ] {
         let m = model(solid.clone(), 0.1, lattice, jitter, material(1e9, 0.25, 1000.0));
-        let h = m.particles.support[0];
-        let fixed: Vec<bool> = m.particles.position.iter().map(|p| !solid.contains(p, -h)).collect();
+        // Fixed: the particles whose support reaches the surface; for a
+        // curved body the voxelised surface of its cut cells, within half a
+        // voxel's diagonal of the body's.
+        let voxel = if matches!(solid, Solid::Box { .. }) {
+            0.0
+        } else {
+            0.1 / VOXELS as f64
+        };
+        let reach = m.particles.support[0] + 0.5 * 3f64.sqrt() * voxel;
+        let fixed: Vec<bool> = m
+            .particles
+            .position
+            .iter()
+            .map(|p| !solid.contains(p, -reach))
+            .collect();
         let err = common::patch_test_error(&m, &g, &fixed);
         println!(
             "B11 patch test, {solid:?}, {lattice:?} lattice, jitter {jitter}: {} particles, max relative strain error {err:.2e}",
@@ -218,10 +232,13 @@ fn velocity_front_travels_at_the_bar_speed_in_3d() {
 
 #[test]
 fn a_thin_spherical_shell_breathes_at_the_membrane_frequency_and_keeps_its_energy() {
-    // Alumina-like; mean radius 10.5 thicknesses, 3 spacings thick.
+    // Alumina-like; mean radius 10.5 thicknesses, 3 spacings thick, on the
+    // face-centred lattice (the cubic one at dilation 2 leaves too few
+    // particles off the plane of the grid near the poles, where the shell
+    // is tangent to it: a singular moment matrix).
     let (e, nu, rho) = (275e9, 0.25, 2750.0);
     let spacing = 1e-4;
-    let t = 3.0 * spacing;
+    let t = 2.0 * spacing;
     let r = 10.5 * t;
     let center = P3::zeros();
     let solid = Solid::SphericalShell {
@@ -229,7 +246,7 @@ fn a_thin_spherical_shell_breathes_at_the_membrane_frequency_and_keeps_its_energ
         inner_radius: r - 0.5 * t,
         outer_radius: r + 0.5 * t,
     };
-    let mut m = model(solid, spacing, Lattice::Cubic, 0.0, material(e, nu, rho));
+    let mut m = model(solid, spacing, Lattice::FaceCentredCubic, 0.0, material(e, nu, rho));
     let rate = 1e3;
     m.initial_velocity = m.particles.position.iter().map(|x| (x - center) * rate).collect();
     let omega = (2.0 * e / (rho * (1.0 - nu))).sqrt() / r;

@@ -9,8 +9,11 @@
 //! exactly; the normalisation by `G = oint (x - x_q) (x) n` in
 //! [`crate::quadrature`] makes it exact to round-off). Neighbouring cells
 //! compute shared faces from the same global voxel indices, so their
-//! contributions cancel. The cut cells' weights are scaled together so that
-//! the weights sum to the body's exact volume.
+//! contributions cancel. A cut cell weighs its voxels' volume, so that
+//! `sum_q V_q grad~ N_I = oint N_I n` holds over the voxelised body (the
+//! equilibrium of the patch test); the weights then sum to the voxelised
+//! volume, within a second-order error of the body's (the voxels' centres
+//! decide; measured in the unit test below).
 
 use super::lattice::{Cloud, Lattice, QuadratureRule};
 use crate::stochastic::{uniform, STREAM_JITTER};
@@ -288,23 +291,38 @@ pub struct Block {
 const GAUSS2: [(f64, f64); 2] = [(0.211_324_865_405_187_1, 0.5), (0.788_675_134_594_812_9, 0.5)];
 
 impl Block {
-    /// The corner of voxel `v` (global voxel index: cell index times [`VOXELS`] plus the voxel's).
-    fn voxel_corner(&self, v: [usize; 3]) -> P3 {
+    /// The corner of voxel `v` (global voxel index: cell index times
+    /// [`VOXELS`] plus the voxel's; may be negative for a neighbour's).
+    fn voxel_corner(&self, v: [i64; 3]) -> P3 {
         P3::from_fn(|k, _| self.origin[k] + v[k] as f64 * self.edge[k] / VOXELS as f64)
     }
 
-    /// The voxels of the cell inside `solid` (by their centres), as a
-    /// `VOXELS^3` mask in x-fastest order.
+    /// Global index of this cell's voxel `(a, b, c)` offset by `d`.
+    fn voxel(&self, a: usize, b: usize, c: usize, d: [i64; 3]) -> [i64; 3] {
+        let n = VOXELS as i64;
+        [
+            self.index[0] as i64 * n + a as i64 + d[0],
+            self.index[1] as i64 * n + b as i64 + d[1],
+            self.index[2] as i64 * n + c as i64 + d[2],
+        ]
+    }
+
+    /// Whether the voxel of global index `g` is inside `solid` (by its
+    /// centre, computed the same way by every cell that asks).
+    fn voxel_inside(&self, solid: &Solid, g: [i64; 3]) -> bool {
+        let lo = self.voxel_corner(g);
+        let hi = self.voxel_corner([g[0] + 1, g[1] + 1, g[2] + 1]);
+        solid.contains(&((lo + hi) * 0.5), 0.0)
+    }
+
+    /// The voxels of the cell inside `solid`, as a `VOXELS^3` mask in x-fastest order.
     fn inside_voxels(&self, solid: &Solid) -> Vec<bool> {
         let n = VOXELS;
         let mut mask = vec![false; n * n * n];
         for c in 0..n {
             for b in 0..n {
                 for a in 0..n {
-                    let g = [self.index[0] * n + a, self.index[1] * n + b, self.index[2] * n + c];
-                    let lo = self.voxel_corner(g);
-                    let hi = self.voxel_corner([g[0] + 1, g[1] + 1, g[2] + 1]);
-                    mask[a + n * (b + n * c)] = solid.contains(&((lo + hi) * 0.5), 0.0);
+                    mask[a + n * (b + n * c)] = self.voxel_inside(solid, self.voxel(a, b, c, [0; 3]));
                 }
             }
         }
@@ -313,7 +331,7 @@ impl Block {
 
     /// Volume and centroid of the cell's part inside the body (voxelised for cut cells).
     pub fn inside(&self, solid: &Solid) -> (f64, P3) {
-        let lo = self.voxel_corner(self.index.map(|i| i * VOXELS));
+        let lo = self.voxel_corner(self.voxel(0, 0, 0, [0; 3]));
         if self.full {
             return (self.edge.x * self.edge.y * self.edge.z, lo + self.edge * 0.5);
         }
@@ -349,49 +367,88 @@ impl Block {
     }
 
     /// The contour rule of the cell's part inside the body: points with `n dA`.
+    ///
+    /// Faces between voxels of the cell cancel and are left out; a voxel
+    /// face on the body's (voxelised) surface is kept. A side of the cell is
+    /// integrated as one face when its voxel layers on both sides (this
+    /// cell's and the neighbour's) are all inside, else voxel by voxel: the
+    /// neighbour decides the same way, so shared sides cancel exactly.
     pub fn contour(&self, solid: &Solid) -> Vec<(P3, P3)> {
-        let mut out = Vec::new();
-        if self.full {
-            let lo = self.voxel_corner(self.index.map(|i| i * VOXELS));
-            let hi = self.voxel_corner(self.index.map(|i| (i + 1) * VOXELS));
-            for k in 0..3 {
-                for (side, at) in [(-1.0, lo[k]), (1.0, hi[k])] {
-                    push_face(k, at, side, &lo, &hi, &mut out);
-                }
-            }
-            return out;
-        }
         let n = VOXELS;
-        let mask = self.inside_voxels(solid);
-        let inside = |a: isize, b: isize, c: isize| -> bool {
-            let n = n as isize;
-            (0..n).contains(&a) && (0..n).contains(&b) && (0..n).contains(&c) && mask[(a + n * (b + n * c)) as usize]
+        let mask = if self.full {
+            vec![true; n * n * n]
+        } else {
+            self.inside_voxels(solid)
         };
+        let at = |a: usize, b: usize, c: usize| mask[a + n * (b + n * c)];
+        let mut out = Vec::new();
+        // Inner voxel faces on the surface.
         for c in 0..n {
             for b in 0..n {
                 for a in 0..n {
-                    if !mask[a + n * (b + n * c)] {
+                    if !at(a, b, c) {
                         continue;
                     }
-                    let g = [self.index[0] * n + a, self.index[1] * n + b, self.index[2] * n + c];
-                    let lo = self.voxel_corner(g);
-                    let hi = self.voxel_corner([g[0] + 1, g[1] + 1, g[2] + 1]);
-                    let (ai, bi, ci) = (a as isize, b as isize, c as isize);
+                    let lo = self.voxel_corner(self.voxel(a, b, c, [0; 3]));
+                    let hi = self.voxel_corner(self.voxel(a, b, c, [1; 3]));
+                    let v = [a, b, c];
                     for k in 0..3 {
-                        for side in [-1isize, 1] {
-                            let mut o = [ai, bi, ci];
-                            o[k] += side;
-                            // A face between two inside voxels of this cell is interior.
-                            if inside(o[0], o[1], o[2]) {
-                                continue;
+                        for side in [-1i64, 1] {
+                            let o = v[k] as i64 + side;
+                            if o < 0 || o >= n as i64 {
+                                continue; // on the cell's side: below
                             }
-                            // A face on the cell's side: kept when the
-                            // neighbouring voxel (in the next cell) is inside
-                            // the body too, so that the neighbour's face cancels it;
-                            // on the body's surface otherwise.
-                            let at = if side < 0 { lo[k] } else { hi[k] };
-                            push_face(k, at, side as f64, &lo, &hi, &mut out);
+                            let mut w = v;
+                            w[k] = o as usize;
+                            if !at(w[0], w[1], w[2]) {
+                                let x = if side < 0 { lo[k] } else { hi[k] };
+                                push_face(k, x, side as f64, &lo, &hi, &mut out);
+                            }
                         }
+                    }
+                }
+            }
+        }
+        // The cell's six sides.
+        for k in 0..3 {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            for side in [-1i64, 1] {
+                let layer = if side < 0 { 0 } else { n - 1 };
+                let voxel_of = |p: usize, q: usize| {
+                    let mut v = [0usize; 3];
+                    v[k] = layer;
+                    v[i] = p;
+                    v[j] = q;
+                    v
+                };
+                let mut whole = true;
+                for p in 0..n {
+                    for q in 0..n {
+                        let v = voxel_of(p, q);
+                        let mut d = [0i64; 3];
+                        d[k] = side;
+                        if !at(v[0], v[1], v[2]) || !self.voxel_inside(solid, self.voxel(v[0], v[1], v[2], d)) {
+                            whole = false;
+                        }
+                    }
+                }
+                if whole {
+                    let lo = self.voxel_corner(self.voxel(0, 0, 0, [0; 3]));
+                    let hi = self.voxel_corner(self.voxel(n - 1, n - 1, n - 1, [1; 3]));
+                    let x = if side < 0 { lo[k] } else { hi[k] };
+                    push_face(k, x, side as f64, &lo, &hi, &mut out);
+                    continue;
+                }
+                for p in 0..n {
+                    for q in 0..n {
+                        let v = voxel_of(p, q);
+                        if !at(v[0], v[1], v[2]) {
+                            continue;
+                        }
+                        let lo = self.voxel_corner(self.voxel(v[0], v[1], v[2], [0; 3]));
+                        let hi = self.voxel_corner(self.voxel(v[0], v[1], v[2], [1; 3]));
+                        let x = if side < 0 { lo[k] } else { hi[k] };
+                        push_face(k, x, side as f64, &lo, &hi, &mut out);
                     }
                 }
             }
@@ -431,8 +488,10 @@ pub fn is_3d_lattice(lattice: Lattice) -> bool {
 /// the nodes of a grid of `spacing / sqrt 2` whose index sum is even
 /// (nearest neighbours `spacing` apart, sqrt 2 times as many particles).
 /// Background cells are the grid's cells, each split into `division^3`.
-/// A box is fitted exactly (the grid adjusted per axis); other shapes keep
-/// the grid on their bounding box.
+/// Along the axes normal to flat faces (a box's, a cylinder's or tube's
+/// ends) the grid is fitted to the body (its step adjusted so that the faces
+/// lie on grid planes); along the others it keeps `spacing` from the
+/// bounding box's lower corner.
 pub fn discretize_solid(
     solid: &Solid,
     spacing: f64,
@@ -446,10 +505,15 @@ pub fn discretize_solid(
     let ext = hi - lo;
     let fcc = lattice == Lattice::FaceCentredCubic;
     let grid = if fcc { spacing / 2f64.sqrt() } else { spacing };
-    let fitted = matches!(solid, Solid::Box { .. });
+    // Flat faces lie on grid planes: a box's six, a cylinder's or tube's two ends.
+    let fitted = |k: usize| match *solid {
+        Solid::Box { .. } => true,
+        Solid::Cylinder { axis, .. } | Solid::Tube { axis, .. } => k == axis,
+        Solid::Sphere { .. } | Solid::SphericalShell { .. } => false,
+    };
     let n: [usize; 3] = std::array::from_fn(|k| {
         let m = ext[k] / grid;
-        let m = if fitted { m.round() } else { m.ceil() } as usize;
+        let m = if fitted(k) { m.round() } else { m.ceil() } as usize;
         // An even count keeps the face-centred lattice symmetric on a box.
         if fcc && m % 2 == 1 {
             m + 1
@@ -457,7 +521,7 @@ pub fn discretize_solid(
             m.max(2)
         }
     });
-    let step = P3::from_fn(|k, _| if fitted { ext[k] / n[k] as f64 } else { grid });
+    let step = P3::from_fn(|k, _| if fitted(k) { ext[k] / n[k] as f64 } else { grid });
     let tol = 1e-9 * spacing;
     let mut particles = Vec::new();
     for c in 0..=n[2] {
@@ -486,7 +550,6 @@ pub fn discretize_solid(
     let mut points = Vec::new();
     let mut weights = Vec::new();
     let mut cells = Vec::new();
-    let mut cut = Vec::new();
     let m = [n[0] * division, n[1] * division, n[2] * division];
     for c in 0..m[2] {
         for b in 0..m[1] {
@@ -515,9 +578,6 @@ pub fn discretize_solid(
                 }
                 match rule {
                     QuadratureRule::CellCentre | QuadratureRule::CentrePoint => {
-                        if !block.full {
-                            cut.push(points.len());
-                        }
                         points.push(centroid);
                         weights.push(v);
                         if rule == QuadratureRule::CellCentre {
@@ -554,23 +614,10 @@ pub fn discretize_solid(
                                     *w *= v / s;
                                 }
                             }
-                            cut.extend(start..points.len());
                         }
                     }
                 }
             }
-        }
-    }
-    // The cut cells' weights scaled together to the exact volume.
-    let full: f64 = (0..weights.len())
-        .filter(|q| cut.binary_search(q).is_err())
-        .map(|q| weights[q])
-        .sum();
-    let cut_sum: f64 = cut.iter().map(|&q| weights[q]).sum();
-    if cut_sum > 0.0 {
-        let f = (solid.volume() - full) / cut_sum;
-        for &q in &cut {
-            weights[q] *= f;
         }
     }
     Cloud3 {
@@ -615,17 +662,26 @@ mod tests {
         ]
     }
 
+    /// Largest relative volume error of the voxelised curved bodies below
+    /// (measured 3.1e-3: the cylinder on the cubic lattice, 6 cells per radius).
+    const VOLUME_ERROR: f64 = 5e-3;
+
     #[test]
     fn weights_sum_to_the_volume_and_contours_close() {
         for s in shapes() {
             for lattice in [Lattice::Cubic, Lattice::FaceCentredCubic] {
                 let cloud = discretize_solid(&s, 0.05, lattice, QuadratureRule::CellCentre, 1, 0.0, 1);
                 let sum: f64 = cloud.weights.iter().sum();
-                assert!(
-                    ((sum - s.volume()) / s.volume()).abs() < 1e-12,
-                    "{s:?} {lattice:?}: {sum} vs {}",
-                    s.volume()
-                );
+                let err = ((sum - s.volume()) / s.volume()).abs();
+                println!("{s:?} {lattice:?}: voxelised volume {err:.2e} off");
+                // Exact for the box; second order in the voxel for curved
+                // surfaces (at most VOLUME_ERROR measured at this spacing).
+                let bound = if matches!(s, Solid::Box { .. }) {
+                    1e-12
+                } else {
+                    VOLUME_ERROR
+                };
+                assert!(err < bound, "{s:?} {lattice:?}: {sum} vs {}", s.volume());
                 assert!(cloud.particles.iter().all(|p| s.contains(p, 1e-9)));
                 // Every contour is closed: oint n dA = 0, and oint x (x) n dA = V I
                 // for the voxelised volume.
