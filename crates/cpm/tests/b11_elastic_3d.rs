@@ -12,26 +12,11 @@ use cpm::geometry::solid::VOXELS;
 use cpm::geometry::{discretize_solid, Lattice, QuadratureRule, Solid, P3};
 use cpm::material::Elastic;
 use cpm::mls::{evaluate, MlsRow};
-use cpm::model::{assemble, Model, Prescribed};
+use cpm::model::{Model, Prescribed};
 use cpm::neighbours::CellList;
 use cpm::solver::{critical_time_step, deterministic_sum, State, Stepper};
 use cpm::stochastic::uniform;
 use nalgebra::Matrix3;
-
-fn material(e: f64, nu: f64, rho: f64) -> Elastic {
-    Elastic {
-        lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
-        mu: e / (2.0 * (1.0 + nu)),
-        density: rho,
-        youngs_modulus: e,
-        poisson_ratio: nu,
-    }
-}
-
-fn model(solid: Solid, spacing: f64, lattice: Lattice, jitter: f64, m: Elastic) -> Model<3> {
-    let cloud = discretize_solid(&solid, spacing, lattice, QuadratureRule::CellCentre, 1, jitter, 7);
-    assemble::<3>("b11", 7, solid, cloud, 2.0, m).unwrap_or_else(|e| panic!("{e}"))
-}
 
 fn unit_box(origin: P3) -> Solid {
     Solid::Box {
@@ -136,7 +121,7 @@ fn patch_test_gives_the_exact_uniform_strain_in_3d() {
         (unit_box(P3::zeros()), Lattice::FaceCentredCubic, 0.0),
         (Solid::Sphere { center, radius: 0.5 }, Lattice::Cubic, 0.0),
     ] {
-        let m = model(solid.clone(), 0.1, lattice, jitter, material(1e9, 0.25, 1000.0));
+        let m = common::solid_model(solid.clone(), 0.1, lattice, jitter, Elastic::isotropic(1e9, 0.25, 1000.0));
         // Fixed: the particles whose support reaches the surface; for a
         // curved body the voxelised surface of its cut cells, within half a
         // voxel's diagonal of the body's.
@@ -171,7 +156,7 @@ fn bar() -> Model<3> {
         origin: P3::zeros(),
         size: P3::new(L, 0.004, 0.004),
     };
-    let mut m = model(solid, 0.001, Lattice::Cubic, 0.0, material(2e11, 0.0, 8000.0));
+    let mut m = common::solid_model(solid, 0.001, Lattice::Cubic, 0.0, Elastic::isotropic(2e11, 0.0, 8000.0));
     m.time_functions = vec![TimeFunction::Constant];
     m.prescribed = (0..m.particles.len() as u32)
         .filter(|&i| m.particles.position[i as usize].x.abs() < 1e-9)
@@ -246,7 +231,7 @@ fn a_thin_spherical_shell_breathes_at_the_membrane_frequency_and_keeps_its_energ
         inner_radius: r - 0.5 * t,
         outer_radius: r + 0.5 * t,
     };
-    let mut m = model(solid, spacing, Lattice::FaceCentredCubic, 0.0, material(e, nu, rho));
+    let mut m = common::solid_model(solid, spacing, Lattice::FaceCentredCubic, 0.0, Elastic::isotropic(e, nu, rho));
     let rate = 1e3;
     m.initial_velocity = m.particles.position.iter().map(|x| (x - center) * rate).collect();
     let omega = (2.0 * e / (rho * (1.0 - nu))).sqrt() / r;

@@ -234,3 +234,74 @@ fn the_same_seed_gives_the_same_fragments_for_any_thread_count_and_another_seed_
     println!("default ring, seed 2: {} fragments", m3.len());
     assert!(ids3 != ids1, "another seed gives the same fragments");
 }
+
+/// A 3D run's bits (masses, rows, critical step, and u, v, force after 150
+/// steps) on `threads` threads: a jittered tube on the face-centred
+/// lattice, expanding, with one end driven along its axis.
+fn tube_bits(threads: usize) -> Vec<u64> {
+    use cpm::geometry::{Lattice, Solid, P3};
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| {
+        let solid = Solid::Tube {
+            center: P3::new(0.01, 0.0, -0.02),
+            inner_radius: 0.008,
+            outer_radius: 0.0095,
+            length: 0.008,
+            axis: 2,
+        };
+        let material = cpm::material::Elastic::isotropic(275e9, 0.25, 2750.0);
+        let mut model = common::solid_model(solid, 0.5e-3, Lattice::FaceCentredCubic, 0.2, material);
+        assert!(model.particles.len() > 4000, "{} particles", model.particles.len());
+        let axis = P3::new(0.01, 0.0, -0.02);
+        model.initial_velocity = model
+            .particles
+            .position
+            .iter()
+            .map(|x| {
+                let mut d = x - axis;
+                d.z = 0.0;
+                d * 1e3
+            })
+            .collect();
+        model.time_functions = vec![cpm::case::TimeFunction::Constant];
+        model.prescribed = (0..model.particles.len() as u32)
+            .filter(|&i| model.particles.position[i as usize].z < -0.024 + 1e-3)
+            .map(|particle| cpm::model::Prescribed {
+                particle,
+                component: 2,
+                velocity: -1.0,
+                time_function: 0,
+            })
+            .collect();
+        assert!(!model.prescribed.is_empty());
+        let dt = 0.4 * cpm::solver::critical_time_step(&model, 300, 1e-4).dt_critical;
+        let mut s = State::initial(&model);
+        let mut st = cpm::solver::Stepper::new(&model, dt);
+        st.initialize(&mut s);
+        for _ in 0..150 {
+            st.step(&mut s);
+        }
+        let e = st.energy(&s);
+        model
+            .particles
+            .mass
+            .iter()
+            .chain(&model.quadrature.values)
+            .chain(model.quadrature.by_particle.grad.iter().flat_map(|g| g.iter()))
+            .chain(s.u.iter().chain(&s.v).chain(&s.force).flat_map(|v| v.iter()))
+            .chain(&[dt, e.kinetic, e.strain, e.total])
+            .map(|x| x.to_bits())
+            .collect()
+    })
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits_in_3d() {
+    let (a, b) = (tube_bits(1), tube_bits(2));
+    assert_eq!(a.len(), b.len());
+    let first = a.iter().zip(&b).position(|(x, y)| x != y);
+    assert!(first.is_none(), "3D: 1 and 2 threads differ from value {first:?} of {}", a.len());
+}

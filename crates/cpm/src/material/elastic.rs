@@ -23,18 +23,21 @@ pub struct Elastic {
 impl Elastic {
     /// Constants of a case's material for a `dimension`-D model.
     pub fn new(m: &Material, dimension: usize) -> Self {
-        let (e, nu) = (m.youngs_modulus, m.poisson_ratio);
-        let mu = e / (2.0 * (1.0 + nu));
-        let lambda3 = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
-        let lambda = if dimension == 2 && m.plane == Plane::Stress {
-            2.0 * lambda3 * mu / (lambda3 + 2.0 * mu)
-        } else {
-            lambda3
-        };
+        let mut c = Elastic::isotropic(m.youngs_modulus, m.poisson_ratio, m.density);
+        if dimension == 2 && m.plane == Plane::Stress {
+            c.lambda = 2.0 * c.lambda * c.mu / (c.lambda + 2.0 * c.mu);
+        }
+        c
+    }
+
+    /// The constants of a 3D (or plane-strain) body from Young's modulus
+    /// (Pa), Poisson's ratio and the density (kg/m^3).
+    pub fn isotropic(youngs_modulus: f64, poisson_ratio: f64, density: f64) -> Self {
+        let (e, nu) = (youngs_modulus, poisson_ratio);
         Elastic {
-            lambda,
-            mu,
-            density: m.density,
+            lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+            mu: e / (2.0 * (1.0 + nu)),
+            density,
             youngs_modulus: e,
             poisson_ratio: nu,
         }

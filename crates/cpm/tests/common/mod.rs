@@ -2,6 +2,8 @@
 #![allow(dead_code)]
 
 use cpm::dim::{Dim, Dimension};
+use cpm::geometry::{discretize_solid, Lattice, QuadratureRule, Solid};
+use cpm::material::Elastic;
 use cpm::run::{plan, Plan};
 use cpm::solver::step::{displacement_gradient, internal_force, stress_pass, Kinematics};
 use cpm::{build, Case, Model};
@@ -134,4 +136,11 @@ where
             ((hq + hq.transpose()) * 0.5 - want).abs().max() / want.abs().max()
         })
         .fold(0.0, f64::max)
+}
+
+/// A 3D model of `solid` (cell-centre rule, one cell per spacing, dilation
+/// 2, seed 7), without loads.
+pub fn solid_model(solid: Solid, spacing: f64, lattice: Lattice, jitter: f64, m: Elastic) -> Model<3> {
+    let cloud = discretize_solid(&solid, spacing, lattice, QuadratureRule::CellCentre, 1, jitter, 7);
+    cpm::model::assemble::<3>("b11", 7, solid, cloud, 2.0, m).unwrap_or_else(|e| panic!("{e}"))
 }
