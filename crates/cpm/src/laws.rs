@@ -319,7 +319,7 @@ impl Comparison {
         time: f64,
     ) -> Option<Self> {
         let f = case.fracture.as_ref()?;
-        let strain_rate = case.initial_velocity.strain_rate().filter(|r| *r > 0.0)?;
+        let strain_rate = case.strain_rate().filter(|r| *r > 0.0)?;
         let p = Problem::of_case(case, strain_rate)?;
         let ring = match model.shape {
             crate::geometry::Shape::Annulus {
@@ -331,7 +331,7 @@ impl Comparison {
         };
         // The laws are for a uniform one-dimensional stretch: a ring
         // expanding radially, or a body stretched along one axis.
-        let uniform_stretch = match case.initial_velocity {
+        let uniform_stretch = match case.plane()?.initial_velocity {
             crate::case::InitialVelocity::Radial { .. } => ring.is_some(),
             crate::case::InitialVelocity::Linear { .. } => true,
             _ => false,

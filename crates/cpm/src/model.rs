@@ -1,7 +1,7 @@
 //! The Model: what the body is (particles, quadrature, material, loads),
 //! built once from a case and immutable during the run.
 
-use crate::case::{BoundaryKind, Case, Criterion, Damage, InitialVelocity, Region, TimeFunction};
+use crate::case::{BoundaryKind, Case, Criterion, Damage, InitialVelocity, Region, SolidRegion, TimeFunction};
 use crate::crack::cohesive::Law;
 use crate::dim::{CloudOf, Dim, Dimension, ShapeOf};
 use crate::geometry::{discretize, Notch, P2};
@@ -211,6 +211,12 @@ pub enum BuildError {
         /// Its volume.
         volume: f64,
     },
+    /// A case of another dimension than the model built.
+    #[error("a dimension = {found} case cannot be built as a 2D model")]
+    Dimension {
+        /// The case's dimension.
+        found: usize,
+    },
     /// A boundary region selects nothing.
     #[error("[[boundary]] number {} (region {region}) selects no {what}; check the region against the geometry", boundary + 1)]
     EmptyRegion {
@@ -340,10 +346,144 @@ where
     })
 }
 
+fn varies(d: &crate::stochastic::Distribution) -> bool {
+    !matches!(d, crate::stochastic::Distribution::Constant(_))
+}
+
+/// Young's modulus per particle from its distribution, the stiffness factor
+/// per quadrature point (empty when E is uniform), and the nearest particle
+/// of each point (computed when E varies or `need_nearest`).
+fn youngs_modulus_field<const D: usize>(
+    model: &Model<D>,
+    e_dist: &crate::stochastic::Distribution,
+    seed: u64,
+    need_nearest: bool,
+) -> (Vec<f64>, Vec<f64>, Vec<u32>)
+where
+    Dim: Dimension<D>,
+{
+    let p = &model.particles;
+    let youngs_modulus = sample(e_dist, seed, crate::stochastic::STREAM_YOUNGS_MODULUS, &p.id, &p.volume);
+    let nearest = if varies(e_dist) || need_nearest {
+        nearest_particles(&model.quadrature, &p.position)
+    } else {
+        Vec::new()
+    };
+    let stiffness: Vec<f64> = if varies(e_dist) {
+        nearest
+            .iter()
+            .map(|&i| youngs_modulus[i as usize] / model.material.youngs_modulus)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    (youngs_modulus, stiffness, nearest)
+}
+
+/// Prescribes the given velocity components on the `selected` particles
+/// (a later boundary overrides an earlier one's component).
+fn prescribe(
+    prescribed: &mut Vec<Prescribed>,
+    selected: Vec<u32>,
+    comps: &[Option<f64>],
+    time_function: usize,
+    boundary: usize,
+    region: String,
+) -> Result<(), BuildError> {
+    if selected.is_empty() {
+        return Err(BuildError::EmptyRegion {
+            boundary,
+            region,
+            what: "particle",
+        });
+    }
+    for i in selected {
+        for (k, c) in comps.iter().enumerate() {
+            if let Some(v) = c {
+                prescribed.retain(|p| !(p.particle == i && p.component as usize == k));
+                prescribed.push(Prescribed {
+                    particle: i,
+                    component: k as u8,
+                    velocity: *v,
+                    time_function,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Builds the 3D model of a `dimension = 3` case (elastic: the case
+/// reader refuses fracture in 3D).
+pub fn build_solid(case: &Case) -> Result<Model<3>, BuildError> {
+    let Some(body) = case.solid() else {
+        return Err(BuildError::Dimension { found: case.dimension });
+    };
+    let disc = &case.discretization;
+    let cloud = crate::geometry::discretize_solid(
+        &body.shape,
+        disc.spacing,
+        disc.lattice,
+        disc.quadrature,
+        case.cell_division(),
+        disc.jitter,
+        case.seed,
+    );
+    let material = Elastic::new(&case.material, 3);
+    let mut model = assemble::<3>(
+        &case.name,
+        case.seed,
+        body.shape.clone(),
+        cloud,
+        disc.dilation,
+        material,
+    )?;
+    let (youngs_modulus, stiffness, _) =
+        youngs_modulus_field(&model, &case.material.youngs_modulus_distribution, case.seed, false);
+    model.youngs_modulus = youngs_modulus;
+    model.stiffness = stiffness;
+    model.initial_velocity = model
+        .particles
+        .position
+        .iter()
+        .map(|x| body.initial_velocity.at(x))
+        .collect();
+    let tol = 0.5 * model.spacing * (1.0 + 1e-9);
+    let mut prescribed = Vec::new();
+    for b in &body.boundaries {
+        let tf = model.time_functions.len();
+        model.time_functions.push(b.time_function);
+        let selected: Vec<u32> = (0..model.particles.len() as u32)
+            .filter(|&i| {
+                let p = &model.particles.position[i as usize];
+                match &b.region {
+                    SolidRegion::Face(name) => body.shape.face_distance(name, p).is_some_and(|d| d <= tol),
+                    SolidRegion::Box(lo, hi) => (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]),
+                    SolidRegion::Sphere { center, radius } => (p - SVector::<f64, 3>::from(*center)).norm() <= *radius,
+                }
+            })
+            .collect();
+        prescribe(
+            &mut prescribed,
+            selected,
+            &b.velocity,
+            tf,
+            b.index,
+            b.region.to_string(),
+        )?;
+    }
+    prescribed.sort_by_key(|p| (p.particle, p.component));
+    model.prescribed = prescribed;
+    Ok(model)
+}
+
 /// Builds the 2D model of a case.
 pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
+    let Some(body) = case.plane() else {
+        return Err(BuildError::Dimension { found: case.dimension });
+    };
     let disc = &case.discretization;
-    let shape = &case.geometry.shape;
+    let shape = &body.geometry.shape;
     let cloud = discretize(
         shape,
         disc.spacing,
@@ -365,34 +505,19 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     );
     let quadrature = &model.quadrature;
     let cells = &model.cells;
-    use crate::stochastic::{
-        Distribution, STREAM_EPS0, STREAM_FRACTURE_ENERGY, STREAM_STRENGTH, STREAM_YOUNGS_MODULUS,
-    };
-    let e_dist = &case.material.youngs_modulus_distribution;
-    let youngs_modulus = sample(e_dist, case.seed, STREAM_YOUNGS_MODULUS, id, volume);
-    let varies = |d: &Distribution| !matches!(d, Distribution::Constant(_));
-    let nearest = if varies(e_dist)
-        || case
-            .fracture
+    use crate::stochastic::{STREAM_EPS0, STREAM_FRACTURE_ENERGY, STREAM_STRENGTH};
+    let (youngs_modulus, stiffness, nearest) = youngs_modulus_field(
+        &model,
+        &case.material.youngs_modulus_distribution,
+        case.seed,
+        case.fracture
             .as_ref()
-            .is_some_and(|f| matches!(f.damage, Damage::Mazars { eps0_distribution: d, .. } if varies(&d)))
-    {
-        nearest_particles(quadrature, position)
-    } else {
-        Vec::new()
-    };
-    let stiffness: Vec<f64> = if varies(e_dist) {
-        nearest
-            .iter()
-            .map(|&i| youngs_modulus[i as usize] / material.youngs_modulus)
-            .collect()
-    } else {
-        Vec::new()
-    };
+            .is_some_and(|f| matches!(f.damage, Damage::Mazars { eps0_distribution: d, .. } if varies(&d))),
+    );
 
     let initial_velocity: Vec<P2> = position
         .iter()
-        .map(|x| match &case.initial_velocity {
+        .map(|x| match &body.initial_velocity {
             InitialVelocity::None => P2::zeros(),
             InitialVelocity::Uniform(v) => P2::new(v[0], v[1]),
             InitialVelocity::Radial {
@@ -422,7 +547,7 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     let mut time_functions = Vec::new();
     let mut prescribed: Vec<Prescribed> = Vec::new();
     let mut loads = Vec::new();
-    for b in &case.boundaries {
+    for b in &body.boundaries {
         let tf = time_functions.len();
         time_functions.push(b.time_function);
         let region_text = b.region.to_string();
@@ -438,26 +563,7 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
                         }
                     })
                     .collect();
-                if selected.is_empty() {
-                    return Err(BuildError::EmptyRegion {
-                        boundary: b.index,
-                        region: region_text,
-                        what: "particle",
-                    });
-                }
-                for i in selected {
-                    for (k, c) in comps.iter().enumerate() {
-                        if let Some(v) = c {
-                            prescribed.retain(|p| !(p.particle == i && p.component as usize == k));
-                            prescribed.push(Prescribed {
-                                particle: i,
-                                component: k as u8,
-                                velocity: *v,
-                                time_function: tf,
-                            });
-                        }
-                    }
-                }
+                prescribe(&mut prescribed, selected, comps, tf, b.index, region_text)?;
             }
             BoundaryKind::Traction(_) | BoundaryKind::Pressure(_) => {
                 let mut acc: std::collections::BTreeMap<u32, P2> = Default::default();
@@ -593,7 +699,7 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     model.time_functions = time_functions;
     model.prescribed = prescribed;
     model.loads = loads;
-    model.notches = case.geometry.notches.clone();
+    model.notches = body.geometry.notches.clone();
     model.initial_velocity = initial_velocity;
     model.fracture = fracture;
     Ok(model)

@@ -74,16 +74,30 @@ pub struct Plan {
 /// it scales with the support's area.
 pub const BYTES_PER_PARTICLE_AT_DILATION_2: f64 = 1120.0;
 
+/// Memory per particle of model and state in 3D at dilation 2, measured
+/// with `cpm check` (the face-centred and cubic lattices of a box; see
+/// docs/performance.md); it scales with the support's volume.
+pub const BYTES_PER_PARTICLE_3D_AT_DILATION_2: f64 = 6000.0;
+
 /// A rough size of a case before its model is built: particles from the
-/// body's area and the spacing, bytes from [`BYTES_PER_PARTICLE_AT_DILATION_2`].
+/// body's area (volume) and the spacing, bytes from
+/// [`BYTES_PER_PARTICLE_AT_DILATION_2`] ([`BYTES_PER_PARTICLE_3D_AT_DILATION_2`]).
 pub fn estimate_size(case: &Case) -> (f64, f64) {
+    use crate::geometry::Lattice;
     let d = &case.discretization;
-    let per_particle_area = match d.lattice {
-        crate::geometry::Lattice::Hexagonal => 3f64.sqrt() / 2.0 * d.spacing * d.spacing,
-        _ => d.spacing * d.spacing,
+    let s = d.spacing;
+    let per_particle = match d.lattice {
+        Lattice::Hexagonal => 3f64.sqrt() / 2.0 * s * s,
+        Lattice::Square | Lattice::Polar => s * s,
+        Lattice::Cubic => s * s * s,
+        Lattice::FaceCentredCubic => s * s * s / 2f64.sqrt(),
     };
-    let particles = case.geometry.shape.area() / per_particle_area;
-    let bytes = particles * BYTES_PER_PARTICLE_AT_DILATION_2 * (d.dilation / 2.0).powi(2);
+    let particles = case.measure() / per_particle;
+    let bytes = if case.dimension == 3 {
+        particles * BYTES_PER_PARTICLE_3D_AT_DILATION_2 * (d.dilation / 2.0).powi(3)
+    } else {
+        particles * BYTES_PER_PARTICLE_AT_DILATION_2 * (d.dilation / 2.0).powi(2)
+    };
     (particles, bytes)
 }
 
@@ -111,7 +125,7 @@ pub fn holds_a_run(dir: &Path) -> Option<PathBuf> {
 fn resolution_warnings(case: &Case, dt: f64) -> Vec<String> {
     use crate::stochastic::Distribution;
     let Some(f) = &case.fracture else { return Vec::new() };
-    let Some(rate) = case.initial_velocity.strain_rate().map(f64::abs) else {
+    let Some(rate) = case.strain_rate().map(f64::abs) else {
         return Vec::new();
     };
     let scatter = match f.cohesive.strength_distribution {
@@ -328,7 +342,7 @@ fn case_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
             ..
         },
         Some(fr),
-    ) = (&case.geometry.shape, &model.fracture)
+    ) = (&model.shape, &model.fracture)
     {
         let t = outer_radius - inner_radius;
         let segment = 2.0 * fr.segment_half_length(model.particles.max_support());
@@ -392,7 +406,7 @@ fn step_hints(case: &Case, critical: &CriticalStep, dt: f64, steps: u64) -> Vec<
 /// t_c = sigma_c / (E |eps_dot|) of a fracture case under an initial
 /// strain rate: when a uniform stretch reaches the strength (s).
 fn t_c(case: &Case) -> Option<f64> {
-    let rate = case.initial_velocity.strain_rate().map(f64::abs).filter(|r| *r > 0.0)?;
+    let rate = case.strain_rate().map(f64::abs).filter(|r| *r > 0.0)?;
     crate::laws::Problem::of_case(case, rate).map(|p| p.t_c())
 }
 

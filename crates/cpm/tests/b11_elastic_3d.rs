@@ -121,7 +121,13 @@ fn patch_test_gives_the_exact_uniform_strain_in_3d() {
         (unit_box(P3::zeros()), Lattice::FaceCentredCubic, 0.0),
         (Solid::Sphere { center, radius: 0.5 }, Lattice::Cubic, 0.0),
     ] {
-        let m = common::solid_model(solid.clone(), 0.1, lattice, jitter, Elastic::isotropic(1e9, 0.25, 1000.0));
+        let m = common::solid_model(
+            solid.clone(),
+            0.1,
+            lattice,
+            jitter,
+            Elastic::isotropic(1e9, 0.25, 1000.0),
+        );
         // Fixed: the particles whose support reaches the surface; for a
         // curved body the voxelised surface of its cut cells, within half a
         // voxel's diagonal of the body's.
@@ -231,7 +237,13 @@ fn a_thin_spherical_shell_breathes_at_the_membrane_frequency_and_keeps_its_energ
         inner_radius: r - 0.5 * t,
         outer_radius: r + 0.5 * t,
     };
-    let mut m = common::solid_model(solid, spacing, Lattice::FaceCentredCubic, 0.0, Elastic::isotropic(e, nu, rho));
+    let mut m = common::solid_model(
+        solid,
+        spacing,
+        Lattice::FaceCentredCubic,
+        0.0,
+        Elastic::isotropic(e, nu, rho),
+    );
     let rate = 1e3;
     m.initial_velocity = m.particles.position.iter().map(|x| (x - center) * rate).collect();
     let omega = (2.0 * e / (rho * (1.0 - nu))).sqrt() / r;

@@ -25,7 +25,7 @@ fn particles_lie_in_the_body_and_volumes_sum_to_its_area() {
         );
         let case = common::case(&text);
         let model = build(&case).unwrap_or_else(|e| panic!("{label}: {e}"));
-        let area = case.geometry.shape.area();
+        let area = case.measure();
         let total: f64 = model.particles.volume.iter().sum();
         let weights: f64 = model.quadrature.weight.iter().sum();
         println!(
@@ -47,11 +47,7 @@ fn particles_lie_in_the_body_and_volumes_sum_to_its_area() {
         );
         let tol = 1e-9 * model.spacing;
         assert!(
-            model
-                .particles
-                .position
-                .iter()
-                .all(|p| case.geometry.shape.contains(p, tol)),
+            model.particles.position.iter().all(|p| model.shape.contains(p, tol)),
             "{label}: a particle outside"
         );
     }

@@ -303,5 +303,9 @@ fn one_and_two_threads_give_identical_bits_in_3d() {
     let (a, b) = (tube_bits(1), tube_bits(2));
     assert_eq!(a.len(), b.len());
     let first = a.iter().zip(&b).position(|(x, y)| x != y);
-    assert!(first.is_none(), "3D: 1 and 2 threads differ from value {first:?} of {}", a.len());
+    assert!(
+        first.is_none(),
+        "3D: 1 and 2 threads differ from value {first:?} of {}",
+        a.len()
+    );
 }

@@ -82,6 +82,10 @@ fn property(r: &mut Reader, t: &mut Table<'_>, key: &str, what: &str) -> Option<
     out
 }
 
+pub mod solid;
+
+pub use solid::{SolidBody, SolidBoundary, SolidRegion, SolidVelocity};
+
 /// The built-in default case (`cpm run` without a case file).
 pub const DEFAULT_CASE: &str = include_str!("default.toml");
 
@@ -90,20 +94,16 @@ pub const DEFAULT_CASE: &str = include_str!("default.toml");
 pub struct Case {
     /// Name (used for the default output directory).
     pub name: String,
-    /// Spatial dimension (2).
+    /// Spatial dimension (2 or 3).
     pub dimension: usize,
     /// Seed of every random stream.
     pub seed: u64,
-    /// Body shape and notches.
-    pub geometry: Geometry,
+    /// The body, its initial velocity and boundary conditions, per dimension.
+    pub body: Body,
     /// Particles and quadrature.
     pub discretization: Discretization,
     /// Bulk material.
     pub material: Material,
-    /// Velocity field at t = 0.
-    pub initial_velocity: InitialVelocity,
-    /// Boundary conditions.
-    pub boundaries: Vec<Boundary>,
     /// Time span and step.
     pub time: Time,
     /// What is written and when.
@@ -116,6 +116,60 @@ pub struct Case {
     pub source: CaseSource,
     /// Keys accepted but not used (a model switched off), as warnings.
     pub notes: Vec<String>,
+}
+
+/// The body of a case and what acts on it, per dimension.
+#[derive(Debug, Clone)]
+pub enum Body {
+    /// `dimension = 2`.
+    Plane(PlaneBody),
+    /// `dimension = 3`.
+    Solid(SolidBody),
+}
+
+/// The body of a 2D case and what acts on it.
+#[derive(Debug, Clone)]
+pub struct PlaneBody {
+    /// Body shape and notches.
+    pub geometry: Geometry,
+    /// Velocity field at t = 0.
+    pub initial_velocity: InitialVelocity,
+    /// Boundary conditions.
+    pub boundaries: Vec<Boundary>,
+}
+
+impl Case {
+    /// The 2D body, `None` for a 3D case.
+    pub fn plane(&self) -> Option<&PlaneBody> {
+        match &self.body {
+            Body::Plane(p) => Some(p),
+            Body::Solid(_) => None,
+        }
+    }
+
+    /// The 3D body, `None` for a 2D case.
+    pub fn solid(&self) -> Option<&SolidBody> {
+        match &self.body {
+            Body::Solid(s) => Some(s),
+            Body::Plane(_) => None,
+        }
+    }
+
+    /// The strain rate of a radial, cylindrical or linear initial velocity (1/s).
+    pub fn strain_rate(&self) -> Option<f64> {
+        match &self.body {
+            Body::Plane(p) => p.initial_velocity.strain_rate(),
+            Body::Solid(s) => s.initial_velocity.strain_rate(),
+        }
+    }
+
+    /// Area (2D, m^2) or volume (3D, m^3) of the body.
+    pub fn measure(&self) -> f64 {
+        match &self.body {
+            Body::Plane(p) => p.geometry.shape.area(),
+            Body::Solid(s) => s.shape.volume(),
+        }
+    }
 }
 
 /// The input a case was read from.
@@ -626,36 +680,82 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
             r.error("name", span, "expected a non-empty name without path separators", None);
         }
     }
-    let dimension = top.unsigned(r, "dimension", Some(2), "2");
+    let dimension = top.unsigned(r, "dimension", Some(2), "2 or 3");
     if let Some(d) = dimension {
-        if d != 2 {
+        if d != 2 && d != 3 {
             let span = top.get("dimension").map_or(top.span, |n| n.span);
+            r.error("dimension", span, format!("expected 2 or 3, found {d}"), None);
+        }
+    }
+    let three = dimension == Some(3);
+    let seed = top.unsigned(r, "seed", Some(0), "a non-negative integer");
+    let body = if three {
+        let shape = top
+            .required_table(r, "geometry", "the body's shape")
+            .and_then(|t| solid::read_shape(r, t));
+        let initial_velocity = match top.table(r, "initial_velocity") {
+            Some(t) => solid::read_velocity(r, t),
+            None => Some(SolidVelocity::None),
+        };
+        let mut boundaries = Vec::new();
+        for (i, t) in top.tables(r, "boundary").into_iter().enumerate() {
+            let tf = |r: &mut Reader, t: &mut Table<'_>| match t.table(r, "time_function") {
+                Some(tt) => read_time_function(r, tt),
+                None => Some(TimeFunction::Constant),
+            };
+            if let Some(b) = solid::read_boundary(r, t, i, shape.as_ref(), tf) {
+                boundaries.push(b);
+            }
+        }
+        match (shape, initial_velocity) {
+            (Some(shape), Some(initial_velocity)) => Some(Body::Solid(SolidBody {
+                shape,
+                initial_velocity,
+                boundaries,
+            })),
+            _ => None,
+        }
+    } else {
+        None
+    };
+    let geometry = if three {
+        None
+    } else {
+        top.required_table(r, "geometry", "the body's shape")
+            .and_then(|t| read_geometry(r, t))
+    };
+    let discretization = top
+        .required_table(r, "discretization", "particle spacing and lattice")
+        .and_then(|t| read_discretization(r, t, geometry.as_ref(), if three { 3 } else { 2 }));
+    if let (Some(Body::Solid(b)), Some(d)) = (&body, &discretization) {
+        let ext = b.shape.smallest_extent();
+        if 2.0 * d.spacing > ext * (1.0 + 1e-9) {
+            let span = top.get("discretization").map_or(top.span, |n| n.span);
             r.error(
-                "dimension",
+                "discretization.spacing",
                 span,
-                format!("expected 2 (3D is not available yet), found {d}"),
+                format!("expected a spacing of at most {:.4e} m (2 spacings across the body's smallest extent {ext:.4e} m), found {}", ext / 2.0, d.spacing),
                 None,
             );
         }
     }
-    let seed = top.unsigned(r, "seed", Some(0), "a non-negative integer");
-    let geometry = top
-        .required_table(r, "geometry", "the body's shape")
-        .and_then(|t| read_geometry(r, t));
-    let discretization = top
-        .required_table(r, "discretization", "particle spacing and lattice")
-        .and_then(|t| read_discretization(r, t, geometry.as_ref()));
     let material = top
         .required_table(r, "material", "density and elastic constants")
-        .and_then(|t| read_material(r, t));
-    let initial_velocity = match top.table(r, "initial_velocity") {
-        Some(t) => read_initial_velocity(r, t),
-        None => Some(InitialVelocity::None),
+        .and_then(|t| read_material(r, t, three));
+    let initial_velocity = if three {
+        None
+    } else {
+        match top.table(r, "initial_velocity") {
+            Some(t) => read_initial_velocity(r, t),
+            None => Some(InitialVelocity::None),
+        }
     };
     let mut boundaries = Vec::new();
-    for (i, t) in top.tables(r, "boundary").into_iter().enumerate() {
-        if let Some(b) = read_boundary(r, t, i, geometry.as_ref()) {
-            boundaries.push(b);
+    if !three {
+        for (i, t) in top.tables(r, "boundary").into_iter().enumerate() {
+            if let Some(b) = read_boundary(r, t, i, geometry.as_ref()) {
+                boundaries.push(b);
+            }
         }
     }
     let time = top
@@ -673,7 +773,19 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
             checkpoint_wall_interval: 0.0,
         }),
     };
-    let fracture = read_fracture(r, &mut top);
+    if three {
+        for key in ["cohesive", "damage", "initiation", "obscuration", "fragments"] {
+            if top.has(key) {
+                top.key_error(
+                    r,
+                    key,
+                    format!("[{key}] is not available in 3D cases yet (fracture is 2D; issue 19 brings the 3D elastic solver)"),
+                    Some("remove it, or set dimension = 2".into()),
+                );
+            }
+        }
+    }
+    let fracture = if three { Some(None) } else { read_fracture(r, &mut top) };
     if let (Some(o), Some(None)) = (&output, &fracture) {
         if matches!(o.picture_field, Some(PictureField::Fragment | PictureField::Damage)) {
             let span = top.get("output").map_or(top.span, |n| n.span);
@@ -706,11 +818,17 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
         name: name?,
         dimension: dimension? as usize,
         seed: seed?,
-        geometry: geometry?,
+        body: if three {
+            body?
+        } else {
+            Body::Plane(PlaneBody {
+                geometry: geometry?,
+                initial_velocity: initial_velocity?,
+                boundaries,
+            })
+        },
         discretization: discretization?,
         material: material?,
-        initial_velocity: initial_velocity?,
-        boundaries,
         time: time?,
         output: output?,
         fracture: fracture?,
@@ -1191,7 +1309,12 @@ fn read_geometry(r: &mut Reader, mut t: Table<'_>) -> Option<Geometry> {
     Some(Geometry { shape: shape?, notches })
 }
 
-fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geometry>) -> Option<Discretization> {
+fn read_discretization(
+    r: &mut Reader,
+    mut t: Table<'_>,
+    geometry: Option<&Geometry>,
+    dimension: usize,
+) -> Option<Discretization> {
     let spacing = t.number(r, "spacing", None, "particle spacing, m", positive);
     let dilation = t.number(r, "dilation", Some(2.0), "support radius / spacing", |x| {
         if (1.2..=6.0).contains(&x) {
@@ -1200,9 +1323,13 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
             Err("a number in [1.2, 6] (a linear MLS basis needs a support of more than one spacing)")
         }
     });
-    let lattice = t
-        .choice(r, "lattice", &["square", "hexagonal", "polar"], Some(0))
-        .map(|i| [Lattice::Square, Lattice::Hexagonal, Lattice::Polar][i]);
+    let lattice = if dimension == 3 {
+        t.choice(r, "lattice", &["cubic", "face_centred_cubic"], Some(0))
+            .map(|i| [Lattice::Cubic, Lattice::FaceCentredCubic][i])
+    } else {
+        t.choice(r, "lattice", &["square", "hexagonal", "polar"], Some(0))
+            .map(|i| [Lattice::Square, Lattice::Hexagonal, Lattice::Polar][i])
+    };
     let jitter = t.number(r, "jitter", Some(0.0), "fraction of the spacing", |x| {
         if (0.0..0.5).contains(&x) {
             Ok(())
@@ -1311,7 +1438,7 @@ fn read_discretization(r: &mut Reader, mut t: Table<'_>, geometry: Option<&Geome
     })
 }
 
-fn read_material(r: &mut Reader, mut t: Table<'_>) -> Option<Material> {
+fn read_material(r: &mut Reader, mut t: Table<'_>, three: bool) -> Option<Material> {
     let density = t.number(r, "density", None, "kg/m^3", positive);
     let e = property(r, &mut t, "youngs_modulus", "Pa");
     let nu = t.number(r, "poisson_ratio", None, "0 <= nu < 0.5", |x| {
@@ -1321,9 +1448,20 @@ fn read_material(r: &mut Reader, mut t: Table<'_>) -> Option<Material> {
             Err("a number in [0, 0.5)")
         }
     });
-    let plane = t
-        .choice(r, "plane", &["strain", "stress"], Some(0))
-        .map(|i| [Plane::Strain, Plane::Stress][i]);
+    let plane = if three {
+        if t.has("plane") {
+            t.key_error(
+                r,
+                "plane",
+                "`plane` (plane strain or plane stress) is a key of 2D cases: a dimension = 3 body has neither",
+                Some("remove it".into()),
+            );
+        }
+        Some(Plane::Strain)
+    } else {
+        t.choice(r, "plane", &["strain", "stress"], Some(0))
+            .map(|i| [Plane::Strain, Plane::Stress][i])
+    };
     t.finish(r);
     Some(Material {
         density: density?,
