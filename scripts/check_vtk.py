@@ -4,6 +4,7 @@ and checks them against the run's summary.json.
 
 Usage: check_vtk.py RUN_DIR            (the built-in default case)
        check_vtk.py --fracture RUN_DIR (a run with cracks)
+       check_vtk.py --solid RUN_DIR    (examples/breathing-shell.toml, 3D)
 
 Checks, for the built-in default case (the fragmenting ring):
 - the PVD collection (XML) lists the snapshots and VTK's XML reader reads each one;
@@ -58,9 +59,48 @@ def check_fracture(run):
     print(f"check_vtk: ok: {len(vtps)} crack files read by VTK; {p.GetNumberOfCells()} pieces, {length:.6e} m; {summary['fragments']['count']} fragments")
 
 
+def check_solid(run):
+    """A 3D run (the breathing shell): every VTU of the PVD reads with its
+    points in 3D; at t = 0 the velocity is the spherical field
+    v = 1e3 (X - 0) in all three components; vectors have 3 and tensors 9
+    components, with a non-zero zz stress later; history.csv has
+    momentum_z, summary.json dimension 3 and 3 momentum components."""
+    summary = json.load(open(os.path.join(run, "summary.json")))
+    if summary["dimension"] != 3 or len(summary["momentum"]) != 3:
+        fail(f"summary: dimension {summary['dimension']}, momentum {summary['momentum']}")
+    header = open(os.path.join(run, "history.csv")).readline().strip().split(",")
+    if "momentum_z" not in header:
+        fail(f"history.csv has no momentum_z: {header}")
+    entries = ET.parse(os.path.join(run, "particles.pvd")).getroot().find("Collection")
+    files = [d.get("file") for d in entries if d.get("part") == "0"]
+    grids = []
+    for f in files:
+        r = vtkXMLUnstructuredGridReader()
+        r.SetFileName(os.path.join(run, f))
+        r.Update()
+        grid = r.GetOutput()
+        if grid.GetNumberOfPoints() != summary["particles"]:
+            fail(f"{f}: {grid.GetNumberOfPoints()} points, summary says {summary['particles']}")
+        grids.append(grid)
+    first, last = grids[0], grids[-1]
+    pts = vtk_to_numpy(first.GetPoints().GetData())
+    if abs(pts[:, 2]).max() < 1e-3:
+        fail("the points are not spread in z")
+    v = vtk_to_numpy(first.GetPointData().GetArray("velocity"))
+    err = abs(v - 1e3 * pts).max() / (1e3 * abs(pts).max())
+    if err > 1e-12:
+        fail(f"initial velocity differs from the spherical field by {err:.2e}")
+    stress = vtk_to_numpy(last.GetPointData().GetArray("stress"))
+    if stress.shape[1] != 9 or abs(stress[:, 8]).max() == 0.0:
+        fail(f"stress has shape {stress.shape} and zz {abs(stress[:, 8]).max()}")
+    print(f"check_vtk: ok: {len(files)} 3D snapshots of {summary['particles']} points read by VTK; initial velocity error {err:.1e}")
+
+
 def main():
     if sys.argv[1] == "--fracture":
         return check_fracture(sys.argv[2])
+    if sys.argv[1] == "--solid":
+        return check_solid(sys.argv[2])
     run = sys.argv[1]
     summary = json.load(open(os.path.join(run, "summary.json")))
     n = summary["particles"]

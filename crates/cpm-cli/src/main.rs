@@ -5,7 +5,8 @@
 //! checkpoint (`cpm resume DIR` continues).
 
 use clap::{Parser, Subcommand};
-use cpm::run::{default_out_dir, plan, Plan, Progress};
+use cpm::dim::{Dim, Dimension};
+use cpm::run::{default_out_dir, plan, Plan, Progress, RunDimension};
 use cpm::Case;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
@@ -173,8 +174,83 @@ fn guard_memory(case: &Case, force: bool) -> Result<(), Failure> {
     }
 }
 
-fn build(case: &Case) -> Result<cpm::Model<2>, Failure> {
-    cpm::build(case).map_err(|e| Failure::Input(format!("error: cannot discretise case `{}`: {e}", case.name)))
+/// Builds a case's model in its dimension.
+trait Build<const D: usize>
+where
+    Dim: Dimension<D>,
+{
+    fn build(case: &Case) -> Result<cpm::Model<D>, cpm::model::BuildError>;
+}
+
+impl Build<2> for Dim {
+    fn build(case: &Case) -> Result<cpm::Model<2>, cpm::model::BuildError> {
+        cpm::build(case)
+    }
+}
+
+impl Build<3> for Dim {
+    fn build(case: &Case) -> Result<cpm::Model<3>, cpm::model::BuildError> {
+        cpm::model::build_solid(case)
+    }
+}
+
+fn build<const D: usize>(case: &Case) -> Result<cpm::Model<D>, Failure>
+where
+    Dim: Dimension<D> + Build<D>,
+{
+    <Dim as Build<D>>::build(case)
+        .map_err(|e| Failure::Input(format!("error: cannot discretise case `{}`: {e}", case.name)))
+}
+
+/// `cpm check` and `cpm run` of a case in its dimension `D`.
+fn check_or_run<const D: usize>(case: &Case, args: &CaseArgs, run: Option<(PathBuf, bool, bool)>) -> Result<(), Failure>
+where
+    Dim: Dimension<D> + Build<D> + RunDimension<D>,
+{
+    let model = build::<D>(case)?;
+    let p = plan(case, &model, rayon::current_num_threads());
+    match run {
+        None => {
+            print_plan(case, &p, &default_out_dir(case));
+            refuse(case, &p, args.force)?;
+            say!("ok: the case is valid");
+            Ok(())
+        }
+        Some((out, keep_checkpoint, profile)) => {
+            print_plan(case, &p, &out);
+            refuse(case, &p, args.force)?;
+            execute(case, &model, &p, &out, None, keep_checkpoint, profile)
+        }
+    }
+}
+
+/// `cpm resume` of a run in its dimension `D`.
+fn resume<const D: usize>(
+    case: &Case,
+    dir: &std::path::Path,
+    keep_checkpoint: bool,
+    profile: bool,
+) -> Result<(), Failure>
+where
+    Dim: Dimension<D> + Build<D> + RunDimension<D>,
+{
+    let ck = cpm::output::checkpoint::Checkpoint::<D>::read(dir).map_err(|e| Failure::Input(format!("error: {e}")))?;
+    let model = build::<D>(case)?;
+    let p = plan(case, &model, rayon::current_num_threads());
+    if p.dt.to_bits() != ck.dt.to_bits() || p.steps != ck.steps {
+        return Err(Failure::Run(format!(
+            "error: the checkpoint in {} was written with dt = {:e} s and {} steps, the case now gives dt = {:e} s and {} steps (another cpm version?); rerun it instead",
+            dir.display(), ck.dt, ck.steps, p.dt, p.steps
+        )));
+    }
+    say!(
+        "resuming            {} at step {} of {} (t = {:.4e} s)",
+        case.name,
+        ck.state.step,
+        p.steps,
+        ck.state.time
+    );
+    execute(case, &model, &p, dir, Some(ck), keep_checkpoint, profile)
 }
 
 fn human_bytes(b: usize) -> String {
@@ -274,12 +350,11 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
         Command::Check { args } => {
             let case = load(&args)?;
             guard_memory(&case, args.force)?;
-            let model = build(&case)?;
-            let p = plan(&case, &model, rayon::current_num_threads());
-            print_plan(&case, &p, &default_out_dir(&case));
-            refuse(&case, &p, args.force)?;
-            say!("ok: the case is valid");
-            Ok(())
+            if case.dimension == 3 {
+                check_or_run::<3>(&case, &args, None)
+            } else {
+                check_or_run::<2>(&case, &args, None)
+            }
         }
         Command::Run {
             args,
@@ -299,11 +374,12 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 }
             }
             guard_memory(&case, args.force)?;
-            let model = build(&case)?;
-            let p = plan(&case, &model, rayon::current_num_threads());
-            print_plan(&case, &p, &out);
-            refuse(&case, &p, args.force)?;
-            execute(&case, &model, &p, &out, None, keep_checkpoint, profile)
+            let run = Some((out, keep_checkpoint, profile));
+            if case.dimension == 3 {
+                check_or_run::<3>(&case, &args, run)
+            } else {
+                check_or_run::<2>(&case, &args, run)
+            }
         }
         Command::Sweep {
             args,
@@ -326,26 +402,15 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 );
                 return Ok(());
             }
-            let ck =
-                cpm::output::checkpoint::Checkpoint::read(&dir).map_err(|e| Failure::Input(format!("error: {e}")))?;
-            let case = Case::from_text(&ck.source.name, &ck.source.text, &ck.source.sets)
-                .map_err(|e| Failure::Input(e.to_string()))?;
-            let model = build(&case)?;
-            let p = plan(&case, &model, rayon::current_num_threads());
-            if p.dt.to_bits() != ck.dt.to_bits() || p.steps != ck.steps {
-                return Err(Failure::Run(format!(
-                    "error: the checkpoint in {} was written with dt = {:e} s and {} steps, the case now gives dt = {:e} s and {} steps (another cpm version?); rerun it instead",
-                    dir.display(), ck.dt, ck.steps, p.dt, p.steps
-                )));
+            let source = cpm::output::checkpoint::Checkpoint::<2>::read_source(&dir)
+                .map_err(|e| Failure::Input(format!("error: {e}")))?;
+            let case =
+                Case::from_text(&source.name, &source.text, &source.sets).map_err(|e| Failure::Input(e.to_string()))?;
+            if case.dimension == 3 {
+                resume::<3>(&case, &dir, keep_checkpoint, profile)
+            } else {
+                resume::<2>(&case, &dir, keep_checkpoint, profile)
             }
-            say!(
-                "resuming            {} at step {} of {} (t = {:.4e} s)",
-                case.name,
-                ck.state.step,
-                p.steps,
-                ck.state.time
-            );
-            execute(&case, &model, &p, &dir, Some(ck), keep_checkpoint, profile)
         }
     }
 }
@@ -360,6 +425,12 @@ fn sweep(
 ) -> Result<(), Failure> {
     use cpm::sweep::{parse_vary, Outcome, Sweep};
     let case = load(&args)?;
+    if case.dimension == 3 {
+        return Err(Failure::Input(format!(
+            "error: {}: `cpm sweep` runs 2D cases only for now (a sweep counts fragments, and fracture is 2D); run a 3D case with `cpm run`",
+            case.source.name
+        )));
+    }
     if seeds == 0 {
         return Err(Failure::Input("error: --seeds must be at least 1".into()));
     }
@@ -462,15 +533,18 @@ fn print_profile(s: &cpm::output::summary::Summary) {
 }
 
 /// Runs (or resumes) with the progress bar and prints the outcome.
-fn execute(
+fn execute<const D: usize>(
     case: &Case,
-    model: &cpm::Model<2>,
+    model: &cpm::Model<D>,
     p: &Plan,
     out: &std::path::Path,
-    resume: Option<cpm::output::checkpoint::Checkpoint>,
+    resume: Option<cpm::output::checkpoint::Checkpoint<D>>,
     keep_checkpoint: bool,
     profile: bool,
-) -> Result<(), Failure> {
+) -> Result<(), Failure>
+where
+    Dim: Dimension<D> + RunDimension<D>,
+{
     let resumed_at = resume.as_ref().map(|ck| ck.state.step);
     let bar = ProgressBar::with_draw_target(Some(p.steps), ProgressDrawTarget::stderr());
     bar.set_style(
@@ -523,14 +597,17 @@ fn execute(
             .map_err(|e| Failure::Run(format!("error: could not remove {}: {e}", ck.display())))?;
     }
     say!(
-        "energy (J/m)         kinetic {:.6e}, strain {:.6e}, external work {:.6e}, total {:.6e}, balance error {:.2e}",
+        "{:<21}kinetic {:.6e}, strain {:.6e}, external work {:.6e}, total {:.6e}, balance error {:.2e}",
+        if s.dimension == 3 { "energy (J)" } else { "energy (J/m)" },
         s.energy.kinetic,
         s.energy.strain,
         s.energy.external_work,
         s.energy.total,
         s.energy.balance_error
     );
-    say!("momentum (kg m/s/m)  [{:.6e}, {:.6e}]", s.momentum[0], s.momentum[1]);
+    let per = if s.dimension == 3 { "" } else { "/m" };
+    let comps: Vec<String> = s.momentum.iter().map(|m| format!("{m:.6e}")).collect();
+    say!("{:<21}[{}]", format!("momentum (kg m/s{per})"), comps.join(", "));
     if let (Some(c), Some(f)) = (&s.cracks, &s.fragments) {
         say!(
             "cracks               {} cracked particles ({} by the notches, {} nucleations, {} propagations) and {} more enriched where a crack cuts their support; {:.4e} m of crack, {} of its pieces fully open",

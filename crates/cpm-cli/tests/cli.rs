@@ -600,7 +600,7 @@ fn a_killed_run_resumes_to_bitwise_the_same_outputs() {
         // Wait for a checkpoint at or past the target time, then SIGKILL.
         let t0 = std::time::Instant::now();
         loop {
-            let at = cpm::output::checkpoint::Checkpoint::read(&dir)
+            let at = cpm::output::checkpoint::Checkpoint::<2>::read(&dir)
                 .map(|c| c.state.time)
                 .unwrap_or(0.0);
             if at >= target || t0.elapsed().as_secs() > 120 || child.try_wait().unwrap().is_some() {
@@ -653,7 +653,7 @@ fn a_killed_run_resumes_to_bitwise_the_same_outputs() {
         .spawn()
         .unwrap();
     let t0 = std::time::Instant::now();
-    while cpm::output::checkpoint::Checkpoint::read(&dir)
+    while cpm::output::checkpoint::Checkpoint::<2>::read(&dir)
         .map(|c| c.state.time)
         .unwrap_or(0.0)
         < 3e-6

@@ -312,23 +312,20 @@ impl Comparison {
     /// The laws for a case with fracture and a strain-rate initial velocity,
     /// with the simulated statistics `fragments` at `time` (s); `None`
     /// otherwise.
-    pub fn of(
+    pub fn of<const D: usize>(
         case: &crate::Case,
-        model: &crate::Model<2>,
+        model: &crate::Model<D>,
         fragments: &crate::fragments::FragmentSummary,
         time: f64,
-    ) -> Option<Self> {
+    ) -> Option<Self>
+    where
+        crate::dim::Dim: crate::dim::Dimension<D>,
+    {
         let f = case.fracture.as_ref()?;
         let strain_rate = case.strain_rate().filter(|r| *r > 0.0)?;
         let p = Problem::of_case(case, strain_rate)?;
-        let ring = match model.shape {
-            crate::geometry::Shape::Annulus {
-                inner_radius,
-                outer_radius,
-                ..
-            } => Some((inner_radius, outer_radius)),
-            _ => None,
-        };
+        let ring = <crate::dim::Dim as crate::dim::Dimension<D>>::annulus(&model.shape)
+            .map(|(_, inner, outer)| (inner, outer));
         // The laws are for a uniform one-dimensional stretch: a ring
         // expanding radially, or a body stretched along one axis.
         let uniform_stretch = match case.plane()?.initial_velocity {

@@ -3,10 +3,11 @@
 
 use crate::case::{Case, TimeStep};
 use crate::crack::{Crack, CrackKind};
+use crate::dim::{Dim, Dimension};
 use crate::fragments::{identify, Fragmentation};
 use crate::model::Model;
 use crate::output::checkpoint::{Checkpoint, LoopState};
-use crate::output::fields::particle_arrays;
+use crate::output::fields::{particle_arrays, vec3};
 use crate::output::history::{FractureRow, History};
 use crate::output::summary::{CrackSummary, Summary, SCHEMA_VERSION};
 use crate::output::vtk::{vtp_lines_bytes, vtu_bytes, write_pvd, CellArray, PvdEntry};
@@ -74,14 +75,19 @@ pub struct Plan {
 /// it scales with the support's area.
 pub const BYTES_PER_PARTICLE_AT_DILATION_2: f64 = 1120.0;
 
-/// Memory per particle of model and state in 3D at dilation 2, measured
-/// with `cpm check` (the face-centred and cubic lattices of a box; see
-/// docs/performance.md); it scales with the support's volume.
-pub const BYTES_PER_PARTICLE_3D_AT_DILATION_2: f64 = 6000.0;
+/// Memory per particle of model and state in 3D at dilation 2 on the cubic
+/// lattice (`cpm check` of a 30 x 30 x 30 mm box at 1 mm: 129.1 MB for
+/// 29 791 particles, 61 row entries per point); it scales with the support's volume.
+pub const BYTES_PER_PARTICLE_CUBIC_AT_DILATION_2: f64 = 4400.0;
+
+/// The same on the face-centred cubic lattice (422.9 MB for 39 754
+/// particles: 1.9 quadrature cells per particle, 75 entries per point).
+pub const BYTES_PER_PARTICLE_FCC_AT_DILATION_2: f64 = 10700.0;
 
 /// A rough size of a case before its model is built: particles from the
 /// body's area (volume) and the spacing, bytes from
-/// [`BYTES_PER_PARTICLE_AT_DILATION_2`] ([`BYTES_PER_PARTICLE_3D_AT_DILATION_2`]).
+/// [`BYTES_PER_PARTICLE_AT_DILATION_2`] (in 3D
+/// [`BYTES_PER_PARTICLE_CUBIC_AT_DILATION_2`] or [`BYTES_PER_PARTICLE_FCC_AT_DILATION_2`]).
 pub fn estimate_size(case: &Case) -> (f64, f64) {
     use crate::geometry::Lattice;
     let d = &case.discretization;
@@ -93,10 +99,10 @@ pub fn estimate_size(case: &Case) -> (f64, f64) {
         Lattice::FaceCentredCubic => s * s * s / 2f64.sqrt(),
     };
     let particles = case.measure() / per_particle;
-    let bytes = if case.dimension == 3 {
-        particles * BYTES_PER_PARTICLE_3D_AT_DILATION_2 * (d.dilation / 2.0).powi(3)
-    } else {
-        particles * BYTES_PER_PARTICLE_AT_DILATION_2 * (d.dilation / 2.0).powi(2)
+    let bytes = match d.lattice {
+        Lattice::Cubic => particles * BYTES_PER_PARTICLE_CUBIC_AT_DILATION_2 * (d.dilation / 2.0).powi(3),
+        Lattice::FaceCentredCubic => particles * BYTES_PER_PARTICLE_FCC_AT_DILATION_2 * (d.dilation / 2.0).powi(3),
+        _ => particles * BYTES_PER_PARTICLE_AT_DILATION_2 * (d.dilation / 2.0).powi(2),
     };
     (particles, bytes)
 }
@@ -210,7 +216,10 @@ fn phased(end: f64, dt: f64, until: f64, cfl_step: f64) -> (Schedule, u64) {
 }
 
 /// Computes the step and the plan of a run (builds the critical step estimate).
-pub fn plan(case: &Case, model: &Model<2>, threads: usize) -> Plan {
+pub fn plan<const D: usize>(case: &Case, model: &Model<D>, threads: usize) -> Plan
+where
+    Dim: Dimension<D> + RunDimension<D>,
+{
     let critical = critical_time_step(model, 300, 1e-4);
     let end = case.time.end;
     // With a CFL factor the step is shortened so that whole steps reach the
@@ -231,8 +240,9 @@ pub fn plan(case: &Case, model: &Model<2>, threads: usize) -> Plan {
     let n = model.particles.len();
     let nq = model.quadrature.len();
     let nnz = model.quadrature.rows.index.len();
-    // Per entry: index 4 + grad 16, twice (two layouts), + N and kernel 16.
-    let memory_bytes = nnz * (2 * 20 + 16) + n * (8 * 16 + 4 * 8) + nq * (8 * 2 + 8 * 2 + 32 + 8);
+    // Per entry: index 4 + grad 8 D, twice (two layouts), + N and kernel
+    // 16; per particle 8 vectors and 4 scalars; per point 2 tensors and a scalar.
+    let memory_bytes = nnz * (2 * (4 + 8 * D) + 16) + n * (64 * D + 4 * 8) + nq * (16 * D * D + 8);
     let snapshots = if case.output.interval > 0.0 {
         (case.time.end / case.output.interval).floor() as usize + 2
     } else {
@@ -259,7 +269,7 @@ pub fn plan(case: &Case, model: &Model<2>, threads: usize) -> Plan {
         warnings: resolution_warnings(case, dt)
             .into_iter()
             .chain(case.notes.iter().cloned())
-            .chain(case_warnings(case, model))
+            .chain(Dim::case_warnings(case, model))
             .collect(),
         hints: step_hints(case, &critical, dt, steps),
         errors: case_errors(case, model, &critical, dt),
@@ -268,7 +278,10 @@ pub fn plan(case: &Case, model: &Model<2>, threads: usize) -> Plan {
 
 /// Why the case must not run: a fixed step above the critical one (the
 /// explicit step is unstable), notches that cut the body apart at t = 0.
-fn case_errors(case: &Case, model: &Model<2>, critical: &CriticalStep, dt: f64) -> Vec<String> {
+fn case_errors<const D: usize>(case: &Case, model: &Model<D>, critical: &CriticalStep, dt: f64) -> Vec<String>
+where
+    Dim: Dimension<D>,
+{
     let mut errors = Vec::new();
     if let TimeStep::Fixed(_) = case.time.step {
         if dt > critical.dt_critical {
@@ -297,7 +310,7 @@ fn case_errors(case: &Case, model: &Model<2>, critical: &CriticalStep, dt: f64) 
 /// What the user should know before running: notches that run outside
 /// the body, a cohesive length below the spacing, a velocity boundary
 /// whose initial shock exceeds the strength.
-fn case_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
+fn plane_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
     let mut warnings = Vec::new();
     let h = model.spacing;
     for (k, n) in model.notches.iter().enumerate() {
@@ -453,12 +466,85 @@ pub enum RunError {
         /// Particle index.
         particle: usize,
         /// Its reference position.
-        position: [f64; 2],
+        position: Vec<f64>,
         /// Step used.
         dt: f64,
         /// Critical step.
         dt_critical: f64,
     },
+}
+
+/// What a run does differently in 2D and 3D.
+pub trait RunDimension<const D: usize>
+where
+    Dim: Dimension<D>,
+{
+    /// Warnings about a case that need its built model.
+    fn case_warnings(case: &Case, model: &Model<D>) -> Vec<String>;
+    /// A snapshot's crack lines (VTP), `nucleations.csv` and
+    /// `crack_events.csv` (a 3D model has no fracture: the case reader refuses it).
+    fn crack_files(model: &Model<D>, s: &State<D>) -> (Vec<u8>, String, String);
+    /// The pictures and `report.md` of a finished run (`frag`: the last
+    /// snapshot's fragments, with fracture).
+    fn report(
+        case: &Case,
+        stepper: &Stepper<D>,
+        s: &State<D>,
+        frag: Option<Fragmentation>,
+        summary: &Summary,
+        out: &Path,
+    ) -> Result<(), OutputError>;
+}
+
+impl RunDimension<2> for Dim {
+    fn case_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
+        plane_warnings(case, model)
+    }
+    fn crack_files(model: &Model<2>, s: &State<2>) -> (Vec<u8>, String, String) {
+        (
+            crack_lines(model, s),
+            nucleations_csv(model, s),
+            crack_events_csv(model, s),
+        )
+    }
+    fn report(
+        case: &Case,
+        stepper: &Stepper<2>,
+        s: &State<2>,
+        frag: Option<Fragmentation>,
+        summary: &Summary,
+        out: &Path,
+    ) -> Result<(), OutputError> {
+        let model = stepper.model();
+        let frag = frag.unwrap_or_else(|| identify(model, s));
+        let field = crate::output::fields::picture_values(stepper, s, case.picture_field());
+        let min = model.fracture.as_ref().map(|f| f.min_particles);
+        let png =
+            crate::output::pictures::final_state(model, s, &frag, min.unwrap_or(1), field.as_ref(), &summary.case);
+        crate::output::report::write(&png, min, summary, out)
+    }
+}
+
+impl RunDimension<3> for Dim {
+    fn case_warnings(_: &Case, _: &Model<3>) -> Vec<String> {
+        Vec::new()
+    }
+    fn crack_files(_: &Model<3>, _: &State<3>) -> (Vec<u8>, String, String) {
+        (vtp_lines_bytes(&[], &[]), String::new(), String::new())
+    }
+    fn report(
+        case: &Case,
+        stepper: &Stepper<3>,
+        s: &State<3>,
+        _: Option<Fragmentation>,
+        summary: &Summary,
+        out: &Path,
+    ) -> Result<(), OutputError> {
+        let model = stepper.model();
+        let (values, name) = crate::output::fields::picture_values_3d(stepper, s, case.picture_field());
+        let png = crate::output::pictures::solid_view(model, s, &values, name, &summary.case);
+        crate::output::report::write(&png, None, summary, out)
+    }
 }
 
 /// Output directory of a case: `[output] directory`, else `runs/<name>`.
@@ -561,7 +647,10 @@ fn events_csv(model: &Model<2>, s: &State<2>, header: &str, last: &dyn Fn(&Crack
 }
 
 impl Snapshots<'_> {
-    fn write(&mut self, stepper: &Stepper<'_, 2>, s: &State<2>) -> Result<(), OutputError> {
+    fn write<const D: usize>(&mut self, stepper: &Stepper<'_, D>, s: &State<D>) -> Result<(), OutputError>
+    where
+        Dim: Dimension<D> + RunDimension<D>,
+    {
         let model = stepper.model();
         let file = format!(
             "particles_{:06}.vtu",
@@ -573,7 +662,7 @@ impl Snapshots<'_> {
             .position
             .iter()
             .zip(&shown)
-            .map(|(x, u)| [x.x + u.x, x.y + u.y, 0.0])
+            .map(|(x, u)| vec3(&(x + u)))
             .collect();
         let index = self.entries.iter().filter(|e| e.part == 0).count();
         let frag = model.fracture.as_ref().map(|_| identify(model, s));
@@ -586,7 +675,8 @@ impl Snapshots<'_> {
         });
         if let Some(f) = frag {
             let cracks = format!("cracks_{index:06}.vtp");
-            write_atomic(&self.dir.join(&cracks), &crack_lines(model, s))?;
+            let (lines, nucleations, events) = Dim::crack_files(model, s);
+            write_atomic(&self.dir.join(&cracks), &lines)?;
             self.entries.push(PvdEntry {
                 time: s.time,
                 part: 1,
@@ -599,11 +689,8 @@ impl Snapshots<'_> {
                     .push_str(f.csv(s.time).split_once('\n').map_or("", |x| x.1));
             }
             write_atomic(&self.dir.join("fragments.csv"), self.fragments_csv.as_bytes())?;
-            write_atomic(&self.dir.join("nucleations.csv"), nucleations_csv(model, s).as_bytes())?;
-            write_atomic(
-                &self.dir.join("crack_events.csv"),
-                crack_events_csv(model, s).as_bytes(),
-            )?;
+            write_atomic(&self.dir.join("nucleations.csv"), nucleations.as_bytes())?;
+            write_atomic(&self.dir.join("crack_events.csv"), events.as_bytes())?;
             self.last = Some(f);
         }
         write_pvd(&self.dir.join("particles.pvd"), &self.entries)
@@ -611,13 +698,16 @@ impl Snapshots<'_> {
 }
 
 /// Runs a case on a built model into `out`, calling `progress` now and then.
-pub fn run(
+pub fn run<const D: usize>(
     case: &Case,
-    model: &Model<2>,
+    model: &Model<D>,
     plan: &Plan,
     out: &Path,
     progress: &mut dyn FnMut(&Progress),
-) -> Result<Summary, RunError> {
+) -> Result<Summary, RunError>
+where
+    Dim: Dimension<D> + RunDimension<D>,
+{
     run_from(case, model, plan, out, None, None, progress)
 }
 
@@ -625,15 +715,18 @@ pub fn run(
 /// checkpoints as `[output] checkpoint_interval` and
 /// `checkpoint_wall_interval` ask. A resumed run appends to `history.csv`
 /// and the PVD series exactly where the checkpoint left them.
-pub fn run_from(
+pub fn run_from<const D: usize>(
     case: &Case,
-    model: &Model<2>,
+    model: &Model<D>,
     plan: &Plan,
     out: &Path,
-    resume: Option<Checkpoint>,
+    resume: Option<Checkpoint<D>>,
     stop: Option<&std::sync::atomic::AtomicBool>,
     progress: &mut dyn FnMut(&Progress),
-) -> Result<Summary, RunError> {
+) -> Result<Summary, RunError>
+where
+    Dim: Dimension<D> + RunDimension<D>,
+{
     std::fs::create_dir_all(out).map_err(|source| OutputError {
         path: out.to_path_buf(),
         source,
@@ -648,7 +741,7 @@ pub fn run_from(
         None => {
             let mut state = State::initial(model);
             stepper.initialize(&mut state);
-            let history = History::create(&out.join("history.csv"))?;
+            let history = History::create(&out.join("history.csv"), D)?;
             let lp = LoopState {
                 next_history: 0.0,
                 next_snapshot: if snap_every > 0.0 { 0.0 } else { f64::INFINITY },
@@ -685,8 +778,8 @@ pub fn run_from(
     let steps_at_start = state.step;
     // The run loop's own stages (the step's are the stepper's).
     let mut around = Profile::default();
-    let record = |stepper: &Stepper<2>,
-                  state: &State<2>,
+    let record = |stepper: &Stepper<D>,
+                  state: &State<D>,
                   history: &mut History,
                   frag_cache: &mut ((usize, usize), usize, f64),
                   around: &mut Profile|
@@ -713,7 +806,7 @@ pub fn run_from(
                 step: state.step,
                 time: state.time,
                 particle,
-                position: [x.x, x.y],
+                position: x.iter().copied().collect(),
                 dt: stepper.dt,
                 dt_critical: plan.critical.dt_critical,
             });
@@ -750,7 +843,7 @@ pub fn run_from(
                 }
             }
         };
-        history.row(state.time, state.step, &e, [p.x, p.y], fr)?;
+        history.row(state.time, state.step, &e, p.as_slice(), fr)?;
         around.add_seconds(Stage::History, since.elapsed().as_secs_f64() - identifying, 0);
         Ok(())
     };
@@ -843,7 +936,7 @@ pub fn run_from(
             .and_then(|f| crate::laws::Comparison::of(case, model, f, state.time)),
         schema_version: SCHEMA_VERSION,
         case: case.name.clone(),
-        dimension: 2,
+        dimension: D,
         particles: n,
         quadrature_points: model.quadrature.len(),
         steps: state.step,
@@ -864,7 +957,7 @@ pub fn run_from(
         wall_seconds: wall,
         particle_steps_per_second: (state.step - steps_at_start) as f64 * n as f64 / wall.max(1e-9),
         energy,
-        momentum: [p.x, p.y],
+        momentum: p.iter().copied().collect(),
         cracks: model
             .fracture
             .as_ref()
@@ -876,12 +969,7 @@ pub fn run_from(
         path: out.join("summary.json"),
         source: std::io::Error::other(e),
     })?;
-    let frag = match snaps.last.take() {
-        Some(f) => f,
-        None => identify(model, &state),
-    };
-    let field = crate::output::fields::picture_values(&stepper, &state, case.picture_field());
-    crate::output::report::write(model, &state, &frag, field.as_ref(), &summary, out)?;
+    Dim::report(case, &stepper, &state, snaps.last.take(), &summary, out)?;
     // The summary last: its presence marks a finished run.
     write_atomic(&out.join("summary.json"), &json)?;
     Ok(summary)

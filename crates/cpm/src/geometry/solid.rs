@@ -402,7 +402,7 @@ impl Block {
                             w[k] = o as usize;
                             if !at(w[0], w[1], w[2]) {
                                 let x = if side < 0 { lo[k] } else { hi[k] };
-                                push_face(k, x, side as f64, &lo, &hi, &mut out);
+                                push_face(k, x, side as f64, &lo, &hi, &MIDPOINT, &mut out);
                             }
                         }
                     }
@@ -436,7 +436,7 @@ impl Block {
                     let lo = self.voxel_corner(self.voxel(0, 0, 0, [0; 3]));
                     let hi = self.voxel_corner(self.voxel(n - 1, n - 1, n - 1, [1; 3]));
                     let x = if side < 0 { lo[k] } else { hi[k] };
-                    push_face(k, x, side as f64, &lo, &hi, &mut out);
+                    push_face(k, x, side as f64, &lo, &hi, &GAUSS2, &mut out);
                     continue;
                 }
                 for p in 0..n {
@@ -448,7 +448,7 @@ impl Block {
                         let lo = self.voxel_corner(self.voxel(v[0], v[1], v[2], [0; 3]));
                         let hi = self.voxel_corner(self.voxel(v[0], v[1], v[2], [1; 3]));
                         let x = if side < 0 { lo[k] } else { hi[k] };
-                        push_face(k, x, side as f64, &lo, &hi, &mut out);
+                        push_face(k, x, side as f64, &lo, &hi, &MIDPOINT, &mut out);
                     }
                 }
             }
@@ -457,15 +457,20 @@ impl Block {
     }
 }
 
+/// The midpoint rule on `[0, 1]`, for voxel faces (the build evaluates
+/// shape functions at every contour point; cut cells have many).
+const MIDPOINT: [(f64, f64); 1] = [(0.5, 1.0)];
+
 /// A face normal to axis `k` at coordinate `at`, spanning `lo..hi` in the
-/// other two axes, with outward sign `side`: 2 x 2 Gauss points.
-fn push_face(k: usize, at: f64, side: f64, lo: &P3, hi: &P3, out: &mut Vec<(P3, P3)>) {
+/// other two axes, with outward sign `side`, integrated by the tensor rule
+/// `rule` (2 x 2 Gauss points on a whole cell side, the midpoint on a voxel face).
+fn push_face(k: usize, at: f64, side: f64, lo: &P3, hi: &P3, rule: &[(f64, f64)], out: &mut Vec<(P3, P3)>) {
     let (i, j) = ((k + 1) % 3, (k + 2) % 3);
     let area = (hi[i] - lo[i]) * (hi[j] - lo[j]);
     let mut n = P3::zeros();
     n[k] = side;
-    for (s, ws) in GAUSS2 {
-        for (t, wt) in GAUSS2 {
+    for &(s, ws) in rule {
+        for &(t, wt) in rule {
             let mut p = P3::zeros();
             p[k] = at;
             p[i] = lo[i] + s * (hi[i] - lo[i]);

@@ -35,9 +35,9 @@ pub struct LoopState {
     pub history_bytes: u64,
 }
 
-/// A checkpoint.
+/// A checkpoint of a `D`-dimensional run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Checkpoint {
+pub struct Checkpoint<const D: usize> {
     /// The case's input, to rebuild the model.
     pub source: CaseSource,
     /// Time step (s), checked on resume.
@@ -47,7 +47,7 @@ pub struct Checkpoint {
     /// The loop.
     pub run: LoopState,
     /// The State.
-    pub state: State<2>,
+    pub state: State<D>,
 }
 
 /// Why a checkpoint could not be read.
@@ -71,7 +71,7 @@ pub enum CheckpointError {
     },
 }
 
-impl Checkpoint {
+impl<const D: usize> Checkpoint<D> {
     /// Writes the checkpoint atomically to `dir/checkpoint.bin`.
     pub fn write(&self, dir: &Path) -> Result<(), OutputError> {
         let path = dir.join(FILE);
@@ -86,11 +86,24 @@ impl Checkpoint {
         write_atomic(&path, &bytes)
     }
 
-    /// Reads `dir/checkpoint.bin`.
-    pub fn read(dir: &Path) -> Result<Self, CheckpointError> {
+    /// The case source of `dir/checkpoint.bin` (its first field), which
+    /// tells the dimension of the checkpoint before it is read whole.
+    pub fn read_source(dir: &Path) -> Result<CaseSource, CheckpointError> {
         let path = dir.join(FILE);
         let shown = path.display().to_string();
-        let bytes = std::fs::read(&path).map_err(|source| CheckpointError::Io {
+        let bytes = Self::checked_bytes(&path)?;
+        postcard::take_from_bytes::<CaseSource>(&bytes[12..])
+            .map(|(s, _)| s)
+            .map_err(|e| CheckpointError::Invalid {
+                path: shown,
+                why: format!("damaged body ({e})"),
+            })
+    }
+
+    /// The file's bytes, with its magic number and version checked.
+    fn checked_bytes(path: &Path) -> Result<Vec<u8>, CheckpointError> {
+        let shown = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io {
             path: shown.clone(),
             source,
         })?;
@@ -107,6 +120,18 @@ impl Checkpoint {
                 "format version {version}, this cpm reads version {VERSION}"
             )));
         }
+        Ok(bytes)
+    }
+
+    /// Reads `dir/checkpoint.bin`.
+    pub fn read(dir: &Path) -> Result<Self, CheckpointError> {
+        let path = dir.join(FILE);
+        let shown = path.display().to_string();
+        let bytes = Self::checked_bytes(&path)?;
+        let invalid = |why: String| CheckpointError::Invalid {
+            path: shown.clone(),
+            why,
+        };
         postcard::from_bytes(&bytes[12..]).map_err(|e| invalid(format!("damaged body ({e})")))
     }
 }

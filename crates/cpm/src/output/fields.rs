@@ -2,15 +2,21 @@
 //! to particles by the kernel-weighted average of MODEL.md eq. 14.
 
 use super::vtk::Array;
-use crate::solver::step::green_lagrange;
+use crate::dim::{Dim, Dimension};
+use crate::solver::step::{determinant, green_lagrange};
 use crate::solver::{State, Stepper};
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
+/// Cauchy stress, Green-Lagrange strain and strain energy density at a point.
+type PointQuantity<const D: usize> = (SMatrix<f64, D, D>, SMatrix<f64, D, D>, f64);
+
 /// Cauchy stress, Green-Lagrange strain and strain energy density at each
-/// quadrature point of a 2D model, from the stepper's gradient (enriched
-/// part included).
-fn point_quantities(stepper: &Stepper<'_, 2>, s: &State<2>) -> Vec<(Matrix2<f64>, Matrix2<f64>, f64)> {
+/// quadrature point, from the stepper's gradient (enriched part included).
+fn point_quantities<const D: usize>(stepper: &Stepper<'_, D>, s: &State<D>) -> Vec<PointQuantity<D>>
+where
+    Dim: Dimension<D>,
+{
     let model = stepper.model();
     let mat = model.material;
     (0..model.quadrature.len())
@@ -20,42 +26,54 @@ fn point_quantities(stepper: &Stepper<'_, 2>, s: &State<2>) -> Vec<(Matrix2<f64>
             let e = green_lagrange(&h);
             let keep = (1.0 - s.damage[q]) * model.stiffness_at(q);
             let pk2 = mat.stress(&e) * keep;
-            let f = Matrix2::identity() + h;
-            let j = f.determinant();
+            let f = SMatrix::<f64, D, D>::identity() + h;
+            let j = determinant(&f);
             let cauchy = f * pk2 * f.transpose() / j;
             (cauchy, e, keep * mat.energy_density(&e))
         })
         .collect()
 }
 
-fn tensor9(m: &Matrix2<f64>) -> [f64; 9] {
-    [m[(0, 0)], m[(0, 1)], 0.0, m[(1, 0)], m[(1, 1)], 0.0, 0.0, 0.0, 0.0]
+/// A tensor as the 9 components (row by row) of a 3x3 one, zero-padded in 2D.
+fn tensor9<const D: usize>(m: &SMatrix<f64, D, D>) -> [f64; 9] {
+    std::array::from_fn(|k| {
+        let (r, c) = (k / 3, k % 3);
+        if r < D && c < D {
+            m[(r, c)]
+        } else {
+            0.0
+        }
+    })
 }
 
-fn vec3(v: &Vector2<f64>) -> [f64; 3] {
-    [v.x, v.y, 0.0]
+/// A vector as 3 components, zero-padded in 2D.
+pub fn vec3<const D: usize>(v: &SVector<f64, D>) -> [f64; 3] {
+    std::array::from_fn(|k| if k < D { v[k] } else { 0.0 })
 }
 
 /// The requested snapshot arrays (names from [`crate::case::FIELDS`]) of
 /// the state `s` that `stepper` advances; fracture fields only with a
 /// fracture model (`fragment` ids given).
-pub fn particle_arrays<'a>(
-    stepper: &Stepper<'_, 2>,
-    s: &State<2>,
+pub fn particle_arrays<'a, const D: usize>(
+    stepper: &Stepper<'_, D>,
+    s: &State<D>,
     fields: &'a [String],
     fragment: Option<&[usize]>,
-) -> Vec<Array<'a>> {
+) -> Vec<Array<'a>>
+where
+    Dim: Dimension<D>,
+{
     let model = stepper.model();
     let want = |n: &str| fields.iter().any(|f| f == n);
     let needs_points = ["stress", "strain", "strain_energy_density"].iter().any(|n| want(n));
-    let averaged: Vec<(Matrix2<f64>, Matrix2<f64>, f64)> = if needs_points {
+    let averaged: Vec<PointQuantity<D>> = if needs_points {
         let pq = point_quantities(stepper, s);
         let t = &model.quadrature.by_particle;
         let w = &model.quadrature.kernel_by_particle;
         (0..model.particles.len())
             .into_par_iter()
             .map(|i| {
-                let (mut sig, mut eps, mut en, mut wsum) = (Matrix2::zeros(), Matrix2::zeros(), 0.0, 0.0);
+                let (mut sig, mut eps, mut en, mut wsum) = (SMatrix::zeros(), SMatrix::zeros(), 0.0, 0.0);
                 for e in t.range(i) {
                     let (a, b, c) = &pq[t.index[e] as usize];
                     sig += a * w[e];
@@ -111,7 +129,7 @@ pub fn particle_arrays<'a>(
                             Some(crate::crack::CrackKind::Notch) => 3.0,
                             Some(crate::crack::CrackKind::Cut) => 4.0,
                         });
-                        let n = c.map_or(Vector2::zeros(), |c| c.normal);
+                        let n = c.map_or(SVector::zeros(), |c| c.normal);
                         normal.extend(vec3(&n));
                         match c {
                             None => 0.0,
@@ -251,6 +269,38 @@ pub fn picture_values(
                     .collect();
                 Some((v, "largest principal stress (Pa)"))
             }
+        }
+    }
+}
+
+/// The values the 3D picture colours the particles by, with their name and
+/// unit: the field asked for, the displacement magnitude where a fracture
+/// field is asked for (a 3D run has none).
+pub fn picture_values_3d(
+    stepper: &Stepper<'_, 3>,
+    s: &State<3>,
+    field: crate::case::PictureField,
+) -> (Vec<f64>, &'static str) {
+    use crate::case::PictureField;
+    match field {
+        PictureField::Velocity => (s.v.iter().map(|v| v.norm()).collect(), "speed (m/s)"),
+        PictureField::Stress => {
+            let fields = ["stress".to_string()];
+            let arrays = particle_arrays(stepper, s, &fields, None);
+            let v = arrays
+                .into_iter()
+                .find(|a| a.name == "stress")
+                .map(|a| {
+                    a.values
+                        .chunks(9)
+                        .map(|t| crate::material::symmetric_eigenvalues(&nalgebra::Matrix3::from_row_slice(t)).max())
+                        .collect()
+                })
+                .unwrap_or_default();
+            (v, "largest principal stress (Pa)")
+        }
+        PictureField::Displacement | PictureField::Fragment | PictureField::Damage => {
+            (s.u.iter().map(|u| u.norm()).collect(), "displacement (m)")
         }
     }
 }

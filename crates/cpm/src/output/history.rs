@@ -6,7 +6,7 @@ use crate::solver::Energy;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Column names, in order.
+/// Column names of a 2D run, in order (a 3D run has `momentum_z` after `momentum_y`).
 pub const COLUMNS: &[&str] = &[
     "time",
     "kinetic",
@@ -41,14 +41,23 @@ pub struct History {
 }
 
 impl History {
-    /// Creates (truncates) the file and writes the header.
-    pub fn create(path: &Path) -> Result<Self, OutputError> {
+    /// The column names of a `dimension`-D run.
+    pub fn columns(dimension: usize) -> Vec<&'static str> {
+        let mut c = COLUMNS.to_vec();
+        if dimension == 3 {
+            c.insert(9, "momentum_z");
+        }
+        c
+    }
+
+    /// Creates (truncates) the file and writes the header of a `dimension`-D run.
+    pub fn create(path: &Path, dimension: usize) -> Result<Self, OutputError> {
         let err = |source| OutputError {
             path: path.to_path_buf(),
             source,
         };
         let mut file = std::fs::File::create(path).map_err(err)?;
-        let header = format!("{}\n", COLUMNS.join(","));
+        let header = format!("{}\n", History::columns(dimension).join(","));
         file.write_all(header.as_bytes()).map_err(err)?;
         Ok(History {
             path: path.to_path_buf(),
@@ -80,31 +89,27 @@ impl History {
         self.bytes
     }
 
-    /// Appends one row in a single write.
+    /// Appends one row in a single write (`momentum` has the run's dimension).
     pub fn row(
         &mut self,
         time: f64,
         step: u64,
         e: &Energy,
-        momentum: [f64; 2],
+        momentum: &[f64],
         f: FractureRow,
     ) -> Result<(), OutputError> {
-        let line = format!(
-            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.9e},{:.9e},{},{:.9e},{:.9e},{},{}\n",
-            time,
-            e.kinetic,
-            e.strain,
-            e.external_work,
-            e.dissipated,
-            e.total,
-            e.balance_error,
-            momentum[0],
-            momentum[1],
-            step,
-            e.dissipated_cohesive,
-            e.dissipated_damage,
-            f.cracked_particles,
-            f.fragments
+        use std::fmt::Write as _;
+        let mut line = format!(
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e}",
+            time, e.kinetic, e.strain, e.external_work, e.dissipated, e.total, e.balance_error,
+        );
+        for m in momentum {
+            let _ = write!(line, ",{m:.9e}");
+        }
+        let _ = writeln!(
+            line,
+            ",{},{:.9e},{:.9e},{},{}",
+            step, e.dissipated_cohesive, e.dissipated_damage, f.cracked_particles, f.fragments
         );
         self.bytes += line.len() as u64;
         self.file

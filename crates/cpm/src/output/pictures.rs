@@ -133,17 +133,7 @@ pub fn final_state(
         c.line(ax, ay, bx, by, 2.0, [220, 20, 20]);
     }
     if let (Some((_, name)), Some((lo, hi))) = (field, range) {
-        // Colour bar below the drawing, labelled at its ends.
-        let (x0, x1, y0, y1) = (250.0, 650.0, h as f64 + 20.0, h as f64 + 34.0);
-        for k in 0..=400 {
-            let t = k as f64 / 400.0;
-            let x = x0 + t * (x1 - x0);
-            c.line(x, y0, x, y1, 1.5, heat(t));
-        }
-        let tw = |t: &str| Canvas::text_width(t, 1) as f64;
-        c.text(0.5 * (x0 + x1) - 0.5 * tw(name), y0 - 14.0, name, 1, BLACK);
-        c.text(x0 - tw(&label(lo)) - 8.0, y0 + 3.0, &label(lo), 1, BLACK);
-        c.text(x1 + 8.0, y0 + 3.0, &label(hi), 1, BLACK);
+        colour_bar(&mut c, h as f64, name, lo, hi);
     }
     // A thin ring is hard to read whole: magnify its top arc in the middle.
     if matches!(model.shape, crate::geometry::Shape::Annulus { .. }) {
@@ -204,6 +194,124 @@ pub fn final_state(
         format!("t = {} s, {shown_by}", label(s.time))
     };
     c.text(20.0, 40.0, &sub, 1, BLACK);
+    let bar = 0.2 * span;
+    let (x0, y0) = (20.0, h as f64 - 25.0);
+    c.line(x0, y0, x0 + bar * scale, y0, 2.0, BLACK);
+    c.text(x0, y0 - 14.0, &format!("{} m", label(bar)), 1, BLACK);
+    c.png()
+}
+
+/// A colour bar below a drawing of height `h` (pixels), labelled at its ends.
+fn colour_bar(c: &mut Canvas, h: f64, name: &str, lo: f64, hi: f64) {
+    let (x0, x1, y0, y1) = (250.0, 650.0, h + 20.0, h + 34.0);
+    for k in 0..=400 {
+        let t = k as f64 / 400.0;
+        let x = x0 + t * (x1 - x0);
+        c.line(x, y0, x, y1, 1.5, heat(t));
+    }
+    let tw = |t: &str| Canvas::text_width(t, 1) as f64;
+    c.text(0.5 * (x0 + x1) - 0.5 * tw(name), y0 - 14.0, name, 1, BLACK);
+    c.text(x0 - tw(&label(lo)) - 8.0, y0 + 3.0, &label(lo), 1, BLACK);
+    c.text(x1 + 8.0, y0 + 3.0, &label(hi), 1, BLACK);
+}
+
+/// The picture of a 3D body's final state, its particles coloured by
+/// `values` (named `name`): a tube unrolled (arc length at the mean radius
+/// against the axial position, outer particles in front), a spherical shell
+/// as a map (longitude against latitude, times the mean radius), any other
+/// body seen along -z (orthographic, the nearest particles in front); in
+/// the reference configuration.
+pub fn solid_view(model: &Model<3>, s: &State<3>, values: &[f64], name: &str, title: &str) -> Vec<u8> {
+    use crate::geometry::Solid;
+    let (w, h) = (900usize, 900usize);
+    let mut c = Canvas::new(w, h + 70, WHITE);
+    // (horizontal, vertical, depth) of each particle; larger depth in front.
+    let (view, axes): (Vec<(f64, f64, f64)>, &str) = match model.shape {
+        Solid::Tube {
+            center,
+            inner_radius,
+            outer_radius,
+            axis,
+            ..
+        } => {
+            let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+            let r = 0.5 * (inner_radius + outer_radius);
+            let v = model
+                .particles
+                .position
+                .iter()
+                .map(|x| {
+                    let d = x - center;
+                    (d[j].atan2(d[i]) * r, d[axis], (d[i] * d[i] + d[j] * d[j]).sqrt())
+                })
+                .collect();
+            (
+                v,
+                "unrolled: arc length at the mean radius (m) against the axial position (m)",
+            )
+        }
+        Solid::SphericalShell {
+            center,
+            inner_radius,
+            outer_radius,
+        } => {
+            let r = 0.5 * (inner_radius + outer_radius);
+            let v = model
+                .particles
+                .position
+                .iter()
+                .map(|x| {
+                    let d = x - center;
+                    let rho = d.norm();
+                    (d.y.atan2(d.x) * r, (d.z / rho).clamp(-1.0, 1.0).asin() * r, rho)
+                })
+                .collect();
+            (v, "map: longitude against latitude, times the mean radius (m)")
+        }
+        _ => (
+            model.particles.position.iter().map(|x| (x.x, x.y, x.z)).collect(),
+            "seen along -z: x (m) against y (m)",
+        ),
+    };
+    let mut order: Vec<usize> = (0..view.len()).collect();
+    order.sort_by(|&a, &b| view[a].2.total_cmp(&view[b].2).then(a.cmp(&b)));
+    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+    for p in &view {
+        lo = (lo.0.min(p.0), lo.1.min(p.1));
+        hi = (hi.0.max(p.0), hi.1.max(p.1));
+    }
+    let margin = 60.0;
+    let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-30);
+    let scale = (w.min(h) as f64 - 2.0 * margin) / span;
+    let to_px = |x: f64, y: f64| {
+        (
+            margin + (x - lo.0) * scale + 0.5 * (w as f64 - 2.0 * margin - (hi.0 - lo.0) * scale),
+            h as f64 - margin - (y - lo.1) * scale - 0.5 * (h as f64 - 2.0 * margin - (hi.1 - lo.1) * scale),
+        )
+    };
+    let finite = || values.iter().copied().filter(|x| x.is_finite());
+    let vlo = finite().fold(f64::INFINITY, f64::min);
+    let vhi = finite().fold(f64::NEG_INFINITY, f64::max);
+    let (vlo, vhi) = if vhi > vlo { (vlo, vhi) } else { (vlo, vlo + 1.0) };
+    let r = (0.45 * model.spacing * scale).clamp(0.6, 6.0);
+    for &i in &order {
+        let (x, y) = to_px(view[i].0, view[i].1);
+        c.disc(
+            x,
+            y,
+            r,
+            heat((values.get(i).copied().unwrap_or(vlo) - vlo) / (vhi - vlo)),
+        );
+    }
+    colour_bar(&mut c, h as f64, name, vlo, vhi);
+    c.text(20.0, 16.0, title, 2, BLACK);
+    c.text(
+        20.0,
+        40.0,
+        &format!("t = {} s, coloured by {name}; {axes}", label(s.time)),
+        1,
+        BLACK,
+    );
     let bar = 0.2 * span;
     let (x0, y0) = (20.0, h as f64 - 25.0);
     c.line(x0, y0, x0 + bar * scale, y0, 2.0, BLACK);

@@ -5,9 +5,6 @@
 use super::pictures;
 use super::summary::Summary;
 use super::{write_atomic, OutputError};
-use crate::fragments::Fragmentation;
-use crate::model::Model;
-use crate::solver::State;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -29,18 +26,18 @@ pub fn table(r: &mut String, head: &[&str], rows: &[Vec<String>]) {
     r.push('\n');
 }
 
-/// Writes the pictures and `report.md` of a finished run into `out`.
+/// Writes the pictures and `report.md` of a finished run into `out`:
+/// `final_state` is the picture of the final state (PNG); `min_particles`
+/// the smallest fragment counted in sizes, given when the run had a
+/// fracture model.
 pub fn write(
-    model: &Model<2>,
-    s: &State<2>,
-    frag: &Fragmentation,
-    field: Option<&(Vec<f64>, &str)>,
+    final_state: &[u8],
+    min_particles: Option<usize>,
     summary: &Summary,
     out: &Path,
 ) -> Result<(), OutputError> {
-    let min = model.fracture.as_ref().map_or(1, |f| f.min_particles);
-    let png = pictures::final_state(model, s, frag, min, field, &summary.case);
-    write_atomic(&out.join(FINAL_STATE_PNG), &png)?;
+    let (fracture, min) = (min_particles.is_some(), min_particles.unwrap_or(1));
+    write_atomic(&out.join(FINAL_STATE_PNG), final_state)?;
     let sizes = summary
         .fragments
         .as_ref()
@@ -50,7 +47,7 @@ pub fn write(
     }
     // history.png from the history the run wrote (whole rows only).
     let history = std::fs::read_to_string(out.join("history.csv")).unwrap_or_default();
-    if let Some(png) = pictures::history(&history, model.fracture.is_some(), &summary.case) {
+    if let Some(png) = pictures::history(&history, fracture, &summary.case) {
         write_atomic(&out.join(HISTORY_PNG), &png)?;
     }
     let g = |x: f64| format!("{x:.4e}");
@@ -74,7 +71,12 @@ pub fn write(
     let _ = writeln!(r, "![final state]({FINAL_STATE_PNG})\n");
     let _ = writeln!(r, "![history]({HISTORY_PNG})\n");
     let e = &summary.energy;
-    let _ = writeln!(r, "## Energy (J per m of thickness)\n");
+    let per = if summary.dimension == 3 {
+        "J"
+    } else {
+        "J per m of thickness"
+    };
+    let _ = writeln!(r, "## Energy ({per})\n");
     table(
         &mut r,
         &[

@@ -45,7 +45,7 @@ pub struct Summary {
     /// Final energies.
     pub energy: Energy,
     /// Final linear momentum (kg m/s per m).
-    pub momentum: [f64; 2],
+    pub momentum: Vec<f64>,
     /// Crack statistics (present with fracture).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cracks: Option<CrackSummary>,
