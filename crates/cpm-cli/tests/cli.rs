@@ -1119,3 +1119,67 @@ fn a_run_names_its_cracked_particles_and_prints_zero_as_zero() {
         "{report}"
     );
 }
+
+/// A 3D run (the bar of examples/bar-wave-3d.toml): `cpm run` writes 3D
+/// snapshots, a history with `momentum_z`, a summary of dimension 3 and the
+/// pictures; a copy of the run directory put back to its last checkpoint
+/// (its summary removed, as a killed run has none) resumes to bitwise the
+/// same history, snapshots and summary (wall-clock fields aside).
+#[test]
+fn a_3d_run_writes_its_outputs_and_resumes_to_the_same_bits() {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/bar-wave-3d.toml");
+    let a = temp_dir("3d-run");
+    let o = cpm(&[
+        "run",
+        case.to_str().unwrap(),
+        "--set",
+        "output.checkpoint_interval=1.2e-5",
+        "--keep-checkpoint",
+        "--force",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let s = summary_of(&a);
+    assert_eq!(s["dimension"], 3);
+    assert_eq!(s["momentum"].as_array().map(|m| m.len()), Some(3));
+    let history = std::fs::read_to_string(a.join("history.csv")).unwrap();
+    assert!(
+        history.lines().next().unwrap().contains("momentum_y,momentum_z,step"),
+        "{history}"
+    );
+    for f in ["final_state.png", "history.png", "report.md", "particles_000006.vtu"] {
+        assert!(a.join(f).exists(), "{f} missing");
+    }
+    let ck = cpm::output::checkpoint::Checkpoint::<3>::read(&a).expect("a 3D checkpoint");
+    assert!(ck.state.step > 0 && ck.state.step < s["steps"].as_u64().unwrap());
+    // The copy, put back to the checkpoint.
+    let b = temp_dir("3d-resumed");
+    for e in std::fs::read_dir(&a).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), b.join(e.file_name())).unwrap();
+    }
+    std::fs::remove_file(b.join("summary.json")).unwrap();
+    let o = cpm(&["resume", b.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let strip = |d: &Path| {
+        let mut v = summary_of(d);
+        for k in ["wall_seconds", "particle_steps_per_second", "threads", "profile"] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        v
+    };
+    assert_eq!(strip(&a), strip(&b), "the resumed summary differs");
+    let mut compared = 0;
+    for e in std::fs::read_dir(&a).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        if name.ends_with(".vtu") || name == "history.csv" || name == "particles.pvd" {
+            assert!(
+                std::fs::read(a.join(&name)).unwrap() == std::fs::read(b.join(&name)).unwrap(),
+                "{name} differs after the resume"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared >= 9, "{compared} files compared");
+}

@@ -53,11 +53,10 @@ fn particles_lie_in_the_body_and_volumes_sum_to_its_area() {
     }
 }
 
-/// Mutates the default case by deleting, duplicating or replacing bytes
-/// and splicing in fragments of TOML; the reader must return Ok or Err, never panic.
-#[test]
-fn the_case_reader_never_panics_on_mutated_input() {
-    let base = cpm::case::DEFAULT_CASE.as_bytes();
+/// Mutates a case by deleting, duplicating or replacing bytes and splicing
+/// in fragments of TOML; the reader must return Ok or Err (naming the
+/// file), never panic. Returns how many of 3000 mutants stayed valid.
+fn mutants_valid(base: &[u8]) -> usize {
     let fragments: [&[u8]; 12] = [
         b"=",
         b"[",
@@ -112,7 +111,22 @@ fn the_case_reader_never_panics_on_mutated_input() {
             }
         }
     }
-    println!("mutated cases: 3000 tried, {ok} still valid, none panicked");
-    // Both paths ran: some mutants stay valid, most are refused.
-    assert!(ok > 30 && ok < 1500, "{ok} of 3000 mutated cases valid");
+    ok
+}
+
+/// The default case (2D) and a 3D example, mutated.
+#[test]
+fn the_case_reader_never_panics_on_mutated_input() {
+    for (label, base) in [
+        ("the default case", cpm::case::DEFAULT_CASE),
+        (
+            "breathing-shell.toml (3D)",
+            include_str!("../../../examples/breathing-shell.toml"),
+        ),
+    ] {
+        let ok = mutants_valid(base.as_bytes());
+        println!("mutated {label}: 3000 tried, {ok} still valid, none panicked");
+        // Both paths ran: some mutants stay valid, most are refused.
+        assert!(ok > 30 && ok < 1500, "{label}: {ok} of 3000 mutated cases valid");
+    }
 }

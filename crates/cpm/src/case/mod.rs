@@ -1663,6 +1663,14 @@ fn read_boundary(r: &mut Reader, mut t: Table<'_>, index: usize, geometry: Optio
                     .and_then(|mut v| {
                         let x = v.opt_number(r, "x", "m/s", finite);
                         let y = v.opt_number(r, "y", "m/s", finite);
+                        if v.has("z") {
+                            v.key_error(
+                                r,
+                                "z",
+                                "`z` is a velocity component of 3D cases (dimension = 3); a 2D case has `x` and `y`",
+                                None,
+                            );
+                        }
                         let any = v.has("x") || v.has("y");
                         let span = v.span;
                         v.finish(r);
