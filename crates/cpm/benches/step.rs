@@ -1,10 +1,11 @@
 //! Criterion benchmarks of one explicit step at about 1e4, 1e5 and 1e6
-//! particles (2D, dilation 2, default quadrature) on 1 and 2 threads, one
+//! particles (2D and 3D, dilation 2, default quadrature) on 1 and 2 threads, one
 //! step of the built-in default case while it fragments (damage, stability
 //! criterion, cohesive cracks, 2 x 2 quadrature cells), and a STREAM-like
 //! triad for the machine's memory bandwidth. Results and the bandwidth
 //! floor are discussed in `docs/performance.md`.
 
+use cpm::dim::{Dim, Dimension};
 use cpm::model::Model;
 use cpm::solver::{State, Stepper};
 use cpm::{build, Case};
@@ -61,7 +62,10 @@ fn group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, WallTime> {
 /// Benchmarks one step of `model` with step `dt` on 1 and 2 threads, from
 /// the state first advanced to `from` s, as the run loop takes it between
 /// history rows (no point energies kept).
-fn bench_steps(group: &mut BenchmarkGroup<'_, WallTime>, model: &Model<2>, dt: f64, from: f64) {
+fn bench_steps<const D: usize>(group: &mut BenchmarkGroup<'_, WallTime>, model: &Model<D>, dt: f64, from: f64)
+where
+    Dim: Dimension<D>,
+{
     let n = model.particles.len();
     group.throughput(Throughput::Elements(n as u64));
     for threads in [1usize, 2] {
@@ -87,6 +91,49 @@ fn step(c: &mut Criterion) {
         let model = build(&plate(side)).unwrap_or_else(|e| panic!("{e}"));
         // Half the simple estimate of the critical step: stable, and no
         // eigenvalue search needed here.
+        let dt = 0.5 * model.spacing / model.material.dilatational_speed();
+        bench_steps(&mut group, &model, dt, 0.0);
+    }
+    group.finish();
+}
+
+/// A cube of side 1 m with `n` particles along an edge (cubic lattice),
+/// expanding radially.
+fn cube(n: usize) -> Case {
+    let text = format!(
+        r#"
+name = "bench3d"
+dimension = 3
+[geometry]
+shape = "box"
+width = 1.0
+height = 1.0
+depth = 1.0
+[discretization]
+spacing = {}
+lattice = "cubic"
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.3
+[initial_velocity]
+kind = "radial"
+strain_rate = 1e3
+center = [0.5, 0.5, 0.5]
+[time]
+end = 1e-3
+"#,
+        1.0 / (n - 1) as f64
+    );
+    Case::from_text("bench3d.toml", &text, &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The 3D elastic step at 22^3, 47^3 and 100^3 particles (the last takes
+/// minutes to build and about 5 GB).
+fn step_3d(c: &mut Criterion) {
+    let mut group = group(c, "step_3d");
+    for side in [22usize, 47, 100] {
+        let model = cpm::model::build_solid(&cube(side)).unwrap_or_else(|e| panic!("{e}"));
         let dt = 0.5 * model.spacing / model.material.dilatational_speed();
         bench_steps(&mut group, &model, dt, 0.0);
     }
@@ -134,5 +181,5 @@ fn fracture_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step, fracture_step, triad);
+criterion_group!(benches, step, step_3d, fracture_step, triad);
 criterion_main!(benches);
