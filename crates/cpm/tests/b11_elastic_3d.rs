@@ -11,9 +11,7 @@ use cpm::case::TimeFunction;
 use cpm::geometry::solid::VOXELS;
 use cpm::geometry::{discretize_solid, Lattice, QuadratureRule, Solid, P3};
 use cpm::material::Elastic;
-use cpm::mls::{evaluate, MlsRow};
 use cpm::model::{Model, Prescribed};
-use cpm::neighbours::CellList;
 use cpm::solver::{critical_time_step, deterministic_sum, State, Stepper};
 use cpm::stochastic::uniform;
 use nalgebra::Matrix3;
@@ -23,32 +21,6 @@ fn unit_box(origin: P3) -> Solid {
         origin,
         size: P3::new(1.0, 0.8, 0.6),
     }
-}
-
-/// Worst relative errors of partition of unity, linear reproduction,
-/// gradient sum and gradient of the linear field at `x`.
-fn mls_errors(pts: &[P3], spacing: f64, dilation: f64, x: &P3) -> [f64; 4] {
-    let h = dilation * spacing;
-    let support = vec![h; pts.len()];
-    let cl = CellList::new(pts, h);
-    let mut cand = Vec::new();
-    cl.query(x, h, &mut cand);
-    let mut row = MlsRow::<3>::default();
-    evaluate(x, &cand, pts, &support, spacing, &mut row).unwrap_or_else(|e| panic!("MLS at {x}: {e}"));
-    let (mut sum_n, mut lin, mut sum_g, mut glin) = (0.0, P3::zeros(), P3::zeros(), Matrix3::zeros());
-    for (k, &i) in row.neighbours.iter().enumerate() {
-        let d = pts[i as usize] - x;
-        sum_n += row.values[k];
-        lin += d * row.values[k];
-        sum_g += row.gradients[k];
-        glin += d * row.gradients[k].transpose();
-    }
-    [
-        (sum_n - 1.0).abs(),
-        lin.norm() / h,
-        sum_g.norm() * h,
-        (glin - Matrix3::identity()).abs().max(),
-    ]
 }
 
 #[test]
@@ -86,7 +58,7 @@ fn mls_is_consistent_in_3d_inside_and_near_faces_edges_and_corners() {
                     _ => P3::new(size.x - e, e, size.z - e).component_div(&size),
                 };
                 let x = origin + at.component_mul(&size);
-                let err = mls_errors(&cloud.particles, spacing, dilation, &x);
+                let err = common::mls_errors(&cloud.particles, spacing, dilation, &x);
                 for (w, v) in worst.iter_mut().zip(err) {
                     *w = w.max(v);
                 }
@@ -176,18 +148,6 @@ fn bar() -> Model<3> {
     m
 }
 
-/// x where the centreline velocity first reaches `level`, scanning from the
-/// undisturbed end back towards the loaded end, interpolated linearly.
-fn front_position(x: &[f64], v: &[f64], level: f64) -> f64 {
-    for k in (0..x.len() - 1).rev() {
-        if v[k] >= level {
-            let t = (v[k] - level) / (v[k] - v[k + 1]);
-            return x[k] + t * (x[k + 1] - x[k]);
-        }
-    }
-    panic!("no front found");
-}
-
 #[test]
 fn velocity_front_travels_at_the_bar_speed_in_3d() {
     let m = bar();
@@ -210,7 +170,7 @@ fn velocity_front_travels_at_the_bar_speed_in_3d() {
             st.step(&mut s);
         }
         let vs: Vec<f64> = line.iter().map(|&i| s.v[i].x).collect();
-        samples.push((s.time, front_position(&xs, &vs, 0.5)));
+        samples.push((s.time, common::front_position(&xs, &vs, 0.5)));
     }
     let speed = (samples[1].1 - samples[0].1) / (samples[1].0 - samples[0].0);
     let err = (speed - C).abs() / C;

@@ -3,10 +3,11 @@
 //! random points inside, near an edge and near a corner, for dilations 1.5
 //! to 3, on a jittered lattice far from the origin.
 
+mod common;
+
 use cpm::mls::{evaluate, MlsRow};
-use cpm::neighbours::CellList;
 use cpm::stochastic::uniform;
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Vector2;
 
 const TOL: f64 = 1e-12;
 
@@ -45,30 +46,7 @@ fn cloud(seed: u64) -> Cloud {
 
 /// Worst relative errors of the four identities at `x`.
 fn errors(c: &Cloud, x: &Vector2<f64>, dilation: f64) -> [f64; 4] {
-    let h = dilation * c.spacing;
-    let support = vec![h; c.pts.len()];
-    let cl = CellList::new(&c.pts, h);
-    let mut cand = Vec::new();
-    cl.query(x, h, &mut cand);
-    let mut row = MlsRow::<2>::default();
-    evaluate(x, &cand, &c.pts, &support, c.spacing, &mut row).expect("MLS must succeed on this cloud");
-    let mut sum_n = 0.0;
-    let mut lin = Vector2::zeros();
-    let mut sum_g = Vector2::zeros();
-    let mut glin = Matrix2::zeros();
-    for (k, &i) in row.neighbours.iter().enumerate() {
-        let d = c.pts[i as usize] - x;
-        sum_n += row.values[k];
-        lin += d * row.values[k];
-        sum_g += row.gradients[k];
-        glin += d * row.gradients[k].transpose();
-    }
-    [
-        (sum_n - 1.0).abs(),
-        lin.norm() / h,
-        sum_g.norm() * h,
-        (glin - Matrix2::identity()).abs().max(),
-    ]
+    common::mls_errors(&c.pts, c.spacing, dilation, x)
 }
 
 fn check(label: &str, points: &[Vector2<f64>], dilations: &[f64]) {

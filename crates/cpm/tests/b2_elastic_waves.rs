@@ -32,18 +32,6 @@ plane = "stress"
 const C: f64 = 5000.0;
 const L: f64 = 0.2;
 
-/// x where the centreline velocity first reaches `level`, scanning from the
-/// undisturbed end back towards the loaded end, interpolated linearly.
-fn front_position(x: &[f64], v: &[f64], level: f64) -> f64 {
-    for k in (0..x.len() - 1).rev() {
-        if v[k] >= level {
-            let t = (v[k] - level) / (v[k] - v[k + 1]);
-            return x[k] + t * (x[k + 1] - x[k]);
-        }
-    }
-    panic!("no front found");
-}
-
 #[test]
 fn velocity_front_travels_at_the_bar_speed() {
     let text = bar(&format!(
@@ -74,7 +62,7 @@ end = {}
             stepper.step(&mut state);
         }
         let vs: Vec<f64> = line.iter().map(|&i| state.v[i].x).collect();
-        samples.push((state.time, front_position(&xs, &vs, 0.5)));
+        samples.push((state.time, common::front_position(&xs, &vs, 0.5)));
     }
     let speed = (samples[1].1 - samples[0].1) / (samples[1].0 - samples[0].0);
     let err = (speed - C).abs() / C;

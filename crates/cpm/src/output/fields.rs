@@ -27,7 +27,13 @@ where
             let keep = (1.0 - s.damage[q]) * model.stiffness_at(q);
             let pk2 = mat.stress(&e) * keep;
             let f = SMatrix::<f64, D, D>::identity() + h;
-            let j = determinant(&f);
+            // In 2D the closed form `ad - cb` (the snapshots' bits since they
+            // were written); in 3D by elimination.
+            let j = if D == 2 {
+                f[(0, 0)] * f[(1, 1)] - f[(1, 0)] * f[(0, 1)]
+            } else {
+                determinant(&f)
+            };
             let cauchy = f * pk2 * f.transpose() / j;
             (cauchy, e, keep * mat.energy_density(&e))
         })

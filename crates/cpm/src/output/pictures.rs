@@ -72,20 +72,8 @@ pub fn final_state(
         .zip(&shown)
         .map(|(x, u)| (x.x + magnify * u.x, x.y + magnify * u.y))
         .collect();
-    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
-    for p in &pos {
-        lo = (lo.0.min(p.0), lo.1.min(p.1));
-        hi = (hi.0.max(p.0), hi.1.max(p.1));
-    }
-    let margin = 60.0;
-    let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-30);
-    let scale = (w.min(h) as f64 - 2.0 * margin) / span;
-    let to_px = |x: f64, y: f64| {
-        (
-            margin + (x - lo.0) * scale + 0.5 * (w as f64 - 2.0 * margin - (hi.0 - lo.0) * scale),
-            h as f64 - margin - (y - lo.1) * scale - 0.5 * (h as f64 - 2.0 * margin - (hi.1 - lo.1) * scale),
-        )
-    };
+    let (lo, hi, span, scale) = frame(pos.iter().copied(), w, h);
+    let to_px = |x: f64, y: f64| to_pixels(x, y, lo, hi, scale, w, h);
     let r = (0.45 * model.spacing * scale).clamp(0.6, 6.0);
     let big: Vec<bool> = frag.fragments.iter().map(|f| f.particles >= min_particles).collect();
     let range = field.map(|(v, _)| {
@@ -201,6 +189,29 @@ pub fn final_state(
     c.png()
 }
 
+/// Margin around a drawing (pixels).
+const MARGIN: f64 = 60.0;
+
+/// The square frame of the points `pos` in a `w x h` drawing: their lower
+/// and upper corners, the larger side (m) and the pixels per metre.
+fn frame(pos: impl Iterator<Item = (f64, f64)>, w: usize, h: usize) -> ((f64, f64), (f64, f64), f64, f64) {
+    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+    for p in pos {
+        lo = (lo.0.min(p.0), lo.1.min(p.1));
+        hi = (hi.0.max(p.0), hi.1.max(p.1));
+    }
+    let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-30);
+    (lo, hi, span, (w.min(h) as f64 - 2.0 * MARGIN) / span)
+}
+
+/// The pixel of `(x, y)` in the frame `lo..hi` at `scale`, centred in the drawing.
+fn to_pixels(x: f64, y: f64, lo: (f64, f64), hi: (f64, f64), scale: f64, w: usize, h: usize) -> (f64, f64) {
+    (
+        MARGIN + (x - lo.0) * scale + 0.5 * (w as f64 - 2.0 * MARGIN - (hi.0 - lo.0) * scale),
+        h as f64 - MARGIN - (y - lo.1) * scale - 0.5 * (h as f64 - 2.0 * MARGIN - (hi.1 - lo.1) * scale),
+    )
+}
+
 /// A colour bar below a drawing of height `h` (pixels), labelled at its ends.
 fn colour_bar(c: &mut Canvas, h: f64, name: &str, lo: f64, hi: f64) {
     let (x0, x1, y0, y1) = (250.0, 650.0, h + 20.0, h + 34.0);
@@ -275,20 +286,8 @@ pub fn solid_view(model: &Model<3>, s: &State<3>, values: &[f64], name: &str, ti
     };
     let mut order: Vec<usize> = (0..view.len()).collect();
     order.sort_by(|&a, &b| view[a].2.total_cmp(&view[b].2).then(a.cmp(&b)));
-    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
-    for p in &view {
-        lo = (lo.0.min(p.0), lo.1.min(p.1));
-        hi = (hi.0.max(p.0), hi.1.max(p.1));
-    }
-    let margin = 60.0;
-    let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-30);
-    let scale = (w.min(h) as f64 - 2.0 * margin) / span;
-    let to_px = |x: f64, y: f64| {
-        (
-            margin + (x - lo.0) * scale + 0.5 * (w as f64 - 2.0 * margin - (hi.0 - lo.0) * scale),
-            h as f64 - margin - (y - lo.1) * scale - 0.5 * (h as f64 - 2.0 * margin - (hi.1 - lo.1) * scale),
-        )
-    };
+    let (lo, hi, span, scale) = frame(view.iter().map(|p| (p.0, p.1)), w, h);
+    let to_px = |x: f64, y: f64| to_pixels(x, y, lo, hi, scale, w, h);
     let finite = || values.iter().copied().filter(|x| x.is_finite());
     let vlo = finite().fold(f64::INFINITY, f64::min);
     let vhi = finite().fold(f64::NEG_INFINITY, f64::max);

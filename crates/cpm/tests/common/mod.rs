@@ -144,3 +144,52 @@ pub fn solid_model(solid: Solid, spacing: f64, lattice: Lattice, jitter: f64, m:
     let cloud = discretize_solid(&solid, spacing, lattice, QuadratureRule::CellCentre, 1, jitter, 7);
     cpm::model::assemble::<3>("b11", 7, solid, cloud, 2.0, m).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// x where the centreline velocity first reaches `level`, scanning from the
+/// undisturbed end back towards the loaded end, interpolated linearly.
+pub fn front_position(x: &[f64], v: &[f64], level: f64) -> f64 {
+    for k in (0..x.len() - 1).rev() {
+        if v[k] >= level {
+            let t = (v[k] - level) / (v[k] - v[k + 1]);
+            return x[k] + t * (x[k + 1] - x[k]);
+        }
+    }
+    panic!("no front found");
+}
+
+/// Worst relative errors, at `x`, of partition of unity, linear
+/// reproduction, the gradients' sum and the gradient of the linear field,
+/// for MLS on `pts` with supports of `dilation` spacings.
+pub fn mls_errors<const D: usize>(
+    pts: &[SVector<f64, D>],
+    spacing: f64,
+    dilation: f64,
+    x: &SVector<f64, D>,
+) -> [f64; 4] {
+    let h = dilation * spacing;
+    let support = vec![h; pts.len()];
+    let cl = cpm::neighbours::CellList::new(pts, h);
+    let mut cand = Vec::new();
+    cl.query(x, h, &mut cand);
+    let mut row = cpm::mls::MlsRow::<D>::default();
+    cpm::mls::evaluate(x, &cand, pts, &support, spacing, &mut row).unwrap_or_else(|e| panic!("MLS at {x}: {e}"));
+    let (mut sum_n, mut lin, mut sum_g, mut glin) = (
+        0.0,
+        SVector::<f64, D>::zeros(),
+        SVector::<f64, D>::zeros(),
+        SMatrix::<f64, D, D>::zeros(),
+    );
+    for (k, &i) in row.neighbours.iter().enumerate() {
+        let d = pts[i as usize] - x;
+        sum_n += row.values[k];
+        lin += d * row.values[k];
+        sum_g += row.gradients[k];
+        glin += d * row.gradients[k].transpose();
+    }
+    [
+        (sum_n - 1.0).abs(),
+        lin.norm() / h,
+        sum_g.norm() * h,
+        (glin - SMatrix::<f64, D, D>::identity()).abs().max(),
+    ]
+}
