@@ -1,7 +1,9 @@
 //! The Model: what the body is (particles, quadrature, material, loads),
 //! built once from a case and immutable during the run.
 
-use crate::case::{BoundaryKind, Case, Criterion, Damage, InitialVelocity, Region, SolidRegion, TimeFunction};
+use crate::case::{
+    BoundaryKind, Case, Criterion, Damage, InitialVelocity, Region, SolidLoad, SolidRegion, TimeFunction,
+};
 use crate::crack::cohesive::Law;
 use crate::dim::{CloudOf, Dim, Dimension, ShapeOf};
 use crate::geometry::{discretize, Notch, P2};
@@ -194,12 +196,12 @@ pub enum BuildError {
     #[error("{0}; increase [discretization] dilation or refine the spacing")]
     Quadrature(#[from] QuadratureError),
     /// MLS failed at a boundary point.
-    #[error("shape functions at boundary point [{:e}, {:e}] of [[boundary]] number {}: {source}", position[0], position[1], boundary + 1)]
+    #[error("shape functions at boundary point [{}] of [[boundary]] number {}: {source}", position.iter().map(|c| format!("{c:e}")).collect::<Vec<_>>().join(", "), boundary + 1)]
     BoundaryPoint {
         /// Boundary entry (0-based).
         boundary: usize,
         /// Where.
-        position: [f64; 2],
+        position: Vec<f64>,
         /// Why.
         source: mls::MlsError,
     },
@@ -413,6 +415,53 @@ fn prescribe(
     Ok(())
 }
 
+/// Nodal forces `int_Gamma N_I t dGamma` from boundary points `(x, t, w)`
+/// (position, traction, weight), summed per particle in point order.
+fn surface_loads<const D: usize>(
+    model: &Model<D>,
+    points: &[(SVector<f64, D>, SVector<f64, D>, f64)],
+    time_function: usize,
+    boundary: usize,
+    region: String,
+) -> Result<Vec<NodalLoad<D>>, BuildError>
+where
+    Dim: Dimension<D>,
+{
+    let p = &model.particles;
+    let h = p.max_support();
+    let mut acc: std::collections::BTreeMap<u32, SVector<f64, D>> = Default::default();
+    let mut row = MlsRow::default();
+    let mut cand = Vec::new();
+    for (x, traction, w) in points {
+        model.cells.query(x, h, &mut cand);
+        mls::evaluate(x, &cand, &p.position, &p.support, model.spacing, &mut row).map_err(|source| {
+            BuildError::BoundaryPoint {
+                boundary,
+                position: x.iter().copied().collect(),
+                source,
+            }
+        })?;
+        for (j, &i) in row.neighbours.iter().enumerate() {
+            *acc.entry(i).or_insert_with(SVector::zeros) += traction * (row.values[j] * w);
+        }
+    }
+    if acc.is_empty() {
+        return Err(BuildError::EmptyRegion {
+            boundary,
+            region,
+            what: "boundary",
+        });
+    }
+    Ok(acc
+        .into_iter()
+        .map(|(particle, force)| NodalLoad {
+            particle,
+            force,
+            time_function,
+        })
+        .collect())
+}
+
 /// Builds the 3D model of a `dimension = 3` case (elastic: the case
 /// reader refuses fracture in 3D).
 pub fn build_solid(case: &Case) -> Result<Model<3>, BuildError> {
@@ -450,30 +499,46 @@ pub fn build_solid(case: &Case) -> Result<Model<3>, BuildError> {
         .collect();
     let tol = 0.5 * model.spacing * (1.0 + 1e-9);
     let mut prescribed = Vec::new();
+    let mut loads = Vec::new();
+    let surface = body.shape.surface(model.spacing);
     for b in &body.boundaries {
         let tf = model.time_functions.len();
         model.time_functions.push(b.time_function);
-        let selected: Vec<u32> = (0..model.particles.len() as u32)
-            .filter(|&i| {
-                let p = &model.particles.position[i as usize];
-                match &b.region {
-                    SolidRegion::Face(name) => body.shape.face_distance(name, p).is_some_and(|d| d <= tol),
-                    SolidRegion::Box(lo, hi) => (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]),
-                    SolidRegion::Sphere { center, radius } => (p - SVector::<f64, 3>::from(*center)).norm() <= *radius,
-                }
-            })
-            .collect();
-        prescribe(
-            &mut prescribed,
-            selected,
-            &b.velocity,
-            tf,
-            b.index,
-            b.region.to_string(),
-        )?;
+        let in_region = |p: &SVector<f64, 3>| match &b.region {
+            SolidRegion::Face(name) => body.shape.face_distance(name, p).is_some_and(|d| d <= tol),
+            SolidRegion::Box(lo, hi) => (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]),
+            SolidRegion::Sphere { center, radius } => (p - SVector::<f64, 3>::from(*center)).norm() <= *radius,
+        };
+        match &b.kind {
+            SolidLoad::Velocity(comps) => {
+                let selected: Vec<u32> = (0..model.particles.len() as u32)
+                    .filter(|&i| in_region(&model.particles.position[i as usize]))
+                    .collect();
+                prescribe(&mut prescribed, selected, comps, tf, b.index, b.region.to_string())?;
+            }
+            SolidLoad::Traction(_) | SolidLoad::Pressure(_) => {
+                let points: Vec<_> = surface
+                    .iter()
+                    .filter(|s| match &b.region {
+                        SolidRegion::Face(name) => s.face == name,
+                        _ => in_region(&s.position),
+                    })
+                    .map(|s| {
+                        let t = match &b.kind {
+                            SolidLoad::Traction(t) => SVector::<f64, 3>::from(*t),
+                            SolidLoad::Pressure(p) => -s.normal * *p,
+                            SolidLoad::Velocity(_) => unreachable!(),
+                        };
+                        (s.position, t, s.weight)
+                    })
+                    .collect();
+                loads.extend(surface_loads(&model, &points, tf, b.index, b.region.to_string())?);
+            }
+        }
     }
     prescribed.sort_by_key(|p| (p.particle, p.component));
     model.prescribed = prescribed;
+    model.loads = loads;
     Ok(model)
 }
 
@@ -496,15 +561,8 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     let material = Elastic::new(&case.material, 2);
     let mut model = assemble::<2>(&case.name, case.seed, shape.clone(), cloud, disc.dilation, material)?;
     let spacing = model.spacing;
-    let h = disc.dilation * spacing;
-    let (position, volume, id, support) = (
-        &model.particles.position,
-        &model.particles.volume,
-        &model.particles.id,
-        &model.particles.support,
-    );
+    let (position, volume, id) = (&model.particles.position, &model.particles.volume, &model.particles.id);
     let quadrature = &model.quadrature;
-    let cells = &model.cells;
     use crate::stochastic::{STREAM_EPS0, STREAM_FRACTURE_ENERGY, STREAM_STRENGTH};
     let (youngs_modulus, stiffness, nearest) = youngs_modulus_field(
         &model,
@@ -566,9 +624,7 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
                 prescribe(&mut prescribed, selected, comps, tf, b.index, region_text)?;
             }
             BoundaryKind::Traction(_) | BoundaryKind::Pressure(_) => {
-                let mut acc: std::collections::BTreeMap<u32, P2> = Default::default();
-                let mut row = MlsRow::default();
-                let mut cand = Vec::new();
+                let mut points = Vec::new();
                 for (curve, tag) in &boundary {
                     let pieces = (curve.length() / spacing).ceil().max(1.0) as usize;
                     let dl = curve.length() / pieces as f64;
@@ -588,33 +644,11 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
                                 BoundaryKind::Pressure(pr) => -n * *pr,
                                 BoundaryKind::Velocity(_) => unreachable!(),
                             };
-                            cells.query(&p, h, &mut cand);
-                            mls::evaluate(&p, &cand, position, support, spacing, &mut row).map_err(|source| {
-                                BuildError::BoundaryPoint {
-                                    boundary: b.index,
-                                    position: [p.x, p.y],
-                                    source,
-                                }
-                            })?;
-                            let w = 0.5 * dl;
-                            for (j, &i) in row.neighbours.iter().enumerate() {
-                                *acc.entry(i).or_insert_with(P2::zeros) += traction * (row.values[j] * w);
-                            }
+                            points.push((p, traction, 0.5 * dl));
                         }
                     }
                 }
-                if acc.is_empty() {
-                    return Err(BuildError::EmptyRegion {
-                        boundary: b.index,
-                        region: region_text,
-                        what: "boundary",
-                    });
-                }
-                loads.extend(acc.into_iter().map(|(particle, force)| NodalLoad {
-                    particle,
-                    force,
-                    time_function: tf,
-                }));
+                loads.extend(surface_loads(&model, &points, tf, b.index, region_text)?);
             }
         }
     }

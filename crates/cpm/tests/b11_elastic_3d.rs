@@ -254,3 +254,107 @@ fn a_thin_spherical_shell_breathes_at_the_membrane_frequency_and_keeps_its_energ
     assert!(worst < 0.005, "energy drifted by {:.3} %", 100.0 * worst);
     assert!(dp < 1e-12, "momentum changed by {dp:e} of sum m|v|");
 }
+
+/// A traction on the left face of the 3D bar (`nu = 0`) pulls a step wave
+/// into it: behind the front the particles move at `t / (rho c)`; the
+/// nodal loads add up to the traction times the face's area.
+#[test]
+fn a_face_traction_sends_a_step_wave_of_the_right_speed_and_adds_up_to_its_force() {
+    let text = r#"
+name = "traction-bar"
+dimension = 3
+[geometry]
+shape = "box"
+width = 0.2
+height = 0.004
+depth = 0.004
+[discretization]
+spacing = 0.001
+[material]
+density = 8000.0
+youngs_modulus = 2e11
+poisson_ratio = 0.0
+[[boundary]]
+region = { face = "left" }
+traction = [-1e6, 0.0, 0.0]
+[time]
+end = 2e-5
+"#;
+    let case = cpm::Case::from_text("traction.toml", text, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let m = cpm::model::build_solid(&case).unwrap_or_else(|e| panic!("{e}"));
+    let total: P3 = m.loads.iter().map(|l| l.force).sum();
+    let want = -1e6 * 0.004 * 0.004;
+    assert!(
+        ((total.x - want) / want).abs() < 1e-12 && total.yz().norm() < 1e-12 * want.abs(),
+        "loads sum to {total}, want [{want}, 0, 0]"
+    );
+    let dt = 0.4 * critical_time_step(&m, 300, 1e-4).dt_critical;
+    let mut s = State::initial(&m);
+    let mut st = Stepper::new(&m, dt);
+    st.initialize(&mut s);
+    while s.time < 0.6 * L / C {
+        st.step(&mut s);
+    }
+    // Behind the front (at 0.6 L), away from the loaded end: 0.1 L to 0.4 L.
+    let behind: Vec<f64> = (0..m.particles.len())
+        .filter(|&i| (0.1 * L..0.4 * L).contains(&m.particles.position[i].x))
+        .map(|i| s.v[i].x)
+        .collect();
+    let mean = behind.iter().sum::<f64>() / behind.len() as f64;
+    let expect = -1e6 / (8000.0 * C);
+    let err = (mean - expect).abs() / expect.abs();
+    println!(
+        "B11 traction bar: loads sum {:.6e} N (want {want:.6e}); velocity behind the front {mean:.5e} m/s vs t/(rho c) = {expect:.5e} ({:+.2} %)",
+        total.x,
+        100.0 * (mean - expect) / expect.abs()
+    );
+    assert!(err < 0.02, "velocity behind the front {:.2} % off", 100.0 * err);
+}
+
+/// A pressure on a sphere's surface: the nodal loads have no net force and
+/// push inward with the pressure times the area, `sum_I f_I . e_r = -p 4 pi R^2`
+/// (to the spread of the loads over particles near, not on, the surface).
+#[test]
+fn a_pressure_on_a_sphere_pushes_inward_with_no_net_force() {
+    let text = r#"
+name = "pressed-sphere"
+dimension = 3
+[geometry]
+shape = "sphere"
+radius = 0.01
+[discretization]
+spacing = 0.001
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.25
+[[boundary]]
+region = { face = "outer" }
+pressure = 1e6
+[time]
+end = 1e-6
+"#;
+    let case = cpm::Case::from_text("pressure.toml", text, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let m = cpm::model::build_solid(&case).unwrap_or_else(|e| panic!("{e}"));
+    let area = 4.0 * std::f64::consts::PI * 0.01f64.powi(2);
+    let net: P3 = m.loads.iter().map(|l| l.force).sum();
+    let radial: f64 = m
+        .loads
+        .iter()
+        .map(|l| {
+            let x = m.particles.position[l.particle as usize];
+            l.force.dot(&(x / x.norm()))
+        })
+        .sum();
+    println!(
+        "B11 pressed sphere: net force {:.2e} N of p A = {:.4e} N; radial sum {radial:.5e} N ({:+.2} %)",
+        net.norm(),
+        1e6 * area,
+        100.0 * (-radial - 1e6 * area) / (1e6 * area)
+    );
+    assert!(net.norm() < 1e-9 * 1e6 * area, "net force {net}");
+    assert!(
+        radial < 0.0 && (-radial - 1e6 * area).abs() < 0.02 * 1e6 * area,
+        "radial sum {radial}"
+    );
+}

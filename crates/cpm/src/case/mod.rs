@@ -84,7 +84,7 @@ fn property(r: &mut Reader, t: &mut Table<'_>, key: &str, what: &str) -> Option<
 
 pub mod solid;
 
-pub use solid::{SolidBody, SolidBoundary, SolidRegion, SolidVelocity};
+pub use solid::{SolidBody, SolidBoundary, SolidLoad, SolidRegion, SolidVelocity};
 
 /// The built-in default case (`cpm run` without a case file).
 pub const DEFAULT_CASE: &str = include_str!("default.toml");

@@ -114,13 +114,24 @@ impl std::fmt::Display for SolidRegion {
     }
 }
 
-/// `[[boundary]]` of a 3D case: prescribed velocity components.
+/// What a 3D boundary condition prescribes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolidLoad {
+    /// Prescribed velocity components (m/s); `None` stays free.
+    Velocity([Option<f64>; 3]),
+    /// Nominal traction on the region's surface (Pa).
+    Traction([f64; 3]),
+    /// Pressure on the region's surface (Pa, positive pushes inward).
+    Pressure(f64),
+}
+
+/// `[[boundary]]` of a 3D case.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolidBoundary {
     /// Where.
     pub region: SolidRegion,
-    /// Prescribed velocity components (m/s); `None` stays free.
-    pub velocity: [Option<f64>; 3],
+    /// What.
+    pub kind: SolidLoad,
     /// When.
     pub time_function: TimeFunction,
     /// Position in the case file.
@@ -373,7 +384,8 @@ fn read_region(r: &mut Reader, path: &str, n: &tree::Node, shape: Option<&Solid>
     region
 }
 
-/// `[[boundary]]` of a 3D case.
+/// `[[boundary]]` of a 3D case: a region and one of `velocity`,
+/// `traction`, `pressure`.
 pub(super) fn read_boundary(
     r: &mut Reader,
     mut t: Table<'_>,
@@ -395,47 +407,55 @@ pub(super) fn read_boundary(
             None
         }
     };
-    for key in ["traction", "pressure"] {
-        if t.has(key) {
-            t.key_error(
-                r,
-                key,
-                format!("`{key}` is not available in 3D cases yet: prescribe a velocity"),
-                None,
-            );
-        }
-    }
-    let velocity = if t.has("velocity") {
-        let vp = format!("{path}.velocity");
-        t.get("velocity")
-            .and_then(|n| Table::open(r, &vp, n))
-            .and_then(|mut v| {
-                let c = AXES.map(|a| v.opt_number(r, a, "m/s", finite));
-                let any = AXES.iter().any(|a| v.has(a));
-                let span = v.span;
-                v.finish(r);
-                if !any {
-                    r.error(&vp, span, "expected at least one of `x`, `y`, `z`", None);
-                    return None;
+    let present: Vec<&str> = ["velocity", "traction", "pressure"]
+        .into_iter()
+        .filter(|k| t.has(k))
+        .collect();
+    let kind = if present.len() != 1 {
+        r.error(
+            &path,
+            t.span,
+            format!(
+                "expected exactly one of `velocity`, `traction`, `pressure`, found {}",
+                if present.is_empty() {
+                    "none".to_string()
+                } else {
+                    present.join(" and ")
                 }
-                Some(c)
-            })
-    } else {
-        if !t.has("traction") && !t.has("pressure") {
-            r.error(
-                &path,
-                t.span,
-                "expected `velocity = { x = ..., y = ..., z = ... }`",
-                None,
-            );
+            ),
+            None,
+        );
+        for k in ["velocity", "traction", "pressure"] {
+            t.get(k);
         }
         None
+    } else {
+        match present[0] {
+            "velocity" => {
+                let vp = format!("{path}.velocity");
+                t.get("velocity")
+                    .and_then(|n| Table::open(r, &vp, n))
+                    .and_then(|mut v| {
+                        let c = AXES.map(|a| v.opt_number(r, a, "m/s", finite));
+                        let any = AXES.iter().any(|a| v.has(a));
+                        let span = v.span;
+                        v.finish(r);
+                        if !any {
+                            r.error(&vp, span, "expected at least one of `x`, `y`, `z`", None);
+                            return None;
+                        }
+                        Some(SolidLoad::Velocity(c))
+                    })
+            }
+            "traction" => t.point::<3>(r, "traction", None, "Pa").map(SolidLoad::Traction),
+            _ => t.number(r, "pressure", None, "Pa", finite).map(SolidLoad::Pressure),
+        }
     };
     let tf = time_function(r, &mut t);
     t.finish(r);
     Some(SolidBoundary {
         region: region?,
-        velocity: velocity?,
+        kind: kind?,
         time_function: tf?,
         index,
     })

@@ -272,6 +272,154 @@ impl Solid {
     }
 }
 
+/// A point of a body's surface quadrature.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfacePoint {
+    /// The face it lies on (a name of [`Solid::face_names`]).
+    pub face: &'static str,
+    /// Position (m).
+    pub position: P3,
+    /// Outward unit normal.
+    pub normal: P3,
+    /// Area weight (m^2).
+    pub weight: f64,
+}
+
+/// Gauss points of a tensor rule on `[a0, a1] x [b0, b1]` split into
+/// `na x nb` pieces: `(a, b, weight)`.
+fn patch(a0: f64, a1: f64, na: usize, b0: f64, b1: f64, nb: usize) -> Vec<(f64, f64, f64)> {
+    let (da, db) = ((a1 - a0) / na as f64, (b1 - b0) / nb as f64);
+    let mut out = Vec::with_capacity(4 * na * nb);
+    for i in 0..na {
+        for j in 0..nb {
+            for (s, ws) in GAUSS2 {
+                for (t, wt) in GAUSS2 {
+                    out.push((a0 + (i as f64 + s) * da, b0 + (j as f64 + t) * db, ws * wt * da * db));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Unit vectors `e_i`, `e_j` normal to `axis`, right-handed with it.
+fn across(axis: usize) -> (P3, P3) {
+    let mut ei = P3::zeros();
+    let mut ej = P3::zeros();
+    ei[(axis + 1) % 3] = 1.0;
+    ej[(axis + 2) % 3] = 1.0;
+    (ei, ej)
+}
+
+impl Solid {
+    /// A quadrature of the body's surface, face by face: 2 x 2 Gauss points
+    /// on pieces of about `spacing` (in angle at the larger radius), exact
+    /// for the area of every face.
+    pub fn surface(&self, spacing: f64) -> Vec<SurfacePoint> {
+        let pieces = |len: f64| ((len / spacing).ceil() as usize).max(1);
+        let mut out = Vec::new();
+        let mut push = |face: &'static str, position: P3, normal: P3, weight: f64| {
+            out.push(SurfacePoint {
+                face,
+                position,
+                normal,
+                weight,
+            })
+        };
+        // A side of a cylinder of radius r, outward sign `sign` (radial).
+        let lateral = |face,
+                       c: P3,
+                       r: f64,
+                       length: f64,
+                       axis: usize,
+                       sign: f64,
+                       push: &mut dyn FnMut(&'static str, P3, P3, f64)| {
+            let (ei, ej) = across(axis);
+            let mut ea = P3::zeros();
+            ea[axis] = 1.0;
+            let n_t = pieces(2.0 * PI * r).max(8);
+            for (t, z, w) in patch(0.0, 2.0 * PI, n_t, -0.5 * length, 0.5 * length, pieces(length)) {
+                let radial = ei * t.cos() + ej * t.sin();
+                push(face, c + radial * r + ea * z, radial * sign, w * r);
+            }
+        };
+        let ends =
+            |c: P3, r0: f64, r1: f64, length: f64, axis: usize, push: &mut dyn FnMut(&'static str, P3, P3, f64)| {
+                let (ei, ej) = across(axis);
+                for side in [-1.0, 1.0] {
+                    let mut n = P3::zeros();
+                    n[axis] = side;
+                    let n_t = pieces(2.0 * PI * r1).max(8);
+                    for (rr, t, w) in patch(r0, r1, pieces(r1 - r0), 0.0, 2.0 * PI, n_t) {
+                        push(
+                            "ends",
+                            c + (ei * t.cos() + ej * t.sin()) * rr + n * (0.5 * length),
+                            n,
+                            w * rr,
+                        );
+                    }
+                }
+            };
+        let sphere = |face, c: P3, r: f64, sign: f64, push: &mut dyn FnMut(&'static str, P3, P3, f64)| {
+            let n_p = pieces(PI * r).max(4);
+            let n_t = pieces(2.0 * PI * r).max(8);
+            for (p, t, w) in patch(0.0, PI, n_p, 0.0, 2.0 * PI, n_t) {
+                let radial = P3::new(p.sin() * t.cos(), p.sin() * t.sin(), p.cos());
+                push(face, c + radial * r, radial * sign, w * r * r * p.sin());
+            }
+        };
+        match *self {
+            Solid::Box { origin, size } => {
+                let names = ["left", "right", "bottom", "top", "back", "front"];
+                for k in 0..3 {
+                    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                    for (side, name) in [(-1.0, names[2 * k]), (1.0, names[2 * k + 1])] {
+                        let mut n = P3::zeros();
+                        n[k] = side;
+                        for (a, b, w) in patch(0.0, size[i], pieces(size[i]), 0.0, size[j], pieces(size[j])) {
+                            let mut x = origin;
+                            x[k] += if side > 0.0 { size[k] } else { 0.0 };
+                            x[i] += a;
+                            x[j] += b;
+                            push(name, x, n, w);
+                        }
+                    }
+                }
+            }
+            Solid::Cylinder {
+                center,
+                radius,
+                length,
+                axis,
+            } => {
+                lateral("outer", center, radius, length, axis, 1.0, &mut push);
+                ends(center, 0.0, radius, length, axis, &mut push);
+            }
+            Solid::Tube {
+                center,
+                inner_radius,
+                outer_radius,
+                length,
+                axis,
+            } => {
+                lateral("outer", center, outer_radius, length, axis, 1.0, &mut push);
+                lateral("inner", center, inner_radius, length, axis, -1.0, &mut push);
+                ends(center, inner_radius, outer_radius, length, axis, &mut push);
+            }
+            Solid::Sphere { center, radius } => sphere("outer", center, radius, 1.0, &mut push),
+            Solid::SphericalShell {
+                center,
+                inner_radius,
+                outer_radius,
+            } => {
+                sphere("outer", center, outer_radius, 1.0, &mut push);
+                sphere("inner", center, inner_radius, -1.0, &mut push);
+            }
+        }
+        out
+    }
+}
+
 /// A background quadrature cell in 3D: an axis-aligned box, given by the
 /// global indices of its voxels (so that neighbours compute shared faces
 /// identically).
@@ -729,6 +877,27 @@ mod tests {
             .map(|q| (q - p).norm())
             .fold(f64::INFINITY, f64::min);
         assert!((nearest - 0.1).abs() < 0.01, "{nearest}");
+    }
+
+    #[test]
+    fn the_surface_quadrature_integrates_each_face_and_closes() {
+        for s in shapes() {
+            let pts = s.surface(0.05);
+            // oint n dA = 0 and oint x (x) n dA = V I (divergence theorem).
+            let n: P3 = pts.iter().map(|p| p.normal * p.weight).sum();
+            let g: nalgebra::Matrix3<f64> = pts.iter().map(|p| p.position * (p.normal * p.weight).transpose()).sum();
+            let v = s.volume();
+            assert!(n.norm() < 1e-12 * v.powf(2.0 / 3.0), "{s:?}: {n}");
+            // Exact but for the 2-point Gauss rule on sin(phi) cos(phi)^2 of
+            // spheres (measured 1.2e-6 of V on the sphere here).
+            assert!(
+                (g - nalgebra::Matrix3::identity() * v).norm() < 1e-5 * v,
+                "{s:?}: {g} vs {v}"
+            );
+            for p in &pts {
+                assert!(s.face_distance(p.face, &p.position).unwrap() < 1e-12, "{s:?}: {p:?}");
+            }
+        }
     }
 
     #[test]
