@@ -726,7 +726,13 @@ fn read_case(r: &mut Reader, root: &tree::Node) -> Option<Case> {
     };
     let discretization = top
         .required_table(r, "discretization", "particle spacing and lattice")
-        .and_then(|t| read_discretization(r, t, geometry.as_ref(), if three { 3 } else { 2 }));
+        .and_then(|t| {
+            let solid = match &body {
+                Some(Body::Solid(b)) => Some(&b.shape),
+                _ => None,
+            };
+            read_discretization(r, t, geometry.as_ref(), solid, if three { 3 } else { 2 })
+        });
     if let (Some(Body::Solid(b)), Some(d)) = (&body, &discretization) {
         let ext = b.shape.smallest_extent();
         if 2.0 * d.spacing > ext * (1.0 + 1e-9) {
@@ -1313,8 +1319,10 @@ fn read_discretization(
     r: &mut Reader,
     mut t: Table<'_>,
     geometry: Option<&Geometry>,
+    solid: Option<&crate::geometry::Solid>,
     dimension: usize,
 ) -> Option<Discretization> {
+    let curved = solid.is_some_and(|s| !matches!(s, crate::geometry::Solid::Box { .. }));
     let spacing = t.number(r, "spacing", None, "particle spacing, m", positive);
     let dilation = t.number(r, "dilation", Some(2.0), "support radius / spacing", |x| {
         if (1.2..=6.0).contains(&x) {
@@ -1324,8 +1332,15 @@ fn read_discretization(
         }
     });
     let lattice = if dimension == 3 {
-        t.choice(r, "lattice", &["cubic", "face_centred_cubic"], Some(0))
-            .map(|i| [Lattice::Cubic, Lattice::FaceCentredCubic][i])
+        // Curved bodies default to the face-centred lattice (the cubic one
+        // needs a dilation of 2.5 there, below).
+        t.choice(
+            r,
+            "lattice",
+            &["cubic", "face_centred_cubic"],
+            Some(usize::from(curved)),
+        )
+        .map(|i| [Lattice::Cubic, Lattice::FaceCentredCubic][i])
     } else {
         t.choice(r, "lattice", &["square", "hexagonal", "polar"], Some(0))
             .map(|i| [Lattice::Square, Lattice::Hexagonal, Lattice::Polar][i])
@@ -1415,6 +1430,20 @@ fn read_discretization(
                     )),
                 );
             }
+        }
+    }
+    // Measured at dilation 2 on the cubic lattice: spheres, cylinders, tubes
+    // (3 to 10 spacings thick) and shells fail to build (a singular moment
+    // matrix where the surface is tangent to a grid plane and too few
+    // particles lie off it); all build at 2.5.
+    if let (true, Some(Lattice::Cubic), Some(d)) = (curved, lattice, dilation) {
+        if d < 2.5 {
+            t.key_error(
+                r,
+                "lattice",
+                format!("the cubic lattice at dilation {d} cannot discretise a curved body: where its surface is tangent to a grid plane too few particles lie off that plane for the shape functions (measured at dilation 2 on spheres, cylinders, tubes and shells; all build from 2.5)"),
+                Some("use lattice = \"face_centred_cubic\" (the default for curved bodies), or dilation = 2.5".into()),
+            );
         }
     }
     if let (Some(Lattice::Polar), Some(g)) = (lattice, geometry) {
