@@ -160,19 +160,7 @@ fn velocity_front_travels_at_the_bar_speed_in_3d() {
         .collect();
     line.sort_by(|&a, &b| m.particles.position[a].x.total_cmp(&m.particles.position[b].x));
     assert!(line.len() > 200, "{} particles along the centreline", line.len());
-    let xs: Vec<f64> = line.iter().map(|&i| m.particles.position[i].x).collect();
-    let mut s = State::initial(&m);
-    let mut st = Stepper::new(&m, dt);
-    st.initialize(&mut s);
-    let mut samples = Vec::new();
-    for target in [0.3 * L / C, 0.7 * L / C] {
-        while s.time < target - 0.5 * dt {
-            st.step(&mut s);
-        }
-        let vs: Vec<f64> = line.iter().map(|&i| s.v[i].x).collect();
-        samples.push((s.time, common::front_position(&xs, &vs, 0.5)));
-    }
-    let speed = (samples[1].1 - samples[0].1) / (samples[1].0 - samples[0].0);
+    let speed = common::front_speed(&m, dt, &line, [0.3 * L / C, 0.7 * L / C], 0.5);
     let err = (speed - C).abs() / C;
     println!(
         "B11 3D bar, {} particles: front speed {speed:.2} m/s vs c = {C} m/s, relative error {err:.2e} (dt = {dt:.3e} s)",

@@ -47,24 +47,12 @@ end = {}
     let (_, model, plan) = common::model(&text);
     let n_along = model.particles.position.iter().filter(|p| p.y.abs() < 1e-12).count();
     assert!(n_along >= 200, "the bar must have 200 particles along, has {n_along}");
-    let mut state = State::initial(&model);
-    let mut stepper = Stepper::new(&model, plan.dt);
-    stepper.initialize(&mut state);
     // Centreline particles sorted by x.
     let mut line: Vec<usize> = (0..model.particles.len())
         .filter(|&i| (model.particles.position[i].y - 0.002).abs() < 1e-9)
         .collect();
     line.sort_by(|&a, &b| model.particles.position[a].x.total_cmp(&model.particles.position[b].x));
-    let xs: Vec<f64> = line.iter().map(|&i| model.particles.position[i].x).collect();
-    let mut samples = Vec::new();
-    for target in [0.3 * L / C, 0.7 * L / C] {
-        while state.time < target - 0.5 * plan.dt {
-            stepper.step(&mut state);
-        }
-        let vs: Vec<f64> = line.iter().map(|&i| state.v[i].x).collect();
-        samples.push((state.time, common::front_position(&xs, &vs, 0.5)));
-    }
-    let speed = (samples[1].1 - samples[0].1) / (samples[1].0 - samples[0].0);
+    let speed = common::front_speed(&model, plan.dt, &line, [0.3 * L / C, 0.7 * L / C], 0.5);
     let err = (speed - C).abs() / C;
     println!(
         "B2 front speed {speed:.2} m/s vs c = {C} m/s: relative error {err:.2e} (dt = {:.3e} s)",

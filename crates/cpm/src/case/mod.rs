@@ -1542,28 +1542,11 @@ fn read_initial_velocity(r: &mut Reader, mut t: Table<'_>) -> Option<InitialVelo
 
 fn read_region(r: &mut Reader, path: &str, n: &tree::Node, geometry: Option<&Geometry>) -> Option<Region> {
     let mut t = Table::open(r, path, n)?;
-    let present: Vec<&str> = ["edge", "box", "circle"].into_iter().filter(|k| t.has(k)).collect();
-    if present.len() != 1 {
-        r.error(
-            path,
-            n.span,
-            format!(
-                "expected exactly one of `edge`, `box`, `circle`, found {}",
-                if present.is_empty() {
-                    "none".to_string()
-                } else {
-                    present.join(" and ")
-                }
-            ),
-            None,
-        );
-        for k in ["edge", "box", "circle"] {
-            t.get(k);
-        }
+    let Some(kind) = t.exactly_one(r, path, n.span, &["edge", "box", "circle"], false) else {
         t.finish(r);
         return None;
-    }
-    let region = match present[0] {
+    };
+    let region = match kind {
         "edge" => {
             let idx = t.choice(r, "edge", &["left", "right", "top", "bottom", "inner", "outer"], None);
             let tag = idx.and_then(|i| EdgeTag::from_name(["left", "right", "top", "bottom", "inner", "outer"][i]));
@@ -1646,6 +1629,42 @@ fn read_time_function(r: &mut Reader, mut t: Table<'_>) -> Option<TimeFunction> 
     out
 }
 
+/// The `velocity = { x = ..., y = ... (, z = ...) }` table of a boundary at
+/// `path`: the components of a `D`-dimensional case, at least one given (a
+/// `z` in 2D is named as a 3D key).
+pub(super) fn velocity_components<const D: usize>(
+    r: &mut Reader,
+    t: &mut Table<'_>,
+    path: &str,
+) -> Option<[Option<f64>; D]> {
+    const AXES: [&str; 3] = ["x", "y", "z"];
+    let vp = format!("{path}.velocity");
+    let mut v = t.get("velocity").and_then(|n| Table::open(r, &vp, n))?;
+    let c: [Option<f64>; D] = std::array::from_fn(|k| v.opt_number(r, AXES[k], "m/s", finite));
+    if D == 2 && v.has("z") {
+        v.key_error(
+            r,
+            "z",
+            "`z` is a velocity component of 3D cases (dimension = 3); a 2D case has `x` and `y`",
+            None,
+        );
+    }
+    let any = AXES[..D].iter().any(|a| v.has(a));
+    let span = v.span;
+    v.finish(r);
+    if !any {
+        let names: Vec<String> = AXES[..D].iter().map(|a| format!("`{a}`")).collect();
+        r.error(
+            &vp,
+            span,
+            format!("expected at least one of {}", names.join(", ")),
+            None,
+        );
+        return None;
+    }
+    Some(c)
+}
+
 fn read_boundary(r: &mut Reader, mut t: Table<'_>, index: usize, geometry: Option<&Geometry>) -> Option<Boundary> {
     let path = t.key_path("");
     let path = path.trim_end_matches('.').to_string();
@@ -1661,58 +1680,11 @@ fn read_boundary(r: &mut Reader, mut t: Table<'_>, index: usize, geometry: Optio
             None
         }
     };
-    let present: Vec<&str> = ["velocity", "traction", "pressure"]
-        .into_iter()
-        .filter(|k| t.has(k))
-        .collect();
-    let kind = if present.len() != 1 {
-        r.error(
-            &path,
-            t.span,
-            format!(
-                "expected exactly one of `velocity`, `traction`, `pressure`, found {}",
-                if present.is_empty() {
-                    "none".to_string()
-                } else {
-                    present.join(" and ")
-                }
-            ),
-            None,
-        );
-        for k in ["velocity", "traction", "pressure"] {
-            t.get(k);
-        }
-        None
-    } else {
-        match present[0] {
-            "velocity" => {
-                let vp = format!("{path}.velocity");
-                t.get("velocity")
-                    .and_then(|n| Table::open(r, &vp, n))
-                    .and_then(|mut v| {
-                        let x = v.opt_number(r, "x", "m/s", finite);
-                        let y = v.opt_number(r, "y", "m/s", finite);
-                        if v.has("z") {
-                            v.key_error(
-                                r,
-                                "z",
-                                "`z` is a velocity component of 3D cases (dimension = 3); a 2D case has `x` and `y`",
-                                None,
-                            );
-                        }
-                        let any = v.has("x") || v.has("y");
-                        let span = v.span;
-                        v.finish(r);
-                        if !any {
-                            r.error(&vp, span, "expected at least one of `x`, `y`", None);
-                            return None;
-                        }
-                        Some(BoundaryKind::Velocity([x, y]))
-                    })
-            }
-            "traction" => t.point::<2>(r, "traction", None, "Pa").map(BoundaryKind::Traction),
-            _ => t.number(r, "pressure", None, "Pa", finite).map(BoundaryKind::Pressure),
-        }
+    let kind = match t.exactly_one(r, &path, t.span, &["velocity", "traction", "pressure"], false) {
+        None => None,
+        Some("velocity") => velocity_components::<2>(r, &mut t, &path).map(BoundaryKind::Velocity),
+        Some("traction") => t.point::<2>(r, "traction", None, "Pa").map(BoundaryKind::Traction),
+        Some(_) => t.number(r, "pressure", None, "Pa", finite).map(BoundaryKind::Pressure),
     };
     let tf = match t.table(r, "time_function") {
         Some(tt) => read_time_function(r, tt),

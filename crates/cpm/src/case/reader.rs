@@ -118,6 +118,45 @@ impl<'a> Table<'a> {
         r.error(&self.key_path(key), span, message, help);
     }
 
+    /// The one of `keys` that the table has. With none or several, every
+    /// key is marked used and `None` returned, with an error at `span` under
+    /// `path` saying what was found (unless `quiet`: another error says it).
+    pub fn exactly_one(
+        &mut self,
+        r: &mut Reader,
+        path: &str,
+        span: Span,
+        keys: &[&'static str],
+        quiet: bool,
+    ) -> Option<&'static str> {
+        let present: Vec<&'static str> = keys.iter().copied().filter(|k| self.has(k)).collect();
+        if present.len() == 1 {
+            return Some(present[0]);
+        }
+        if !quiet {
+            let names: Vec<String> = keys.iter().map(|k| format!("`{k}`")).collect();
+            let (last, first) = names.split_last().expect("keys");
+            r.error(
+                path,
+                span,
+                format!(
+                    "expected exactly one of {}, {last}, found {}",
+                    first.join(", "),
+                    if present.is_empty() {
+                        "none".to_string()
+                    } else {
+                        present.join(" and ")
+                    }
+                ),
+                None,
+            );
+        }
+        for k in keys {
+            self.get(k);
+        }
+        None
+    }
+
     /// The raw node of `key`, marking it used.
     pub fn get(&mut self, key: &str) -> Option<&'a Node> {
         self.asked.push(key.to_string());

@@ -306,30 +306,12 @@ fn read_region(r: &mut Reader, path: &str, n: &tree::Node, shape: Option<&Solid>
             );
         }
     }
-    let present: Vec<&str> = KINDS.into_iter().filter(|k| t.has(k)).collect();
-    if present.len() != 1 {
-        if !t.has("edge") && !t.has("circle") {
-            r.error(
-                path,
-                n.span,
-                format!(
-                    "expected exactly one of `face`, `box`, `sphere`, found {}",
-                    if present.is_empty() {
-                        "none".to_string()
-                    } else {
-                        present.join(" and ")
-                    }
-                ),
-                None,
-            );
-        }
-        for k in KINDS {
-            t.get(k);
-        }
+    let quiet = t.has("edge") || t.has("circle");
+    let Some(kind) = t.exactly_one(r, path, n.span, &KINDS, quiet) else {
         t.finish(r);
         return None;
-    }
-    let region = match present[0] {
+    };
+    let region = match kind {
         "face" => {
             let all = [
                 "left", "right", "bottom", "top", "back", "front", "inner", "outer", "ends",
@@ -407,49 +389,11 @@ pub(super) fn read_boundary(
             None
         }
     };
-    let present: Vec<&str> = ["velocity", "traction", "pressure"]
-        .into_iter()
-        .filter(|k| t.has(k))
-        .collect();
-    let kind = if present.len() != 1 {
-        r.error(
-            &path,
-            t.span,
-            format!(
-                "expected exactly one of `velocity`, `traction`, `pressure`, found {}",
-                if present.is_empty() {
-                    "none".to_string()
-                } else {
-                    present.join(" and ")
-                }
-            ),
-            None,
-        );
-        for k in ["velocity", "traction", "pressure"] {
-            t.get(k);
-        }
-        None
-    } else {
-        match present[0] {
-            "velocity" => {
-                let vp = format!("{path}.velocity");
-                t.get("velocity")
-                    .and_then(|n| Table::open(r, &vp, n))
-                    .and_then(|mut v| {
-                        let c = AXES.map(|a| v.opt_number(r, a, "m/s", finite));
-                        let any = AXES.iter().any(|a| v.has(a));
-                        let span = v.span;
-                        v.finish(r);
-                        if !any {
-                            r.error(&vp, span, "expected at least one of `x`, `y`, `z`", None);
-                            return None;
-                        }
-                        Some(SolidLoad::Velocity(c))
-                    })
-            }
-            "traction" => t.point::<3>(r, "traction", None, "Pa").map(SolidLoad::Traction),
-            _ => t.number(r, "pressure", None, "Pa", finite).map(SolidLoad::Pressure),
-        }
+    let kind = match t.exactly_one(r, &path, t.span, &["velocity", "traction", "pressure"], false) {
+        None => None,
+        Some("velocity") => super::velocity_components::<3>(r, &mut t, &path).map(SolidLoad::Velocity),
+        Some("traction") => t.point::<3>(r, "traction", None, "Pa").map(SolidLoad::Traction),
+        Some(_) => t.number(r, "pressure", None, "Pa", finite).map(SolidLoad::Pressure),
     };
     let tf = time_function(r, &mut t);
     t.finish(r);

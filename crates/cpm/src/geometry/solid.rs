@@ -479,12 +479,16 @@ impl Block {
 
     /// Volume and centroid of the cell's part inside the body (voxelised for cut cells).
     pub fn inside(&self, solid: &Solid) -> (f64, P3) {
+        self.inside_of(&self.inside_voxels(solid))
+    }
+
+    /// [`Block::inside`] from the cell's voxel mask.
+    fn inside_of(&self, mask: &[bool]) -> (f64, P3) {
         let lo = self.voxel_corner(self.voxel(0, 0, 0, [0; 3]));
         if self.full {
             return (self.edge.x * self.edge.y * self.edge.z, lo + self.edge * 0.5);
         }
         let n = VOXELS;
-        let mask = self.inside_voxels(solid);
         let vox = self.edge / n as f64;
         let mut sum = P3::zeros();
         let mut count = 0usize;
@@ -724,8 +728,9 @@ pub fn discretize_solid(
                 // voxel centres are all inside: the shapes here have no
                 // feature smaller than a cell that could slip between them.
                 let corners_in = (0..8).all(|i| solid.contains(&corner([i & 1, (i >> 1) & 1, (i >> 2) & 1]), tol));
-                block.full = corners_in && block.inside_voxels(solid).iter().all(|&v| v);
-                let (v, centroid) = block.inside(solid);
+                let mask = block.inside_voxels(solid);
+                block.full = corners_in && mask.iter().all(|&v| v);
+                let (v, centroid) = block.inside_of(&mask);
                 if v <= 0.0 {
                     continue;
                 }

@@ -280,8 +280,8 @@ pub fn picture_values(
 }
 
 /// The values the 3D picture colours the particles by, with their name and
-/// unit: the field asked for, the displacement magnitude where a fracture
-/// field is asked for (a 3D run has none).
+/// unit (the case reader refuses the fracture fields without fracture, so
+/// `Fragment` and `Damage` cannot reach here; they get the displacement).
 pub fn picture_values_3d(
     stepper: &Stepper<'_, 3>,
     s: &State<3>,

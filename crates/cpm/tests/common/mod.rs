@@ -193,3 +193,25 @@ pub fn mls_errors<const D: usize>(
         (glin - SMatrix::<f64, D, D>::identity()).abs().max(),
     ]
 }
+
+/// The speed (m/s) of the velocity front along `line` (particles sorted by
+/// x): the front (where `v_x` reaches `level`) is located at the two
+/// `times` (s) of a run of `model` with step `dt` from rest.
+pub fn front_speed<const D: usize>(model: &Model<D>, dt: f64, line: &[usize], times: [f64; 2], level: f64) -> f64
+where
+    Dim: Dimension<D>,
+{
+    let xs: Vec<f64> = line.iter().map(|&i| model.particles.position[i][0]).collect();
+    let mut state = cpm::solver::State::initial(model);
+    let mut stepper = cpm::solver::Stepper::new(model, dt);
+    stepper.initialize(&mut state);
+    let mut samples = Vec::new();
+    for target in times {
+        while state.time < target - 0.5 * dt {
+            stepper.step(&mut state);
+        }
+        let vs: Vec<f64> = line.iter().map(|&i| state.v[i][0]).collect();
+        samples.push((state.time, front_position(&xs, &vs, level)));
+    }
+    (samples[1].1 - samples[0].1) / (samples[1].0 - samples[0].0)
+}
