@@ -6,17 +6,44 @@
 
 use clap::{Parser, Subcommand};
 use cpm::dim::{Dim, Dimension};
+use cpm::par::{Comm, Serial};
 use cpm::run::{default_out_dir, plan, Plan, Progress, RunDimension};
 use cpm::Case;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// `println!` that ignores a closed stdout (`cpm run | head` must not panic).
+/// Whether this process prints (rank 0 of an MPI run, or the only one).
+static PRINTS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+fn prints() -> bool {
+    PRINTS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// The ranks of this run (one without `mpirun`), set once at start.
+static COMM: std::sync::OnceLock<&'static dyn Comm> = std::sync::OnceLock::new();
+
+fn comm() -> &'static dyn Comm {
+    COMM.get().copied().unwrap_or(&Serial)
+}
+
+/// `println!` that ignores a closed stdout (`cpm run | head` must not
+/// panic), on the rank that prints.
 macro_rules! say {
     ($($t:tt)*) => {{
         use std::io::Write;
-        let _ = writeln!(std::io::stdout(), $($t)*);
+        if prints() {
+            let _ = writeln!(std::io::stdout(), $($t)*);
+        }
+    }};
+}
+
+/// `eprintln!` on the rank that prints.
+macro_rules! tell {
+    ($($t:tt)*) => {{
+        if prints() {
+            eprintln!($($t)*);
+        }
     }};
 }
 
@@ -68,6 +95,10 @@ enum Command {
     Check {
         #[command(flatten)]
         args: CaseArgs,
+        /// Also print the decomposition a run on this many MPI ranks would
+        /// use (particles, points and ghosts per rank, bytes per step).
+        #[arg(long)]
+        ranks: Option<usize>,
     },
     /// Continue a run from the latest checkpoint in its output directory.
     Resume {
@@ -117,6 +148,10 @@ enum Failure {
 }
 
 fn set_threads(threads: Option<usize>) -> Result<(), Failure> {
+    // Ranks sharing a node share its cores.
+    let local = comm().local_size();
+    let threads = threads
+        .or_else(|| (local > 1).then(|| (std::thread::available_parallelism().map_or(1, |n| n.get()) / local).max(1)));
     if let Some(n) = threads {
         if n == 0 {
             return Err(Failure::Input("error: --threads must be at least 1".into()));
@@ -202,21 +237,31 @@ where
         .map_err(|e| Failure::Input(format!("error: cannot discretise case `{}`: {e}", case.name)))
 }
 
-/// `cpm check` and `cpm run` of a case in its dimension `D`.
-fn check_or_run<const D: usize>(case: &Case, args: &CaseArgs, run: Option<(PathBuf, bool, bool)>) -> Result<(), Failure>
+/// `cpm run` of a case in its dimension `D` (`Ok`: the output directory,
+/// whether to keep the checkpoint, whether to print the profile), or `cpm
+/// check` (`Err`: the ranks whose decomposition it prints, when more than one).
+fn check_or_run<const D: usize>(
+    case: &Case,
+    args: &CaseArgs,
+    run: Result<(PathBuf, bool, bool), usize>,
+) -> Result<(), Failure>
 where
     Dim: Dimension<D> + Build<D> + RunDimension<D>,
 {
     let model = build::<D>(case)?;
     let p = plan(case, &model, rayon::current_num_threads());
     match run {
-        None => {
+        Err(ranks) => {
             print_plan(case, &p, &default_out_dir(case));
+            if ranks > 1 {
+                let part = cpm::par::Partition::new(&model, ranks);
+                print_decomposition(&part.loads(&model), rayon::current_num_threads());
+            }
             refuse(case, &p, args.force)?;
             say!("ok: the case is valid");
             Ok(())
         }
-        Some((out, keep_checkpoint, profile)) => {
+        Ok((out, keep_checkpoint, profile)) => {
             print_plan(case, &p, &out);
             refuse(case, &p, args.force)?;
             execute(case, &model, &p, &out, None, keep_checkpoint, profile)
@@ -308,10 +353,10 @@ fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
     );
     say!("output directory     {}", out.display());
     for w in &p.warnings {
-        eprintln!("warning: {w}");
+        tell!("warning: {w}");
     }
     for h in &p.hints {
-        eprintln!("hint: {h}");
+        tell!("hint: {h}");
     }
 }
 
@@ -323,7 +368,7 @@ fn refuse(case: &Case, p: &cpm::run::Plan, force: bool) -> Result<(), Failure> {
     }
     if force {
         for e in &p.errors {
-            eprintln!("warning: {}: {e} (running anyway: --force)", case.source.name);
+            tell!("warning: {}: {e} (running anyway: --force)", case.source.name);
         }
         return Ok(());
     }
@@ -347,13 +392,17 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
             }
             Ok(())
         }
-        Command::Check { args } => {
+        Command::Check { args, ranks } => {
+            if ranks == Some(0) {
+                return Err(Failure::Input("error: --ranks must be at least 1".into()));
+            }
             let case = load(&args)?;
             guard_memory(&case, args.force)?;
+            let ranks = ranks.unwrap_or(comm().size());
             if case.dimension == 3 {
-                check_or_run::<3>(&case, &args, None)
+                check_or_run::<3>(&case, &args, Err(ranks))
             } else {
-                check_or_run::<2>(&case, &args, None)
+                check_or_run::<2>(&case, &args, Err(ranks))
             }
         }
         Command::Run {
@@ -374,7 +423,7 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
                 }
             }
             guard_memory(&case, args.force)?;
-            let run = Some((out, keep_checkpoint, profile));
+            let run = Ok((out, keep_checkpoint, profile));
             if case.dimension == 3 {
                 check_or_run::<3>(&case, &args, run)
             } else {
@@ -474,9 +523,22 @@ fn sweep(
             Outcome::Failed(e) => format!("FAILED: {e}"),
             Outcome::Unfinished => "not run (stopping)".to_string(),
         };
-        say!("[{n}/{total}] {:<22} {what}", r.dir);
+        let c = comm();
+        if c.size() > 1 {
+            // Each rank reports its own runs.
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stdout(),
+                "rank {}: [{n}/{total}] {:<22} {what}",
+                c.rank(),
+                r.dir
+            );
+        } else {
+            say!("[{n}/{total}] {:<22} {what}", r.dir);
+        }
     };
-    let results = cpm::sweep::execute(&sw, &out, jobs, args.force, Some(&stop), &report).map_err(|e| match e {
+    let results = cpm::sweep::execute_on_ranks(&sw, &out, jobs, args.force, Some(&stop), &report, comm());
+    let results = results.map_err(|e| match e {
         cpm::sweep::SweepError::Interrupted { .. } => Failure::Interrupted(format!("stopped: {e}")),
         cpm::sweep::SweepError::Output(e) => Failure::Run(format!("error: {e}")),
         e => Failure::Input(format!("error: {e}")),
@@ -563,7 +625,12 @@ where
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         let _ = signal_hook::flag::register(sig, std::sync::Arc::clone(&stop));
     }
-    let result = cpm::run::run_from(case, model, p, out, resume, Some(&stop), &mut on_progress);
+    let comm = comm();
+    if comm.size() > 1 {
+        let part = cpm::par::Partition::new(model, comm.size());
+        print_decomposition(&part.loads(model), rayon::current_num_threads());
+    }
+    let result = cpm::run::run_on_ranks(case, model, p, out, resume, Some(&stop), &mut on_progress, comm);
     bar.finish_and_clear();
     let s = result.map_err(|e| match e {
         cpm::run::RunError::Interrupted { .. } => Failure::Interrupted(format!("stopped: {e}")),
@@ -571,20 +638,20 @@ where
     })?;
     match resumed_at {
         None => say!(
-            "done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {} thread(s)",
+            "done                 {} steps in {:.2} s: {:.3e} particle-steps/s on {}",
             s.steps,
             s.wall_seconds,
             s.particle_steps_per_second,
-            s.threads
+            workers(&s)
         ),
         Some(from) => say!(
-            "done                 steps {} to {} ({} run now) in {:.2} s: {:.3e} particle-steps/s on {} thread(s)",
+            "done                 steps {} to {} ({} run now) in {:.2} s: {:.3e} particle-steps/s on {}",
             from,
             s.steps,
             s.steps - from,
             s.wall_seconds,
             s.particle_steps_per_second,
-            s.threads
+            workers(&s)
         ),
     }
     if profile {
@@ -662,7 +729,7 @@ where
         out.display()
     );
     if let Some(n) = s.cracks_after_dt_until.filter(|n| *n > 0) {
-        eprintln!(
+        tell!(
             "warning: {n} cracking events came after [time] dt_until = {:.3e} s, at the longer step of {:.3e} s: \
              the short step did not last while cracks formed; set dt_until later (crack_events.csv has their times)",
             p.schedule.switch_time(),
@@ -709,21 +776,77 @@ fn print_laws(l: &cpm::laws::Comparison, count: usize) {
     }
 }
 
+/// "N thread(s)", and " x R ranks" on more than one.
+fn workers(s: &cpm::output::summary::Summary) -> String {
+    if s.ranks > 1 {
+        format!("{} thread(s) x {} ranks", s.threads, s.ranks)
+    } else {
+        format!("{} thread(s)", s.threads)
+    }
+}
+
+/// The ranks' table of `cpm check --ranks` and of a run on many ranks.
+fn print_decomposition(loads: &[cpm::par::RankLoad], threads: usize) {
+    let mean = loads.iter().map(|l| l.entries).sum::<usize>() as f64 / loads.len() as f64;
+    let max = loads.iter().map(|l| l.entries).max().unwrap_or(0) as f64;
+    say!(
+        "ranks                {} ({} thread(s) each): load imbalance (largest over mean stored entries) {:.3}",
+        loads.len(),
+        threads,
+        if mean > 0.0 { max / mean } else { 1.0 }
+    );
+    say!("  rank  particles     points    entries  ghost particles  ghost points  halo per step  exchanged per step");
+    for (k, l) in loads.iter().enumerate() {
+        say!(
+            "  {k:>4} {:>10} {:>10} {:>10} {:>16} {:>13} {:>14} {:>19}",
+            l.particles,
+            l.points,
+            l.entries,
+            l.ghost_particles,
+            l.ghost_points,
+            human_bytes(l.halo_bytes),
+            human_bytes(l.exchanged_bytes)
+        );
+    }
+    say!(
+        "  (halo: what a distributed state would exchange; exchanged: what the replicated state does now, docs/mpi.md)"
+    );
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match main_inner(cli) {
+    #[cfg(feature = "mpi")]
+    let universe = cpm::par::Universe::init();
+    #[cfg(feature = "mpi")]
+    if let Some(u) = &universe {
+        let world: &'static cpm::par::Mpi = Box::leak(Box::new(u.world()));
+        let _ = COMM.set(world);
+    }
+    let comm = comm();
+    PRINTS.store(comm.is_root(), std::sync::atomic::Ordering::Relaxed);
+    let code = match main_inner(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(msg)) => {
-            eprintln!("{msg}");
+            tell!("{msg}");
             ExitCode::from(2)
         }
         Err(Failure::Run(msg)) => {
-            eprintln!("{msg}");
+            tell!("{msg}");
+            if comm.size() > 1 && comm.is_root() {
+                // The other ranks may be waiting for this one (a file it
+                // could not write): stop them all.
+                use std::io::Write;
+                let _ = std::io::stderr().flush();
+                comm.abort(1);
+            }
             ExitCode::from(1)
         }
         Err(Failure::Interrupted(msg)) => {
-            eprintln!("{msg}");
+            tell!("{msg}");
             ExitCode::from(3)
         }
-    }
+    };
+    #[cfg(feature = "mpi")]
+    drop(universe);
+    code
 }

@@ -1183,3 +1183,30 @@ fn a_3d_run_writes_its_outputs_and_resumes_to_the_same_bits() {
     }
     assert!(compared >= 9, "{compared} files compared");
 }
+
+/// `cpm check --ranks N` prints the decomposition: a row per rank whose
+/// particles add up to the case's.
+#[test]
+fn check_prints_the_decomposition_of_a_rank_count() {
+    let o = cpm(&["check", "--ranks", "3"]);
+    let said = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+    assert_eq!(o.status.code(), Some(0), "{said}");
+    let particles: usize = said
+        .lines()
+        .find_map(|l| l.strip_prefix("particles"))
+        .and_then(|r| r.trim().parse().ok())
+        .expect("particles line");
+    let rows: Vec<Vec<usize>> = said
+        .lines()
+        .skip_while(|l| !l.trim_start().starts_with("rank  particles"))
+        .skip(1)
+        .take_while(|l| l.trim_start().chars().next().is_some_and(|c| c.is_ascii_digit()))
+        .map(|l| l.split_whitespace().take(6).map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 3, "{said}");
+    assert_eq!(rows.iter().map(|r| r[1]).sum::<usize>(), particles, "{said}");
+    assert!(
+        rows.iter().all(|r| r[4] > 0 && r[5] > 0),
+        "every rank has ghosts: {said}"
+    );
+}

@@ -27,6 +27,7 @@ pub mod mls;
 pub mod model;
 pub mod neighbours;
 pub mod output;
+pub mod par;
 pub mod quadrature;
 pub mod run;
 pub mod solver;

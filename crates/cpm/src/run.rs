@@ -563,6 +563,18 @@ struct Snapshots<'a> {
     fragments_csv: String,
     /// The last fragmentation written.
     last: Option<Fragmentation>,
+    /// Whether this rank writes the files (else it only keeps the record).
+    writes: bool,
+}
+
+impl Snapshots<'_> {
+    /// Writes `bytes` to `file` in the run's directory, on the rank that writes.
+    fn put(&self, file: &str, bytes: &[u8]) -> Result<(), OutputError> {
+        if self.writes {
+            write_atomic(&self.dir.join(file), bytes)?;
+        }
+        Ok(())
+    }
 }
 
 /// Crack pieces as VTP lines with opening, traction and damage (opening
@@ -667,7 +679,7 @@ impl Snapshots<'_> {
         let index = self.entries.iter().filter(|e| e.part == 0).count();
         let frag = model.fracture.as_ref().map(|_| identify(model, s));
         let arrays = particle_arrays(stepper, s, self.fields, frag.as_ref().map(|f| f.of_particle.as_slice()));
-        write_atomic(&self.dir.join(&file), &vtu_bytes(&points, &arrays))?;
+        self.put(&file, &vtu_bytes(&points, &arrays))?;
         self.entries.push(PvdEntry {
             time: s.time,
             part: 0,
@@ -676,7 +688,7 @@ impl Snapshots<'_> {
         if let Some(f) = frag {
             let cracks = format!("cracks_{index:06}.vtp");
             let (lines, nucleations, events) = Dim::crack_files(model, s);
-            write_atomic(&self.dir.join(&cracks), &lines)?;
+            self.put(&cracks, &lines)?;
             self.entries.push(PvdEntry {
                 time: s.time,
                 part: 1,
@@ -688,10 +700,13 @@ impl Snapshots<'_> {
                 self.fragments_csv
                     .push_str(f.csv(s.time).split_once('\n').map_or("", |x| x.1));
             }
-            write_atomic(&self.dir.join("fragments.csv"), self.fragments_csv.as_bytes())?;
-            write_atomic(&self.dir.join("nucleations.csv"), nucleations.as_bytes())?;
-            write_atomic(&self.dir.join("crack_events.csv"), events.as_bytes())?;
+            self.put("fragments.csv", self.fragments_csv.as_bytes())?;
+            self.put("nucleations.csv", nucleations.as_bytes())?;
+            self.put("crack_events.csv", events.as_bytes())?;
             self.last = Some(f);
+        }
+        if !self.writes {
+            return Ok(());
         }
         write_pvd(&self.dir.join("particles.pvd"), &self.entries)
     }
@@ -727,21 +742,54 @@ pub fn run_from<const D: usize>(
 where
     Dim: Dimension<D> + RunDimension<D>,
 {
-    std::fs::create_dir_all(out).map_err(|source| OutputError {
-        path: out.to_path_buf(),
-        source,
-    })?;
+    run_on_ranks(case, model, plan, out, resume, stop, progress, &crate::par::Serial)
+}
+
+/// [`run_from`] on the ranks of `comm` (crate::par): every rank steps the
+/// whole state, computing its share of the stress and force passes; rank
+/// 0 writes the files. A stop asked on any rank (`stop`, or its wall-clock
+/// checkpoint interval) checkpoints at the same step on all. An error on
+/// the writing rank returns there only: the caller stops the others
+/// ([`crate::par::Comm::abort`]).
+pub fn run_on_ranks<const D: usize>(
+    case: &Case,
+    model: &Model<D>,
+    plan: &Plan,
+    out: &Path,
+    resume: Option<Checkpoint<D>>,
+    stop: Option<&std::sync::atomic::AtomicBool>,
+    progress: &mut dyn FnMut(&Progress),
+    comm: &dyn crate::par::Comm,
+) -> Result<Summary, RunError>
+where
+    Dim: Dimension<D> + RunDimension<D>,
+{
+    let writes = comm.is_root();
+    if writes {
+        std::fs::create_dir_all(out).map_err(|source| OutputError {
+            path: out.to_path_buf(),
+            source,
+        })?;
+    }
     let end = case.time.end;
     let hist_every = case.output.history_interval;
     let snap_every = case.output.interval;
     let ck_every = case.output.checkpoint_interval;
     let ck_wall = case.output.checkpoint_wall_interval;
     let mut stepper = Stepper::scheduled(model, plan.schedule);
+    if comm.size() > 1 {
+        stepper.distribute(comm, crate::par::Partition::new(model, comm.size()));
+    }
     let (mut state, mut history, mut snaps, mut lp) = match resume {
         None => {
             let mut state = State::initial(model);
             stepper.initialize(&mut state);
-            let history = History::create(&out.join("history.csv"), D)?;
+            let path = out.join("history.csv");
+            let history = if writes {
+                History::create(&path, D)?
+            } else {
+                History::counting(&path, D, None)
+            };
             let lp = LoopState {
                 next_history: 0.0,
                 next_snapshot: if snap_every > 0.0 { 0.0 } else { f64::INFINITY },
@@ -756,7 +804,12 @@ where
         Some(ck) => {
             let mut state = ck.state;
             stepper.resume(&mut state);
-            let history = History::resume(&out.join("history.csv"), ck.run.history_bytes)?;
+            let path = out.join("history.csv");
+            let history = if writes {
+                History::resume(&path, ck.run.history_bytes)?
+            } else {
+                History::counting(&path, D, Some(ck.run.history_bytes))
+            };
             let entries = ck.run.entries.clone();
             (state, history, entries, ck.run)
         }
@@ -767,6 +820,7 @@ where
         fields: &case.output.fields,
         fragments_csv: std::mem::take(&mut lp.fragments_csv),
         last: None,
+        writes,
     };
     let mut next_hist = lp.next_history;
     let mut next_snap = lp.next_snapshot;
@@ -880,6 +934,13 @@ where
         let by_time = reached(state.time, lp.next_checkpoint, ck_every);
         let by_wall = ck_wall > 0.0 && last_checkpoint.elapsed().as_secs_f64() >= ck_wall;
         let stopping = stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
+        // Every rank stops (or checkpoints) at the same step as the first that asks.
+        let (by_wall, stopping) = if comm.size() > 1 {
+            let f = comm.any(u32::from(by_wall) | (u32::from(stopping) << 1));
+            (f & 1 != 0, f & 2 != 0)
+        } else {
+            (by_wall, stopping)
+        };
         if (by_time || by_wall || stopping) && state.step < plan.steps {
             advance_past(&mut lp.next_checkpoint, state.time, ck_every);
             let ck = Checkpoint {
@@ -898,7 +959,9 @@ where
                 state: state.clone(),
             };
             let since = Instant::now();
-            ck.write(out)?;
+            if writes {
+                ck.write(out)?;
+            }
             around.add(Stage::Output, since, 0);
             last_checkpoint = Instant::now();
             if stopping {
@@ -954,6 +1017,7 @@ where
         }),
         dt_critical: plan.critical.dt_critical,
         threads: rayon::current_num_threads(),
+        ranks: comm.size(),
         wall_seconds: wall,
         particle_steps_per_second: (state.step - steps_at_start) as f64 * n as f64 / wall.max(1e-9),
         energy,
@@ -969,8 +1033,10 @@ where
         path: out.join("summary.json"),
         source: std::io::Error::other(e),
     })?;
-    Dim::report(case, &stepper, &state, snaps.last.take(), &summary, out)?;
-    // The summary last: its presence marks a finished run.
-    write_atomic(&out.join("summary.json"), &json)?;
+    if writes {
+        Dim::report(case, &stepper, &state, snaps.last.take(), &summary, out)?;
+        // The summary last: its presence marks a finished run.
+        write_atomic(&out.join("summary.json"), &json)?;
+    }
     Ok(summary)
 }

@@ -79,6 +79,9 @@ pub enum SweepError {
     /// Writing failed.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// The sweep could not start on rank 0 (which says why).
+    #[error("the sweep could not start on rank 0 (its message says why)")]
+    OnRoot,
     /// Stopped by a signal.
     #[error("stopped with {finished} of {total} runs finished; rerun the same command to do the rest")]
     Interrupted {
@@ -237,9 +240,33 @@ pub fn execute(
     stop: Option<&AtomicBool>,
     report: &(dyn Fn(&RunSpec, &Outcome, usize, usize) + Sync),
 ) -> Result<Vec<(RunSpec, Outcome)>, SweepError> {
+    execute_on_ranks(sweep, out, jobs, force, stop, report, &crate::par::Serial)
+}
+
+/// [`execute`] spread over the ranks of `comm`: rank r runs the runs r,
+/// r + ranks, ... (each on its own threads, `jobs` at a time); rank 0
+/// prepares the directory and writes the tables, which are those of one
+/// rank (they are read from the runs' summaries). Every rank returns every
+/// run's outcome (those of other ranks' runs read from their directories).
+pub fn execute_on_ranks(
+    sweep: &Sweep,
+    out: &Path,
+    jobs: usize,
+    force: bool,
+    stop: Option<&AtomicBool>,
+    report: &(dyn Fn(&RunSpec, &Outcome, usize, usize) + Sync),
+    comm: &dyn crate::par::Comm,
+) -> Result<Vec<(RunSpec, Outcome)>, SweepError> {
     let runs = sweep.validate()?;
-    prepare(sweep, out, force)?;
+    let (rank, ranks, root) = (comm.rank(), comm.size(), comm.is_root());
+    let prepared = if root { prepare(sweep, out, force) } else { Ok(()) };
+    if ranks > 1 && comm.any(u32::from(prepared.is_err())) != 0 {
+        prepared?;
+        return Err(SweepError::OnRoot);
+    }
+    prepared?;
     let total = runs.len();
+    let mine: Vec<usize> = (rank..total).step_by(ranks).collect();
     let done = Mutex::new(0usize);
     let results: Mutex<Vec<(usize, Outcome)>> = Mutex::new(Vec::new());
     let specs: Vec<RunSpec> = runs.iter().map(|r| r.0.clone()).collect();
@@ -258,11 +285,11 @@ pub fn execute(
             *d += 1;
             *d
         };
-        if outcome != Outcome::Unfinished {
+        if outcome != Outcome::Unfinished && root {
             // Tables after every run, so that a stopped sweep shows what it has.
             let _ = write_tables(sweep, &specs, out);
         }
-        report(spec, &outcome, n, total);
+        report(spec, &outcome, n, mine.len());
         results.lock().unwrap_or_else(|e| e.into_inner()).push((k, outcome));
     };
     // Each job runs its case on the global pool (deterministic for any
@@ -277,15 +304,24 @@ pub fn execute(
                     *n += 1;
                     k
                 };
-                if k >= total {
+                let Some(&k) = mine.get(k) else {
                     break;
-                }
+                };
                 one(k);
             });
         }
     });
-    write_tables(sweep, &specs, out)?;
     let mut results = results.into_inner().unwrap_or_else(|e| e.into_inner());
+    if ranks > 1 {
+        // Every rank's runs are over (or stopped): their directories tell.
+        comm.any(0);
+        for k in (0..total).filter(|k| k % ranks != rank) {
+            results.push((k, Outcome::of_directory(&out.join(&specs[k].dir))));
+        }
+    }
+    if root {
+        write_tables(sweep, &specs, out)?;
+    }
     results.sort_by_key(|r| r.0);
     let results: Vec<(RunSpec, Outcome)> = results.into_iter().map(|(k, o)| (specs[k].clone(), o)).collect();
     let finished = results
@@ -330,6 +366,20 @@ fn prepare(sweep: &Sweep, out: &Path, force: bool) -> Result<(), SweepError> {
     })?;
     write_atomic(&manifest, &json)?;
     Ok(())
+}
+
+impl Outcome {
+    /// The outcome of another rank's run, from its directory: finished
+    /// (`summary.json`), failed (`failed.txt`, with its message) or not.
+    fn of_directory(dir: &Path) -> Self {
+        if dir.join("summary.json").is_file() {
+            Outcome::Finished
+        } else if let Ok(e) = std::fs::read_to_string(dir.join("failed.txt")) {
+            Outcome::Failed(e)
+        } else {
+            Outcome::Unfinished
+        }
+    }
 }
 
 /// One run from the start (a leftover of an unfinished run is replaced).

@@ -36,7 +36,8 @@ pub struct FractureRow {
 /// An open history file.
 pub struct History {
     path: PathBuf,
-    file: std::fs::File,
+    /// None on a rank that does not write (it counts the bytes only).
+    file: Option<std::fs::File>,
     bytes: u64,
 }
 
@@ -61,9 +62,21 @@ impl History {
         file.write_all(header.as_bytes()).map_err(err)?;
         Ok(History {
             path: path.to_path_buf(),
-            file,
+            file: Some(file),
             bytes: header.len() as u64,
         })
+    }
+
+    /// A history that counts the rows' bytes as [`History::create`]
+    /// (`bytes` = None) or [`History::resume`] would, but writes nothing:
+    /// the history of a rank other than the one that writes.
+    pub fn counting(path: &Path, dimension: usize, bytes: Option<u64>) -> Self {
+        let header = History::columns(dimension).join(",").len() as u64 + 1;
+        History {
+            path: path.to_path_buf(),
+            file: None,
+            bytes: bytes.unwrap_or(header),
+        }
     }
 
     /// Reopens a history for a resumed run: rows after the first `bytes`
@@ -79,7 +92,7 @@ impl History {
         file.seek(std::io::SeekFrom::End(0)).map_err(err)?;
         Ok(History {
             path: path.to_path_buf(),
-            file,
+            file: Some(file),
             bytes,
         })
     }
@@ -112,9 +125,11 @@ impl History {
             step, e.dissipated_cohesive, e.dissipated_damage, f.cracked_particles, f.fragments
         );
         self.bytes += line.len() as u64;
-        self.file
-            .write_all(line.as_bytes())
-            .and_then(|_| self.file.flush())
+        let Some(file) = self.file.as_mut() else {
+            return Ok(());
+        };
+        file.write_all(line.as_bytes())
+            .and_then(|_| file.flush())
             .map_err(|source| OutputError {
                 path: self.path.clone(),
                 source,

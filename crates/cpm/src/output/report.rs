@@ -59,13 +59,18 @@ pub fn write(
     };
     let _ = writeln!(
         r,
-        "{} particles, {} quadrature points, {} steps {steps} to t = {} s; {:.2} s wall time on {} thread(s) ({:.3e} particle-steps/s).\n",
+        "{} particles, {} quadrature points, {} steps {steps} to t = {} s; {:.2} s wall time on {} thread(s){} ({:.3e} particle-steps/s).\n",
         summary.particles,
         summary.quadrature_points,
         summary.steps,
         g(summary.time),
         summary.wall_seconds,
         summary.threads,
+        if summary.ranks > 1 {
+            format!(" x {} ranks", summary.ranks)
+        } else {
+            String::new()
+        },
         summary.particle_steps_per_second
     );
     let _ = writeln!(r, "![final state]({FINAL_STATE_PNG})\n");

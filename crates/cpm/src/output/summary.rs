@@ -36,8 +36,10 @@ pub struct Summary {
     pub cracks_after_dt_until: Option<usize>,
     /// Critical step estimate (s).
     pub dt_critical: f64,
-    /// Worker threads.
+    /// Worker threads (per rank).
     pub threads: usize,
+    /// MPI ranks (1 without MPI).
+    pub ranks: usize,
     /// Wall-clock time of the time loop (s).
     pub wall_seconds: f64,
     /// Particles times steps over wall time.

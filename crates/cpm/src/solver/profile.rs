@@ -32,6 +32,8 @@ pub enum Stage {
     /// The cracking rules, insertion of the accepted cracks and the
     /// rebuild of the rows derived from the cracks.
     Insertion,
+    /// The exchanges between ranks (bytes received).
+    Exchange,
     /// History rows: energies, momentum.
     History,
     /// Fragment identification (for the history rows and snapshots).
@@ -42,7 +44,7 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in the order of a step.
-    pub const ALL: [Stage; 10] = [
+    pub const ALL: [Stage; 11] = [
         Stage::KickDrift,
         Stage::Stress,
         Stage::Forces,
@@ -50,6 +52,7 @@ impl Stage {
         Stage::Cohesive,
         Stage::CrackCheck,
         Stage::Insertion,
+        Stage::Exchange,
         Stage::History,
         Stage::Fragments,
         Stage::Output,
@@ -65,6 +68,7 @@ impl Stage {
             Stage::Cohesive => "cohesive",
             Stage::CrackCheck => "crack_check",
             Stage::Insertion => "insertion_rebuild",
+            Stage::Exchange => "exchange",
             Stage::History => "history",
             Stage::Fragments => "fragments",
             Stage::Output => "output",
@@ -75,9 +79,9 @@ impl Stage {
 /// Accumulated counters per stage.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Profile {
-    seconds: [f64; 10],
-    bytes: [f64; 10],
-    calls: [u64; 10],
+    seconds: [f64; 11],
+    bytes: [f64; 11],
+    calls: [u64; 11],
 }
 
 /// One stage's counters, as written to `summary.json`.

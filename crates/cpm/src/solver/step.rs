@@ -19,9 +19,14 @@ use crate::crack::{insert, seed_notches};
 use crate::dim::{Dim, Dimension};
 use crate::material::damage::Mazars;
 use crate::model::Model;
+use crate::par::{share, Comm, Partition, Serial};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
+use std::ops::Range;
 use std::time::Instant;
+
+/// The communicator of a stepper on one rank.
+static SERIAL: Serial = Serial;
 
 /// Particles or points per parallel task: large enough to amortise scheduling.
 const MIN_LEN: usize = 512;
@@ -110,15 +115,36 @@ pub fn stress_pass<const D: usize>(
 ) where
     Dim: Dimension<D>,
 {
+    let all = 0..pk1.len();
+    stress_pass_on(model, u, enriched, damage, pk1, cauchy, energy, kin, all);
+}
+
+/// [`stress_pass`] on the points `points` only (a rank's own; the arrays
+/// are whole, and entries outside the range are left as they are).
+pub fn stress_pass_on<const D: usize>(
+    model: &Model<D>,
+    u: &[SVector<f64, D>],
+    enriched: Enriched<'_, D>,
+    damage: &[f64],
+    pk1: &mut [SMatrix<f64, D, D>],
+    cauchy: Option<&mut [SMatrix<f64, D, D>]>,
+    energy: Option<&mut [f64]>,
+    kin: Kinematics,
+    points: Range<usize>,
+) where
+    Dim: Dimension<D>,
+{
     let mat = model.material;
     let weights = &model.quadrature.weight;
-    let n = pk1.len();
-    pk1.par_iter_mut()
-        .zip(optional_entries(cauchy, n))
-        .zip(optional_entries(energy, n))
+    let (first, n) = (points.start, points.len());
+    pk1[points.clone()]
+        .par_iter_mut()
+        .zip(optional_entries(cauchy.map(|c| &mut c[points.clone()]), n))
+        .zip(optional_entries(energy.map(|e| &mut e[points.clone()]), n))
         .with_min_len(MIN_LEN)
         .enumerate()
-        .for_each(|(q, ((p, c), en))| {
+        .for_each(|(k, ((p, c), en))| {
+            let q = first + k;
             let mut h = displacement_gradient(model, u, q);
             if let Some((e, ue)) = enriched {
                 h += e.gradient(ue, q);
@@ -201,6 +227,12 @@ where
     keep_energies: bool,
     /// Time and bytes per stage of the steps taken.
     profile: Profile,
+    /// The ranks the passes are spread over (one by default).
+    comm: &'m dyn Comm,
+    /// The particles and points each rank computes.
+    partition: Partition,
+    /// Buffer of the exchanges.
+    scratch: Vec<f64>,
 }
 
 /// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
@@ -290,7 +322,34 @@ where
             energy_of: None,
             keep_energies: true,
             profile: Profile::default(),
+            comm: &SERIAL,
+            partition: Partition::whole(model),
+            scratch: Vec::new(),
         }
+    }
+
+    /// Spreads the stress and force passes over the ranks of `comm`, each
+    /// rank computing its range of `partition` and the ranges then
+    /// exchanged (crate::par): the states of every rank stay bitwise
+    /// those of one rank. Call before [`Stepper::initialize`] or
+    /// [`Stepper::resume`].
+    pub fn distribute(&mut self, comm: &'m dyn Comm, partition: Partition)
+    where
+        Dim: Dimension<D>,
+    {
+        assert_eq!(partition.ranks(), comm.size(), "one range per rank");
+        self.comm = comm;
+        self.partition = partition;
+    }
+
+    /// The range of points this rank computes.
+    fn own_points(&self) -> Range<usize> {
+        self.partition.points[self.comm.rank()].clone()
+    }
+
+    /// The range of particles this rank computes.
+    fn own_particles(&self) -> Range<usize> {
+        self.partition.particles[self.comm.rank()].clone()
     }
 
     /// Rebuilds the rows derived from the cracks.
@@ -408,6 +467,7 @@ where
         let bytes = self.stress_bytes(s, update);
         self.stresses_untimed(s, update);
         self.profile.add(Stage::Stress, since, bytes);
+        self.share_points(s, update);
     }
 
     /// Bytes the stress pass streams: the rows, the displacements, and the
@@ -461,6 +521,7 @@ where
     {
         let model = self.model;
         let enriched = (!s.cracks.list.is_empty()).then_some((&self.enrichment, s.cracks.u.as_slice()));
+        let points = self.own_points();
         let cauchy = self.wants.0.then_some(self.cauchy.as_mut_slice());
         let mazars = match model.fracture.as_ref().map(|f| f.damage) {
             Some(crate::case::Damage::Mazars { a, b, eps0, .. }) if update => Some(Mazars { a, b, eps0 }),
@@ -469,7 +530,7 @@ where
         let point_eps0 = model.fracture.as_ref().map_or(&[][..], |f| f.point_eps0.as_slice());
         let frozen = &self.frozen;
         let Some(law) = mazars else {
-            stress_pass(
+            stress_pass_on(
                 model,
                 &s.u,
                 enriched,
@@ -478,6 +539,7 @@ where
                 cauchy,
                 self.keep_energies.then_some(self.point_energies.as_mut_slice()),
                 Kinematics::Finite,
+                points,
             );
             self.energy_of = self.keep_energies.then_some(s.time.to_bits());
             return;
@@ -488,19 +550,21 @@ where
         // One pass: strain, damage update, stress, and (for the crack
         // check) the Cauchy stress and the strain.
         let (want_cauchy, want_strain) = self.wants;
-        self.work
-            .pk1
+        let first = points.start;
+        let r = points;
+        self.work.pk1[r.clone()]
             .par_iter_mut()
-            .zip(self.cauchy.par_iter_mut())
-            .zip(self.strain.par_iter_mut())
-            .zip(s.damage.par_iter_mut())
-            .zip(s.kappa.par_iter_mut())
-            .zip(s.damage_work.par_iter_mut())
-            .zip(s.damage_driving.par_iter_mut())
-            .zip(self.point_energies.par_iter_mut())
+            .zip(self.cauchy[r.clone()].par_iter_mut())
+            .zip(self.strain[r.clone()].par_iter_mut())
+            .zip(s.damage[r.clone()].par_iter_mut())
+            .zip(s.kappa[r.clone()].par_iter_mut())
+            .zip(s.damage_work[r.clone()].par_iter_mut())
+            .zip(s.damage_driving[r.clone()].par_iter_mut())
+            .zip(self.point_energies[r.clone()].par_iter_mut())
             .with_min_len(MIN_LEN)
             .enumerate()
-            .for_each(|(q, (((((((p, c), es), d), k), w), y_old), en))| {
+            .for_each(|(j, (((((((p, c), es), d), k), w), y_old), en))| {
+                let q = first + j;
                 let mut h = displacement_gradient(model, u, q);
                 if let Some((en, ue)) = enriched {
                     h += en.gradient(ue, q);
@@ -537,6 +601,42 @@ where
         self.energy_of = Some(s.time.to_bits());
     }
 
+    /// After a stress pass on many ranks: every rank's points' results
+    /// (those the pass wrote) to every rank.
+    fn share_points(&mut self, s: &mut State<D>, update: bool)
+    where
+        Dim: Dimension<D>,
+    {
+        if self.comm.size() == 1 {
+            return;
+        }
+        let since = Instant::now();
+        let damage = update
+            && self
+                .model
+                .fracture
+                .as_ref()
+                .is_some_and(|f| matches!(f.damage, crate::case::Damage::Mazars { .. }));
+        let (want_cauchy, want_strain) = self.wants;
+        let (comm, ranges, scratch) = (self.comm, &self.partition.points, &mut self.scratch);
+        let mut bytes = share(comm, &mut self.work.pk1, ranges, scratch);
+        if want_cauchy {
+            bytes += share(comm, &mut self.cauchy, ranges, scratch);
+        }
+        if damage {
+            if want_strain {
+                bytes += share(comm, &mut self.strain, ranges, scratch);
+            }
+            for a in [&mut s.damage, &mut s.kappa, &mut s.damage_work, &mut s.damage_driving] {
+                bytes += share(comm, a, ranges, scratch);
+            }
+        }
+        if damage || self.keep_energies {
+            bytes += share(comm, &mut self.point_energies, ranges, scratch);
+        }
+        self.profile.add(Stage::Exchange, since, bytes);
+    }
+
     /// Internal, cohesive and external forces at the state's time into
     /// `force` (and the enriched forces); with `kick`, also the second half
     /// kick `v += dt/2 f/m`. Cohesive histories advance only when `kick`.
@@ -550,22 +650,19 @@ where
         let half = if kick { 0.5 * self.dt } else { 0.0 };
         let since = Instant::now();
         let pk1 = &self.work.pk1;
-        s.force
+        let own = self.own_particles();
+        let first = own.start;
+        s.force[own.clone()]
             .par_iter_mut()
-            .zip(s.v.par_iter_mut())
-            .zip(mass.par_iter())
+            .zip(s.v[own.clone()].par_iter_mut())
+            .zip(mass[own].par_iter())
             .with_min_len(MIN_LEN)
             .enumerate()
-            .for_each(|(i, ((f, v), &m))| {
+            .for_each(|(j, ((f, v), &m))| {
+                let i = first + j;
                 *f = -internal_force(model, pk1, i);
                 *v += *f * (half / m);
             });
-        for l in &model.loads {
-            let i = l.particle as usize;
-            let f = l.force * model.time_functions[l.time_function].at(s.time);
-            s.force[i] += f;
-            s.v[i] += f * (half / mass[i]);
-        }
         let t = &model.quadrature.by_particle;
         let bytes = bytes_of(&t.offsets)
             + bytes_of(&t.index)
@@ -575,6 +672,18 @@ where
             + 2 * bytes_of(&s.v)
             + bytes_of(mass);
         self.profile.add(Stage::Forces, since, bytes);
+        if self.comm.size() > 1 {
+            let t = Instant::now();
+            let (comm, ranges, scratch) = (self.comm, &self.partition.particles, &mut self.scratch);
+            let bytes = share(comm, &mut s.force, ranges, scratch) + share(comm, &mut s.v, ranges, scratch);
+            self.profile.add(Stage::Exchange, t, bytes);
+        }
+        for l in &model.loads {
+            let i = l.particle as usize;
+            let f = l.force * model.time_functions[l.time_function].at(s.time);
+            s.force[i] += f;
+            s.v[i] += f * (half / mass[i]);
+        }
         if s.cracks.list.is_empty() {
             return;
         }

@@ -1,0 +1,400 @@
+//! Many ranks: the communicator (one rank, or MPI ranks with the `mpi`
+//! feature), the partition of particles and quadrature points among the
+//! ranks, and the exchanges that keep every rank's arrays whole.
+//!
+//! The decomposition: particles and points are sorted along a Morton
+//! curve (model.rs), and each rank owns one contiguous range of each,
+//! balanced by the stored entries its passes stream. A rank computes the
+//! stress pass on its own points and the force pass on its own particles
+//! with the same gather code as one rank; the ranges are then exchanged,
+//! so that every rank holds the whole state, bitwise that of one rank, and
+//! runs the rest of the step (cohesive law, crack checks, insertion,
+//! energies, fragments) on it as one rank would. No result depends on the
+//! rank count: no sum is split across ranks.
+//!
+//! This is replicated-data decomposition: memory per rank is that of one
+//! rank, and each exchange moves every rank's range to every rank. The
+//! ghost layers a distributed state would need (the halo) are computed by
+//! [`Partition::loads`] for `cpm check`; docs/mpi.md says what is left.
+
+use crate::dim::{Dim, Dimension};
+use crate::model::Model;
+use nalgebra::SMatrix;
+use std::ops::Range;
+
+/// The ranks a run is spread over.
+pub trait Comm: std::fmt::Debug + Sync {
+    /// This rank, `0..size`.
+    fn rank(&self) -> usize;
+    /// Number of ranks.
+    fn size(&self) -> usize;
+    /// On entry `data[displacement k .. + counts[k]]` holds rank k's block
+    /// on rank k; on return every rank holds every block.
+    fn all_gather_blocks(&self, data: &mut [f64], counts: &[usize]);
+    /// Bitwise OR of `flags` over the ranks (every rank gets it).
+    fn any(&self, flags: u32) -> u32;
+    /// Maximum of `value` over the ranks.
+    fn max(&self, value: f64) -> f64;
+    /// Stops every rank with exit code `code` (after this rank's message
+    /// is printed): no rank waits for one that failed.
+    fn abort(&self, code: i32) -> !;
+    /// Whether this rank writes the run's files and prints its console
+    /// output (rank 0).
+    fn is_root(&self) -> bool {
+        self.rank() == 0
+    }
+    /// Ranks on this rank's node (sharing its cores).
+    fn local_size(&self) -> usize {
+        1
+    }
+}
+
+/// One rank: every exchange is a no-op.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Serial;
+
+impl Comm for Serial {
+    fn rank(&self) -> usize {
+        0
+    }
+    fn size(&self) -> usize {
+        1
+    }
+    fn all_gather_blocks(&self, _data: &mut [f64], _counts: &[usize]) {}
+    fn any(&self, flags: u32) -> u32 {
+        flags
+    }
+    fn max(&self, value: f64) -> f64 {
+        value
+    }
+    fn abort(&self, code: i32) -> ! {
+        std::process::exit(code)
+    }
+}
+
+/// MPI ranks (the `mpi` feature): `MPI_COMM_WORLD`.
+#[cfg(feature = "mpi")]
+pub struct Mpi {
+    rank: usize,
+    size: usize,
+    local_size: usize,
+}
+
+#[cfg(feature = "mpi")]
+impl std::fmt::Debug for Mpi {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Mpi(rank {} of {})", self.rank, self.size)
+    }
+}
+
+#[cfg(feature = "mpi")]
+impl Mpi {
+    /// The world of an initialised MPI universe.
+    pub fn world(universe: &mpi::environment::Universe) -> Self {
+        use mpi::traits::*;
+        let world = universe.world();
+        let local_size = world.split_shared(world.rank()).size() as usize;
+        Mpi {
+            rank: world.rank() as usize,
+            size: world.size() as usize,
+            local_size,
+        }
+    }
+}
+
+/// MPI, initialised for this process (the `mpi` feature); dropping it
+/// finalises MPI.
+#[cfg(feature = "mpi")]
+pub struct Universe(mpi::environment::Universe);
+
+#[cfg(feature = "mpi")]
+impl Universe {
+    /// Initialises MPI (threads may run, only the main thread calls MPI);
+    /// `None` if it was initialised before.
+    pub fn init() -> Option<Self> {
+        mpi::initialize_with_threading(mpi::Threading::Funneled).map(|(u, _)| Universe(u))
+    }
+
+    /// The world communicator.
+    pub fn world(&self) -> Mpi {
+        Mpi::world(&self.0)
+    }
+}
+
+/// The world communicator (a handle made per call: MPI's handles are not
+/// `Sync`, the world is there from initialisation to the end).
+#[cfg(feature = "mpi")]
+fn world() -> mpi::topology::SimpleCommunicator {
+    mpi::topology::SimpleCommunicator::world()
+}
+
+#[cfg(feature = "mpi")]
+impl Comm for Mpi {
+    fn rank(&self) -> usize {
+        self.rank
+    }
+    fn size(&self) -> usize {
+        self.size
+    }
+    fn all_gather_blocks(&self, data: &mut [f64], counts: &[usize]) {
+        use mpi::datatype::PartitionMut;
+        use mpi::traits::*;
+        let displs: Vec<mpi::Count> = counts
+            .iter()
+            .scan(0usize, |acc, &c| {
+                let d = *acc;
+                *acc += c;
+                Some(d as mpi::Count)
+            })
+            .collect();
+        let own = displs[self.rank] as usize..displs[self.rank] as usize + counts[self.rank];
+        let send = data[own].to_vec();
+        let counts: Vec<mpi::Count> = counts.iter().map(|&c| c as mpi::Count).collect();
+        let mut part = PartitionMut::new(data, &counts[..], &displs[..]);
+        world().all_gather_varcount_into(&send[..], &mut part);
+    }
+    fn any(&self, flags: u32) -> u32 {
+        use mpi::collective::SystemOperation;
+        use mpi::traits::*;
+        let mut out = 0u32;
+        world().all_reduce_into(&flags, &mut out, SystemOperation::bitwise_or());
+        out
+    }
+    fn max(&self, value: f64) -> f64 {
+        use mpi::collective::SystemOperation;
+        use mpi::traits::*;
+        let mut out = 0f64;
+        world().all_reduce_into(&value, &mut out, SystemOperation::max());
+        out
+    }
+    fn abort(&self, code: i32) -> ! {
+        use mpi::traits::*;
+        world().abort(code)
+    }
+    fn local_size(&self) -> usize {
+        self.local_size
+    }
+}
+
+/// A value of fixed size that travels as doubles.
+pub trait Flat: Copy {
+    /// Doubles per value.
+    const LEN: usize;
+    /// Writes the value into `out` (`LEN` doubles).
+    fn write_flat(&self, out: &mut [f64]);
+    /// Reads a value from `src` (`LEN` doubles).
+    fn read_flat(src: &[f64]) -> Self;
+}
+
+impl Flat for f64 {
+    const LEN: usize = 1;
+    fn write_flat(&self, out: &mut [f64]) {
+        out[0] = *self;
+    }
+    fn read_flat(src: &[f64]) -> Self {
+        src[0]
+    }
+}
+
+impl<const R: usize, const C: usize> Flat for SMatrix<f64, R, C> {
+    const LEN: usize = R * C;
+    fn write_flat(&self, out: &mut [f64]) {
+        out.copy_from_slice(self.as_slice());
+    }
+    fn read_flat(src: &[f64]) -> Self {
+        SMatrix::from_column_slice(src)
+    }
+}
+
+/// Which contiguous range of particles and of quadrature points each rank owns.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Partition {
+    /// Particles of rank k: `particles[k]`.
+    pub particles: Vec<Range<usize>>,
+    /// Quadrature points of rank k: `points[k]`.
+    pub points: Vec<Range<usize>>,
+}
+
+/// What one rank holds and would exchange (`cpm check`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RankLoad {
+    /// Particles it owns.
+    pub particles: usize,
+    /// Quadrature points it owns.
+    pub points: usize,
+    /// Shape-function entries its stress and force passes stream.
+    pub entries: usize,
+    /// Particles of other ranks in its points' supports (the displacement halo).
+    pub ghost_particles: usize,
+    /// Points of other ranks whose stress its particles gather (the stress halo).
+    pub ghost_points: usize,
+    /// Bytes a halo exchange would bring it per step: the ghosts'
+    /// displacements and stresses.
+    pub halo_bytes: usize,
+    /// Bytes the replicated exchange brings it per step now: every other
+    /// rank's stresses, forces and velocities.
+    pub exchanged_bytes: usize,
+}
+
+/// Cuts `0..n` into `parts` contiguous ranges of about equal `cost` (the
+/// cost of item i is `cost(i)`); cuts depend only on the costs.
+fn balanced(n: usize, parts: usize, cost: impl Fn(usize) -> usize) -> Vec<Range<usize>> {
+    let total: usize = (0..n).map(&cost).sum();
+    let mut out = Vec::with_capacity(parts);
+    let (mut start, mut acc, mut i) = (0, 0usize, 0);
+    for k in 1..=parts {
+        // Smallest i with acc(i) >= k/parts of the total.
+        let target = (total as u128 * k as u128).div_ceil(parts as u128) as usize;
+        while i < n && acc < target {
+            acc += cost(i);
+            i += 1;
+        }
+        let end = if k == parts { n } else { i };
+        out.push(start..end);
+        start = end;
+    }
+    out
+}
+
+impl Partition {
+    /// One range for a single rank.
+    pub fn whole<const D: usize>(model: &Model<D>) -> Self
+    where
+        Dim: Dimension<D>,
+    {
+        Partition {
+            particles: std::iter::once(0..model.particles.len()).collect(),
+            points: std::iter::once(0..model.quadrature.len()).collect(),
+        }
+    }
+
+    /// Ranges for `ranks` ranks, balanced by stored entries: the stress
+    /// pass streams a point's row, the force pass a particle's column.
+    pub fn new<const D: usize>(model: &Model<D>, ranks: usize) -> Self
+    where
+        Dim: Dimension<D>,
+    {
+        let q = &model.quadrature;
+        let rows = &q.rows;
+        let cols = &q.by_particle;
+        Partition {
+            particles: balanced(model.particles.len(), ranks.max(1), |i| cols.range(i).len() + 1),
+            points: balanced(q.len(), ranks.max(1), |p| rows.range(p).len() + 1),
+        }
+    }
+
+    /// Number of ranks.
+    pub fn ranks(&self) -> usize {
+        self.particles.len()
+    }
+
+    /// The owner of particle `i`.
+    fn particle_owner(&self, i: usize) -> usize {
+        self.particles.partition_point(|r| r.end <= i)
+    }
+
+    /// The owner of point `p`.
+    fn point_owner(&self, p: usize) -> usize {
+        self.points.partition_point(|r| r.end <= p)
+    }
+
+    /// What each rank owns, its ghosts and the bytes it would exchange.
+    pub fn loads<const D: usize>(&self, model: &Model<D>) -> Vec<RankLoad>
+    where
+        Dim: Dimension<D>,
+    {
+        let q = &model.quadrature;
+        let (rows, cols) = (&q.rows, &q.by_particle);
+        let (n, m) = (model.particles.len(), q.len());
+        let per_point = D * D * 8;
+        let per_particle = 2 * D * 8;
+        (0..self.ranks())
+            .map(|k| {
+                let (pr, qr) = (self.particles[k].clone(), self.points[k].clone());
+                let mut ghost_particles: Vec<u32> = qr
+                    .clone()
+                    .flat_map(|p| rows.range(p).map(|e| rows.index[e]))
+                    .filter(|&i| self.particle_owner(i as usize) != k)
+                    .collect();
+                ghost_particles.sort_unstable();
+                ghost_particles.dedup();
+                let mut ghost_points: Vec<u32> = pr
+                    .clone()
+                    .flat_map(|i| cols.range(i).map(|e| cols.index[e]))
+                    .filter(|&p| self.point_owner(p as usize) != k)
+                    .collect();
+                ghost_points.sort_unstable();
+                ghost_points.dedup();
+                let entries = qr.clone().map(|p| rows.range(p).len()).sum::<usize>()
+                    + pr.clone().map(|i| cols.range(i).len()).sum::<usize>();
+                RankLoad {
+                    particles: pr.len(),
+                    points: qr.len(),
+                    entries,
+                    ghost_particles: ghost_particles.len(),
+                    ghost_points: ghost_points.len(),
+                    halo_bytes: ghost_particles.len() * D * 8 + ghost_points.len() * per_point,
+                    exchanged_bytes: (m - qr.len()) * per_point + (n - pr.len()) * per_particle,
+                }
+            })
+            .collect()
+    }
+}
+
+/// Fills every rank's range of `data` from its owner (`ranges[k]` is rank
+/// k's); `scratch` is reused between calls. Returns the bytes received.
+pub fn share<T: Flat>(comm: &dyn Comm, data: &mut [T], ranges: &[Range<usize>], scratch: &mut Vec<f64>) -> usize {
+    if comm.size() == 1 {
+        return 0;
+    }
+    let n = data.len();
+    scratch.resize(n * T::LEN, 0.0);
+    let own = ranges[comm.rank()].clone();
+    for i in own.clone() {
+        data[i].write_flat(&mut scratch[i * T::LEN..(i + 1) * T::LEN]);
+    }
+    let counts: Vec<usize> = ranges.iter().map(|r| r.len() * T::LEN).collect();
+    comm.all_gather_blocks(scratch, &counts);
+    for (k, r) in ranges.iter().enumerate() {
+        if k == comm.rank() {
+            continue;
+        }
+        for i in r.clone() {
+            data[i] = T::read_flat(&scratch[i * T::LEN..(i + 1) * T::LEN]);
+        }
+    }
+    (n - own.len()) * T::LEN * 8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn balanced_ranges_cover_everything_in_order_with_equal_cost() {
+        let r = balanced(10, 3, |_| 1);
+        assert_eq!(r, vec![0..4, 4..7, 7..10]);
+        let r = balanced(10, 1, |_| 1);
+        assert_eq!(r.len(), 1);
+        assert_eq!(r[0], 0..10);
+        // Uneven costs: the heavy items split evenly.
+        let r = balanced(6, 2, |i| if i < 2 { 10 } else { 1 });
+        assert_eq!(r, vec![0..2, 2..6]);
+        // More ranks than items: empty ranges at the end, still a cover.
+        let r = balanced(2, 4, |_| 1);
+        assert_eq!(r.iter().map(|r| r.len()).sum::<usize>(), 2);
+        assert_eq!(r.last().map(|r| r.end), Some(2));
+        for w in r.windows(2) {
+            assert_eq!(w[0].end, w[1].start);
+        }
+    }
+
+    #[test]
+    fn flat_values_round_trip() {
+        let m = SMatrix::<f64, 3, 3>::from_fn(|i, j| (i * 3 + j) as f64 + 0.5);
+        let mut buf = [0.0; 9];
+        m.write_flat(&mut buf);
+        assert_eq!(SMatrix::<f64, 3, 3>::read_flat(&buf), m);
+        assert_eq!(buf[1], m[(1, 0)]);
+    }
+}
