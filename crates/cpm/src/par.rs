@@ -19,7 +19,6 @@
 
 use crate::dim::{Dim, Dimension};
 use crate::model::Model;
-use nalgebra::SMatrix;
 use std::ops::Range;
 
 /// The ranks a run is spread over.
@@ -176,36 +175,6 @@ impl Comm for Mpi {
     }
 }
 
-/// A value of fixed size that travels as doubles.
-pub trait Flat: Copy {
-    /// Doubles per value.
-    const LEN: usize;
-    /// Writes the value into `out` (`LEN` doubles).
-    fn write_flat(&self, out: &mut [f64]);
-    /// Reads a value from `src` (`LEN` doubles).
-    fn read_flat(src: &[f64]) -> Self;
-}
-
-impl Flat for f64 {
-    const LEN: usize = 1;
-    fn write_flat(&self, out: &mut [f64]) {
-        out[0] = *self;
-    }
-    fn read_flat(src: &[f64]) -> Self {
-        src[0]
-    }
-}
-
-impl<const R: usize, const C: usize> Flat for SMatrix<f64, R, C> {
-    const LEN: usize = R * C;
-    fn write_flat(&self, out: &mut [f64]) {
-        out.copy_from_slice(self.as_slice());
-    }
-    fn read_flat(src: &[f64]) -> Self {
-        SMatrix::from_column_slice(src)
-    }
-}
-
 /// Which contiguous range of particles and of quadrature points each rank owns.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Partition {
@@ -238,7 +207,7 @@ pub struct RankLoad {
 
 /// Cuts `0..n` into `parts` contiguous ranges of about equal `cost` (the
 /// cost of item i is `cost(i)`); cuts depend only on the costs.
-fn balanced(n: usize, parts: usize, cost: impl Fn(usize) -> usize) -> Vec<Range<usize>> {
+pub fn balanced(n: usize, parts: usize, cost: impl Fn(usize) -> usize) -> Vec<Range<usize>> {
     let total: usize = (0..n).map(&cost).sum();
     let mut out = Vec::with_capacity(parts);
     let (mut start, mut acc, mut i) = (0, 0usize, 0);
@@ -342,28 +311,18 @@ impl Partition {
 }
 
 /// Fills every rank's range of `data` from its owner (`ranges[k]` is rank
-/// k's); `scratch` is reused between calls. Returns the bytes received.
-pub fn share<T: Flat>(comm: &dyn Comm, data: &mut [T], ranges: &[Range<usize>], scratch: &mut Vec<f64>) -> usize {
+/// k's), in place (the values travel as doubles). Returns the bytes received.
+pub fn share<T: bytemuck::Pod>(comm: &dyn Comm, data: &mut [T], ranges: &[Range<usize>]) -> usize {
     if comm.size() == 1 {
         return 0;
     }
-    let n = data.len();
-    scratch.resize(n * T::LEN, 0.0);
-    let own = ranges[comm.rank()].clone();
-    for i in own.clone() {
-        data[i].write_flat(&mut scratch[i * T::LEN..(i + 1) * T::LEN]);
-    }
-    let counts: Vec<usize> = ranges.iter().map(|r| r.len() * T::LEN).collect();
-    comm.all_gather_blocks(scratch, &counts);
-    for (k, r) in ranges.iter().enumerate() {
-        if k == comm.rank() {
-            continue;
-        }
-        for i in r.clone() {
-            data[i] = T::read_flat(&scratch[i * T::LEN..(i + 1) * T::LEN]);
-        }
-    }
-    (n - own.len()) * T::LEN * 8
+    let per = std::mem::size_of::<T>() / 8;
+    let own = ranges[comm.rank()].len();
+    let received = (data.len() - own) * std::mem::size_of::<T>();
+    let flat: &mut [f64] = bytemuck::cast_slice_mut(data);
+    let counts: Vec<usize> = ranges.iter().map(|r| r.len() * per).collect();
+    comm.all_gather_blocks(flat, &counts);
+    received
 }
 
 #[cfg(test)]
@@ -387,14 +346,5 @@ mod tests {
         for w in r.windows(2) {
             assert_eq!(w[0].end, w[1].start);
         }
-    }
-
-    #[test]
-    fn flat_values_round_trip() {
-        let m = SMatrix::<f64, 3, 3>::from_fn(|i, j| (i * 3 + j) as f64 + 0.5);
-        let mut buf = [0.0; 9];
-        m.write_flat(&mut buf);
-        assert_eq!(SMatrix::<f64, 3, 3>::read_flat(&buf), m);
-        assert_eq!(buf[1], m[(1, 0)]);
     }
 }

@@ -31,6 +31,15 @@ static SERIAL: Serial = Serial;
 /// Particles or points per parallel task: large enough to amortise scheduling.
 const MIN_LEN: usize = 512;
 
+/// `bytes` times the fraction `own / all` (a rank's share of a pass's arrays).
+fn share_of(bytes: usize, own: usize, all: usize) -> usize {
+    if own == all {
+        bytes
+    } else {
+        (bytes as u128 * own as u128 / all.max(1) as u128) as usize
+    }
+}
+
 /// Scratch arrays of the step, derived from the State (never checkpointed).
 #[derive(Debug, Clone)]
 pub struct Workspace<const D: usize> {
@@ -231,8 +240,6 @@ where
     comm: &'m dyn Comm,
     /// The particles and points each rank computes.
     partition: Partition,
-    /// Buffer of the exchanges.
-    scratch: Vec<f64>,
 }
 
 /// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
@@ -324,7 +331,6 @@ where
             profile: Profile::default(),
             comm: &SERIAL,
             partition: Partition::whole(model),
-            scratch: Vec::new(),
         }
     }
 
@@ -464,7 +470,12 @@ where
         Dim: Dimension<D>,
     {
         let since = Instant::now();
-        let bytes = self.stress_bytes(s, update);
+        // On many ranks, this rank's share of the points' bytes.
+        let bytes = share_of(
+            self.stress_bytes(s, update),
+            self.own_points().len(),
+            self.model.quadrature.len(),
+        );
         self.stresses_untimed(s, update);
         self.profile.add(Stage::Stress, since, bytes);
         self.share_points(s, update);
@@ -618,21 +629,21 @@ where
                 .as_ref()
                 .is_some_and(|f| matches!(f.damage, crate::case::Damage::Mazars { .. }));
         let (want_cauchy, want_strain) = self.wants;
-        let (comm, ranges, scratch) = (self.comm, &self.partition.points, &mut self.scratch);
-        let mut bytes = share(comm, &mut self.work.pk1, ranges, scratch);
+        let (comm, ranges) = (self.comm, &self.partition.points);
+        let mut bytes = share(comm, &mut self.work.pk1, ranges);
         if want_cauchy {
-            bytes += share(comm, &mut self.cauchy, ranges, scratch);
+            bytes += share(comm, &mut self.cauchy, ranges);
         }
         if damage {
             if want_strain {
-                bytes += share(comm, &mut self.strain, ranges, scratch);
+                bytes += share(comm, &mut self.strain, ranges);
             }
             for a in [&mut s.damage, &mut s.kappa, &mut s.damage_work, &mut s.damage_driving] {
-                bytes += share(comm, a, ranges, scratch);
+                bytes += share(comm, a, ranges);
             }
         }
         if damage || self.keep_energies {
-            bytes += share(comm, &mut self.point_energies, ranges, scratch);
+            bytes += share(comm, &mut self.point_energies, ranges);
         }
         self.profile.add(Stage::Exchange, since, bytes);
     }
@@ -671,11 +682,12 @@ where
             + 2 * bytes_of(&s.force)
             + 2 * bytes_of(&s.v)
             + bytes_of(mass);
+        let bytes = share_of(bytes, self.own_particles().len(), mass.len());
         self.profile.add(Stage::Forces, since, bytes);
         if self.comm.size() > 1 {
             let t = Instant::now();
-            let (comm, ranges, scratch) = (self.comm, &self.partition.particles, &mut self.scratch);
-            let bytes = share(comm, &mut s.force, ranges, scratch) + share(comm, &mut s.v, ranges, scratch);
+            let (comm, ranges) = (self.comm, &self.partition.particles);
+            let bytes = share(comm, &mut s.force, ranges) + share(comm, &mut s.v, ranges);
             self.profile.add(Stage::Exchange, t, bytes);
         }
         for l in &model.loads {
@@ -764,11 +776,24 @@ where
         let since = Instant::now();
         let per_point = fracture.map(|_| self.work.cohesive.as_slice());
         let list = &c.list;
-        c.force
+        // On many ranks each computes a range of the cracks, balanced by
+        // their entries (the same cut on every rank), then they exchange.
+        let (ranks, rank) = (self.comm.size(), self.comm.rank());
+        let cuts = (ranks > 1).then(|| {
+            crate::par::balanced(list.len(), ranks, |k| {
+                (e.crack_offsets[k + 1] - e.crack_offsets[k]) as usize
+                    + (e.jump_by_crack_offsets[k + 1] - e.jump_by_crack_offsets[k]) as usize
+                    + 1
+            })
+        });
+        let own = cuts.as_ref().map_or(0..list.len(), |r| r[rank].clone());
+        let first = own.start;
+        c.force[own.clone()]
             .par_iter_mut()
-            .zip(c.v.par_iter_mut())
+            .zip(c.v[own.clone()].par_iter_mut())
             .enumerate()
-            .for_each(|(k, (f, v))| {
+            .for_each(|(j, (f, v))| {
+                let k = first + j;
                 let mut acc = SVector::<f64, D>::zeros();
                 for j in e.crack_offsets[k] as usize..e.crack_offsets[k + 1] as usize {
                     acc += pk1[e.crack_point[j] as usize] * e.crack_grad[j];
@@ -791,7 +816,16 @@ where
             + bytes_of(&e.jump_by_crack_coef)
             + 2 * bytes_of(&c.force)
             + if kick { 2 * bytes_of(&c.v) } else { 0 };
+        let bytes = share_of(bytes, own.len(), list.len());
         self.profile.add(Stage::Enriched, since, bytes);
+        if let Some(cuts) = cuts {
+            let since = Instant::now();
+            let mut bytes = crate::par::share(self.comm, &mut c.force, &cuts);
+            if kick {
+                bytes += crate::par::share(self.comm, &mut c.v, &cuts);
+            }
+            self.profile.add(Stage::Exchange, since, bytes);
+        }
     }
 
     /// One step, of the schedule's length at the state's step.
