@@ -809,7 +809,7 @@ fn print_decomposition(loads: &[cpm::par::RankLoad], threads: usize) {
         );
     }
     say!(
-        "  (halo: what a distributed state would exchange; exchanged: what the replicated state does now, docs/mpi.md)"
+        "  (halo: the ghosts' displacements and stresses, what an elastic run exchanges per step; with fracture a run exchanges whole ranges, the last column: docs/mpi.md)"
     );
 }
 

@@ -199,6 +199,21 @@ fn the_b9_plate_gives_the_same_bits_on_1_2_and_3_ranks() {
     assert!(cracked > 20, "the comparison must cover crack growth: {s}");
 }
 
+/// Elastic cases exchange only the halo (ghost displacements and
+/// stresses) and sum energies by chunks over ranks: the 2D and 3D bars
+/// (prescribed velocities: the external work's terms from their owners).
+#[test]
+fn elastic_bars_give_the_same_bits_on_1_2_and_3_ranks() {
+    for name in ["bar-wave", "bar-wave-3d"] {
+        let case = examples().join(format!("{name}.toml"));
+        let s = same_on_ranks(name, Some(&case), &[], &[(2, 1), (3, 1)]);
+        assert!(
+            s["energy"]["external_work"].as_f64().is_some_and(|w| w != 0.0),
+            "{name}: the comparison must cover the external work: {s}"
+        );
+    }
+}
+
 /// A 3D case (the breathing shell, elastic).
 #[test]
 fn a_3d_shell_gives_the_same_bits_on_1_2_and_3_ranks() {

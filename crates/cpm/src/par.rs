@@ -19,6 +19,7 @@
 
 use crate::dim::{Dim, Dimension};
 use crate::model::Model;
+use crate::solver::CHUNK;
 use std::ops::Range;
 
 /// The ranks a run is spread over.
@@ -30,6 +31,12 @@ pub trait Comm: std::fmt::Debug + Sync {
     /// On entry `data[displacement k .. + counts[k]]` holds rank k's block
     /// on rank k; on return every rank holds every block.
     fn all_gather_blocks(&self, data: &mut [f64], counts: &[usize]);
+    /// Every rank sends `send[displacement k .. + send_counts[k]]` to rank
+    /// k and receives rank k's into `recv[displacement k .. + recv_counts[k]]`.
+    fn all_to_all(&self, send: &[f64], send_counts: &[usize], recv: &mut [f64], recv_counts: &[usize]);
+    /// Sums `data` over the ranks, in place. Exact where each entry is
+    /// non-zero on at most one rank (its owner): x + 0 is x.
+    fn sum_owned(&self, data: &mut [f64]);
     /// Bitwise OR of `flags` over the ranks (every rank gets it).
     fn any(&self, flags: u32) -> u32;
     /// Maximum of `value` over the ranks.
@@ -60,6 +67,10 @@ impl Comm for Serial {
         1
     }
     fn all_gather_blocks(&self, _data: &mut [f64], _counts: &[usize]) {}
+    fn all_to_all(&self, send: &[f64], _send_counts: &[usize], recv: &mut [f64], _recv_counts: &[usize]) {
+        recv.copy_from_slice(send);
+    }
+    fn sum_owned(&self, _data: &mut [f64]) {}
     fn any(&self, flags: u32) -> u32 {
         flags
     }
@@ -152,6 +163,31 @@ impl Comm for Mpi {
         let mut part = PartitionMut::new(data, &counts[..], &displs[..]);
         world().all_gather_varcount_into(&send[..], &mut part);
     }
+    fn all_to_all(&self, send: &[f64], send_counts: &[usize], recv: &mut [f64], recv_counts: &[usize]) {
+        use mpi::datatype::{Partition as Part, PartitionMut};
+        use mpi::traits::*;
+        let displs = |c: &[usize]| -> Vec<mpi::Count> {
+            c.iter()
+                .scan(0usize, |acc, &x| {
+                    let d = *acc;
+                    *acc += x;
+                    Some(d as mpi::Count)
+                })
+                .collect()
+        };
+        let (sd, rd) = (displs(send_counts), displs(recv_counts));
+        let sc: Vec<mpi::Count> = send_counts.iter().map(|&c| c as mpi::Count).collect();
+        let rc: Vec<mpi::Count> = recv_counts.iter().map(|&c| c as mpi::Count).collect();
+        let out = Part::new(send, &sc[..], &sd[..]);
+        let mut into = PartitionMut::new(recv, &rc[..], &rd[..]);
+        world().all_to_all_varcount_into(&out, &mut into);
+    }
+    fn sum_owned(&self, data: &mut [f64]) {
+        use mpi::collective::SystemOperation;
+        use mpi::traits::*;
+        let send = data.to_vec();
+        world().all_reduce_into(&send[..], data, SystemOperation::sum());
+    }
     fn any(&self, flags: u32) -> u32 {
         use mpi::collective::SystemOperation;
         use mpi::traits::*;
@@ -197,17 +233,19 @@ pub struct RankLoad {
     pub ghost_particles: usize,
     /// Points of other ranks whose stress its particles gather (the stress halo).
     pub ghost_points: usize,
-    /// Bytes a halo exchange would bring it per step: the ghosts'
-    /// displacements and stresses.
+    /// Bytes the halo exchange brings it per step: the ghosts'
+    /// displacements and stresses (what an elastic run exchanges).
     pub halo_bytes: usize,
-    /// Bytes the replicated exchange brings it per step now: every other
-    /// rank's stresses, forces and velocities.
+    /// Bytes the exchange of whole ranges brings it per step: every other
+    /// rank's stresses, forces and velocities (what a run with fracture
+    /// exchanges, at least).
     pub exchanged_bytes: usize,
 }
 
 /// Cuts `0..n` into `parts` contiguous ranges of about equal `cost` (the
-/// cost of item i is `cost(i)`); cuts depend only on the costs.
-pub fn balanced(n: usize, parts: usize, cost: impl Fn(usize) -> usize) -> Vec<Range<usize>> {
+/// cost of item i is `cost(i)`), each cut at the nearest multiple of
+/// `align`; cuts depend only on the costs.
+pub fn balanced(n: usize, parts: usize, align: usize, cost: impl Fn(usize) -> usize) -> Vec<Range<usize>> {
     let total: usize = (0..n).map(&cost).sum();
     let mut out = Vec::with_capacity(parts);
     let (mut start, mut acc, mut i) = (0, 0usize, 0);
@@ -218,7 +256,11 @@ pub fn balanced(n: usize, parts: usize, cost: impl Fn(usize) -> usize) -> Vec<Ra
             acc += cost(i);
             i += 1;
         }
-        let end = if k == parts { n } else { i };
+        let end = if k == parts {
+            n
+        } else {
+            ((i + align / 2) / align * align).clamp(start, n)
+        };
         out.push(start..end);
         start = end;
     }
@@ -247,8 +289,10 @@ impl Partition {
         let rows = &q.rows;
         let cols = &q.by_particle;
         Partition {
-            particles: balanced(model.particles.len(), ranks.max(1), |i| cols.range(i).len() + 1),
-            points: balanced(q.len(), ranks.max(1), |p| rows.range(p).len() + 1),
+            // Cut at multiples of the reduction chunk: a rank's sums are
+            // then whole chunks of the one-rank sum (solver::CHUNK).
+            particles: balanced(model.particles.len(), ranks.max(1), CHUNK, |i| cols.range(i).len() + 1),
+            points: balanced(q.len(), ranks.max(1), CHUNK, |p| rows.range(p).len() + 1),
         }
     }
 
@@ -310,6 +354,176 @@ impl Partition {
     }
 }
 
+/// Which entries a rank sends to and receives from each rank in a halo exchange.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Exchange {
+    /// `send[k]`: this rank's entries that rank k needs, in index order.
+    pub send: Vec<Vec<u32>>,
+    /// `recv[k]`: rank k's entries that this rank needs, in index order.
+    pub recv: Vec<Vec<u32>>,
+}
+
+/// The halo of one rank: the ghost particles whose displacements its
+/// points' rows read, and the ghost points whose stresses its particles'
+/// columns gather.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Halo {
+    /// Displacements, after the drift.
+    pub particles: Exchange,
+    /// First Piola-Kirchhoff stresses, after the stress pass.
+    pub points: Exchange,
+}
+
+impl Halo {
+    /// Rank `rank`'s halo under `part` (every rank computes every rank's
+    /// needs from the model: no message is needed to set it up).
+    pub fn new<const D: usize>(model: &Model<D>, part: &Partition, rank: usize) -> Self
+    where
+        Dim: Dimension<D>,
+    {
+        let q = &model.quadrature;
+        let (rows, cols) = (&q.rows, &q.by_particle);
+        let ranks = part.ranks();
+        // needs[k]: what rank k reads of other ranks, sorted.
+        let particle_needs: Vec<Vec<u32>> = (0..ranks)
+            .map(|k| {
+                let mut v: Vec<u32> = part.points[k]
+                    .clone()
+                    .flat_map(|p| rows.range(p).map(|e| rows.index[e]))
+                    .filter(|&i| !part.particles[k].contains(&(i as usize)))
+                    .collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        let point_needs: Vec<Vec<u32>> = (0..ranks)
+            .map(|k| {
+                let mut v: Vec<u32> = part.particles[k]
+                    .clone()
+                    .flat_map(|i| cols.range(i).map(|e| cols.index[e]))
+                    .filter(|&p| !part.points[k].contains(&(p as usize)))
+                    .collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        let exchange = |needs: &[Vec<u32>], owned: &[Range<usize>]| Exchange {
+            send: (0..ranks)
+                .map(|k| {
+                    needs[k]
+                        .iter()
+                        .copied()
+                        .filter(|&i| owned[rank].contains(&(i as usize)))
+                        .collect()
+                })
+                .collect(),
+            recv: (0..ranks)
+                .map(|k| {
+                    needs[rank]
+                        .iter()
+                        .copied()
+                        .filter(|&i| owned[k].contains(&(i as usize)))
+                        .collect()
+                })
+                .collect(),
+        };
+        Halo {
+            particles: exchange(&particle_needs, &part.particles),
+            points: exchange(&point_needs, &part.points),
+        }
+    }
+}
+
+/// Brings the ghost entries of `data` from their owners (`ex`); returns
+/// the bytes received.
+pub fn exchange<T: bytemuck::Pod>(comm: &dyn Comm, data: &mut [T], ex: &Exchange) -> usize {
+    let per = std::mem::size_of::<T>() / 8;
+    let send_counts: Vec<usize> = ex.send.iter().map(|v| v.len() * per).collect();
+    let recv_counts: Vec<usize> = ex.recv.iter().map(|v| v.len() * per).collect();
+    let mut send = Vec::with_capacity(send_counts.iter().sum());
+    for i in ex.send.iter().flatten() {
+        send.extend_from_slice(bytemuck::cast_slice::<T, f64>(std::slice::from_ref(&data[*i as usize])));
+    }
+    let mut recv = vec![0.0; recv_counts.iter().sum()];
+    comm.all_to_all(&send, &send_counts, &mut recv, &recv_counts);
+    for (j, i) in ex.recv.iter().flatten().enumerate() {
+        data[*i as usize] = bytemuck::cast_slice::<f64, T>(&recv[j * per..(j + 1) * per])[0];
+    }
+    recv.len() * 8
+}
+
+/// [`crate::solver::deterministic_sum`] of `f` over `0..n`, each rank
+/// summing the chunks of its range `own` (cut at chunk multiples): the
+/// chunk sums gathered and added in order, bitwise the one-rank sum.
+pub fn sum_over_ranks<F>(comm: &dyn Comm, n: usize, ranges: &[Range<usize>], f: F) -> f64
+where
+    F: Fn(usize) -> f64 + Sync,
+{
+    gathered_chunk_sums(
+        comm,
+        n,
+        ranges,
+        |c| crate::solver::chunk_sums::<f64, _>(n, c, &f),
+        1,
+        |x| x[0],
+    )
+    .iter()
+    .sum()
+}
+
+/// The vector form of [`sum_over_ranks`].
+pub fn vector_sum_over_ranks<const D: usize, F>(
+    comm: &dyn Comm,
+    n: usize,
+    ranges: &[Range<usize>],
+    f: F,
+) -> nalgebra::SVector<f64, D>
+where
+    F: Fn(usize) -> nalgebra::SVector<f64, D> + Sync,
+{
+    gathered_chunk_sums(
+        comm,
+        n,
+        ranges,
+        |c| crate::solver::chunk_sums::<nalgebra::SVector<f64, D>, _>(n, c, &f),
+        D,
+        nalgebra::SVector::<f64, D>::from_column_slice,
+    )
+    .iter()
+    .sum()
+}
+
+/// Every chunk's sum, in order, each computed by the rank whose range holds it.
+fn gathered_chunk_sums<T>(
+    comm: &dyn Comm,
+    n: usize,
+    ranges: &[Range<usize>],
+    sums: impl Fn(Range<usize>) -> Vec<T>,
+    per: usize,
+    read: impl Fn(&[f64]) -> T,
+) -> Vec<T>
+where
+    T: bytemuck::Pod,
+{
+    let chunks = n.div_ceil(CHUNK);
+    let of = |r: &Range<usize>| {
+        if r.is_empty() {
+            0..0
+        } else {
+            r.start / CHUNK..r.end.div_ceil(CHUNK).min(chunks)
+        }
+    };
+    let mut all = vec![0.0; chunks * per];
+    let own = of(&ranges[comm.rank()]);
+    let mine = sums(own.clone());
+    all[own.start * per..own.end * per].copy_from_slice(bytemuck::cast_slice(&mine));
+    let counts: Vec<usize> = ranges.iter().map(|r| of(r).len() * per).collect();
+    comm.all_gather_blocks(&mut all, &counts);
+    all.chunks(per).map(read).collect()
+}
+
 /// Fills every rank's range of `data` from its owner (`ranges[k]` is rank
 /// k's), in place (the values travel as doubles). Returns the bytes received.
 pub fn share<T: bytemuck::Pod>(comm: &dyn Comm, data: &mut [T], ranges: &[Range<usize>]) -> usize {
@@ -331,16 +545,19 @@ mod tests {
 
     #[test]
     fn balanced_ranges_cover_everything_in_order_with_equal_cost() {
-        let r = balanced(10, 3, |_| 1);
+        let r = balanced(10, 3, 1, |_| 1);
         assert_eq!(r, vec![0..4, 4..7, 7..10]);
-        let r = balanced(10, 1, |_| 1);
+        // Cut at multiples of 4: the nearest to 4 and 7.
+        let r = balanced(10, 3, 4, |_| 1);
+        assert_eq!(r, vec![0..4, 4..8, 8..10]);
+        let r = balanced(10, 1, 1, |_| 1);
         assert_eq!(r.len(), 1);
         assert_eq!(r[0], 0..10);
         // Uneven costs: the heavy items split evenly.
-        let r = balanced(6, 2, |i| if i < 2 { 10 } else { 1 });
+        let r = balanced(6, 2, 1, |i| if i < 2 { 10 } else { 1 });
         assert_eq!(r, vec![0..2, 2..6]);
         // More ranks than items: empty ranges at the end, still a cover.
-        let r = balanced(2, 4, |_| 1);
+        let r = balanced(2, 4, 1, |_| 1);
         assert_eq!(r.iter().map(|r| r.len()).sum::<usize>(), 2);
         assert_eq!(r.last().map(|r| r.end), Some(2));
         for w in r.windows(2) {

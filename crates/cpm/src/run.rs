@@ -832,8 +832,8 @@ where
     let steps_at_start = state.step;
     // The run loop's own stages (the step's are the stepper's).
     let mut around = Profile::default();
-    let record = |stepper: &Stepper<D>,
-                  state: &State<D>,
+    let record = |stepper: &mut Stepper<D>,
+                  state: &mut State<D>,
                   history: &mut History,
                   frag_cache: &mut ((usize, usize), usize, f64),
                   around: &mut Profile|
@@ -844,6 +844,7 @@ where
         let p = stepper.momentum(state);
         let finite = e.kinetic.is_finite() && e.strain.is_finite();
         if !finite || e.balance_error > BLOW_UP_BALANCE {
+            stepper.gather(state);
             // The particle moving fastest (or first non-finite) names the place.
             let particle = (0..n)
                 .map(|i| (i, state.v[i].norm()))
@@ -905,7 +906,7 @@ where
         let t = state.time;
         let last = state.step >= plan.steps;
         if reached(t, next_hist, hist_every) || last {
-            if let Err(e) = record(&stepper, &state, &mut history, &mut frag_cache, &mut around) {
+            if let Err(e) = record(&mut stepper, &mut state, &mut history, &mut frag_cache, &mut around) {
                 // Keep the blown-up state for inspection (best effort).
                 if matches!(e, RunError::NonFinite { .. }) {
                     let _ = snaps.write(&stepper, &state);
@@ -915,7 +916,12 @@ where
             advance_past(&mut next_hist, t, hist_every);
         }
         let since = Instant::now();
-        if reached(t, next_snap, snap_every) || (last && snap_every == 0.0) {
+        let snapshot = reached(t, next_snap, snap_every) || (last && snap_every == 0.0);
+        if snapshot || last {
+            // Whole arrays on every rank for the files (and the report).
+            stepper.gather(&mut state);
+        }
+        if snapshot {
             snaps.write(&stepper, &state)?;
             advance_past(&mut next_snap, t, snap_every);
             around.add(Stage::Output, since, 0);
@@ -942,6 +948,7 @@ where
             (by_wall, stopping)
         };
         if (by_time || by_wall || stopping) && state.step < plan.steps {
+            stepper.gather(&mut state);
             advance_past(&mut lp.next_checkpoint, state.time, ck_every);
             let ck = Checkpoint {
                 source: case.source.clone(),

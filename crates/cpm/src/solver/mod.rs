@@ -12,8 +12,22 @@ pub use timestep::{critical_time_step, CriticalStep, Schedule};
 
 use rayon::prelude::*;
 
-/// Entries per chunk of a deterministic reduction.
-const CHUNK: usize = 2048;
+/// Entries per chunk of a deterministic reduction (the ranks' ranges are
+/// cut at multiples of it, so that each chunk is one rank's: par.rs).
+pub(crate) const CHUNK: usize = 2048;
+
+/// The sums of the chunks `chunks` of `f(i)`, `i in 0..n`, each summed in
+/// index order (in parallel over the chunks).
+pub(crate) fn chunk_sums<T, F>(n: usize, chunks: std::ops::Range<usize>, f: F) -> Vec<T>
+where
+    T: std::iter::Sum<T> + Send,
+    F: Fn(usize) -> T + Sync,
+{
+    chunks
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
+        .collect()
+}
 
 /// Sum of `f(i)` for `i in 0..n`, bitwise the same for any thread count:
 /// fixed chunks are summed in parallel, then the chunk sums in order.
@@ -21,12 +35,7 @@ pub fn deterministic_sum<F>(n: usize, f: F) -> f64
 where
     F: Fn(usize) -> f64 + Sync,
 {
-    let chunks = n.div_ceil(CHUNK);
-    let partial: Vec<f64> = (0..chunks)
-        .into_par_iter()
-        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
-        .collect();
-    partial.iter().sum()
+    chunk_sums::<f64, _>(n, 0..n.div_ceil(CHUNK), f).iter().sum()
 }
 
 /// Vector sum of `f(i)`, deterministic like [`deterministic_sum`].
@@ -34,10 +43,7 @@ pub fn deterministic_vector_sum<const D: usize, F>(n: usize, f: F) -> nalgebra::
 where
     F: Fn(usize) -> nalgebra::SVector<f64, D> + Sync,
 {
-    let chunks = n.div_ceil(CHUNK);
-    let partial: Vec<nalgebra::SVector<f64, D>> = (0..chunks)
-        .into_par_iter()
-        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
-        .collect();
-    partial.iter().sum()
+    chunk_sums::<nalgebra::SVector<f64, D>, _>(n, 0..n.div_ceil(CHUNK), f)
+        .iter()
+        .sum()
 }

@@ -19,7 +19,7 @@ use crate::crack::{insert, seed_notches};
 use crate::dim::{Dim, Dimension};
 use crate::material::damage::Mazars;
 use crate::model::Model;
-use crate::par::{share, Comm, Partition, Serial};
+use crate::par::{exchange, share, sum_over_ranks, vector_sum_over_ranks, Comm, Halo, Partition, Serial};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 use std::ops::Range;
@@ -240,6 +240,10 @@ where
     comm: &'m dyn Comm,
     /// The particles and points each rank computes.
     partition: Partition,
+    /// Elastic runs on many ranks: the ghosts exchanged instead of whole
+    /// ranges (each rank's arrays are valid on its own entries and its
+    /// ghosts only, until [`Stepper::gather`]).
+    halo: Option<Halo>,
 }
 
 /// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
@@ -331,6 +335,7 @@ where
             profile: Profile::default(),
             comm: &SERIAL,
             partition: Partition::whole(model),
+            halo: None,
         }
     }
 
@@ -344,8 +349,69 @@ where
         Dim: Dimension<D>,
     {
         assert_eq!(partition.ranks(), comm.size(), "one range per rank");
+        // Without fracture nothing but the two passes reads other ranks'
+        // entries: exchange the halo only. With fracture the crack passes
+        // read the whole state: exchange whole ranges.
+        self.halo =
+            (comm.size() > 1 && self.model.fracture.is_none()).then(|| Halo::new(self.model, &partition, comm.rank()));
         self.comm = comm;
         self.partition = partition;
+    }
+
+    /// Makes every rank's arrays whole (after halo exchanges only the
+    /// rank's own entries and ghosts are): before a snapshot, a
+    /// checkpoint or the final report. A no-op on one rank or with
+    /// fracture (the arrays are whole after every step then).
+    pub fn gather(&mut self, s: &mut State<D>)
+    where
+        Dim: Dimension<D>,
+    {
+        if self.halo.is_none() {
+            return;
+        }
+        let since = Instant::now();
+        let (comm, part) = (self.comm, &self.partition);
+        let mut bytes = share(comm, &mut s.u, &part.particles)
+            + share(comm, &mut s.v, &part.particles)
+            + share(comm, &mut s.force, &part.particles)
+            + share(comm, &mut self.work.pk1, &part.points);
+        if self.energy_of.is_some() {
+            bytes += share(comm, &mut self.point_energies, &part.points);
+        }
+        self.profile.add(Stage::Exchange, since, bytes);
+    }
+
+    /// The halo exchange of `u` (after the drift) or of the stresses
+    /// (after the stress pass).
+    fn halo_exchange(&mut self, s: &mut State<D>, stresses: bool)
+    where
+        Dim: Dimension<D>,
+    {
+        let Some(h) = &self.halo else {
+            return;
+        };
+        let since = Instant::now();
+        let bytes = if stresses {
+            exchange(self.comm, &mut self.work.pk1, &h.points)
+        } else {
+            exchange(self.comm, &mut s.u, &h.particles)
+        };
+        self.profile.add(Stage::Exchange, since, bytes);
+    }
+
+    /// Sum of `f` over the particles (`particles`) or the points,
+    /// bitwise the one-rank [`deterministic_sum`] on any rank count.
+    fn sum(&self, particles: bool, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+        let (n, ranges) = if particles {
+            (self.model.particles.len(), &self.partition.particles)
+        } else {
+            (self.model.quadrature.len(), &self.partition.points)
+        };
+        if self.halo.is_some() {
+            sum_over_ranks(self.comm, n, ranges, f)
+        } else {
+            deterministic_sum(n, f)
+        }
     }
 
     /// The range of points this rank computes.
@@ -621,6 +687,10 @@ where
         if self.comm.size() == 1 {
             return;
         }
+        if self.halo.is_some() {
+            self.halo_exchange(s, true);
+            return;
+        }
         let since = Instant::now();
         let damage = update
             && self
@@ -656,6 +726,7 @@ where
         Dim: Dimension<D>,
     {
         let model = self.model;
+        self.halo_exchange(s, false);
         self.stresses(s, kick);
         let mass = &model.particles.mass;
         let half = if kick { 0.5 * self.dt } else { 0.0 };
@@ -684,14 +755,19 @@ where
             + bytes_of(mass);
         let bytes = share_of(bytes, self.own_particles().len(), mass.len());
         self.profile.add(Stage::Forces, since, bytes);
-        if self.comm.size() > 1 {
+        if self.comm.size() > 1 && self.halo.is_none() {
             let t = Instant::now();
             let (comm, ranges) = (self.comm, &self.partition.particles);
             let bytes = share(comm, &mut s.force, ranges) + share(comm, &mut s.v, ranges);
             self.profile.add(Stage::Exchange, t, bytes);
         }
+        let owned = self.own_particles();
+        let whole = self.halo.is_none();
         for l in &model.loads {
             let i = l.particle as usize;
+            if !whole && !owned.contains(&i) {
+                continue;
+            }
             let f = l.force * model.time_functions[l.time_function].at(s.time);
             s.force[i] += f;
             s.v[i] += f * (half / mass[i]);
@@ -780,7 +856,7 @@ where
         // their entries (the same cut on every rank), then they exchange.
         let (ranks, rank) = (self.comm.size(), self.comm.rank());
         let cuts = (ranks > 1).then(|| {
-            crate::par::balanced(list.len(), ranks, |k| {
+            crate::par::balanced(list.len(), ranks, 1, |k| {
                 (e.crack_offsets[k + 1] - e.crack_offsets[k]) as usize
                     + (e.jump_by_crack_offsets[k + 1] - e.jump_by_crack_offsets[k]) as usize
                     + 1
@@ -841,12 +917,16 @@ where
         let (t0, th) = (s.time, s.time + half);
         let t1 = self.schedule.time(s.step + 1);
 
-        // Pass 1: kick + drift.
+        // Pass 1: kick + drift (of the rank's own particles when only
+        // the halo is exchanged, else of all).
         let since = Instant::now();
-        s.v.par_iter_mut()
-            .zip(s.u.par_iter_mut())
-            .zip(s.force.par_iter())
-            .zip(mass.par_iter())
+        let whole = self.halo.is_none();
+        let own = if whole { 0..mass.len() } else { self.own_particles() };
+        s.v[own.clone()]
+            .par_iter_mut()
+            .zip(s.u[own.clone()].par_iter_mut())
+            .zip(s.force[own.clone()].par_iter())
+            .zip(mass[own.clone()].par_iter())
             .with_min_len(MIN_LEN)
             .for_each(|(((v, u), f), &m)| {
                 *v += f * (half / m);
@@ -864,40 +944,60 @@ where
             });
         // Prescribed velocities at t + dt/2; the reaction of the first half
         // kick enters the external work (trapezoidal rule on dt v_half . g).
-        let mut work = 0.0;
-        for k in 0..model.prescribed.len() {
+        // The work's terms are summed in this order at the end of the step
+        // (on many ranks each by its particle's owner, the others adding 0).
+        let (np, nl) = (model.prescribed.len(), model.loads.len());
+        let mut terms = vec![0.0; 2 * np + nl];
+        for k in 0..np {
             let p = model.prescribed[k];
             let (i, c) = (p.particle as usize, p.component as usize);
+            if !own.contains(&i) {
+                continue;
+            }
             let vbc = self.prescribed_velocity(k, th);
             let v_free = s.v[i][c];
             let v_n = v_free - half * s.force[i][c] / mass[i];
             let reaction = mass[i] * (vbc - v_n) / half - s.force[i][c];
             s.u[i][c] += dt * (vbc - v_free);
             s.v[i][c] = vbc;
-            work += half * vbc * reaction;
+            terms[k] = half * vbc * reaction;
         }
-        for l in &model.loads {
+        for (j, l) in model.loads.iter().enumerate() {
+            if !own.contains(&(l.particle as usize)) {
+                continue;
+            }
             let factor = 0.5 * (tfs[l.time_function].at(t0) + tfs[l.time_function].at(t1));
-            work += dt * factor * l.force.dot(&s.v[l.particle as usize]);
+            terms[np + j] = dt * factor * l.force.dot(&s.v[l.particle as usize]);
         }
         let c = &s.cracks;
         let bytes = 2 * (bytes_of(&s.v) + bytes_of(&s.u) + bytes_of(&c.v) + bytes_of(&c.u))
             + bytes_of(&s.force)
             + bytes_of(&c.force)
             + bytes_of(mass);
+        let bytes = share_of(bytes, own.len(), mass.len());
         self.profile.add(Stage::KickDrift, since, bytes);
 
         // Passes 2 and 3 at the new time.
         s.time = t1;
         self.compute_forces(s, true);
-        for k in 0..model.prescribed.len() {
+        for k in 0..np {
             let p = model.prescribed[k];
             let (i, c) = (p.particle as usize, p.component as usize);
+            if !own.contains(&i) {
+                continue;
+            }
             let v_half = self.prescribed_velocity(k, th);
             let vbc = self.prescribed_velocity(k, t1);
             let reaction = mass[i] * (vbc - v_half) / half - s.force[i][c];
             s.v[i][c] = vbc;
-            work += half * v_half * reaction;
+            terms[np + nl + k] = half * v_half * reaction;
+        }
+        if !whole {
+            self.comm.sum_owned(&mut terms);
+        }
+        let mut work = 0.0;
+        for t in terms {
+            work += t;
         }
         s.external_work += work;
         s.step += 1;
@@ -1029,7 +1129,7 @@ where
         let model = self.model;
         let mass = &model.particles.mass;
         let c = &s.cracks;
-        let kinetic = deterministic_sum(mass.len(), |i| 0.5 * mass[i] * s.v[i].norm_squared())
+        let kinetic = self.sum(true, |i| 0.5 * mass[i] * s.v[i].norm_squared())
             + (0..c.list.len())
                 .map(|k| 0.5 * mass[c.list[k].particle as usize] * c.v[k].norm_squared())
                 .sum::<f64>();
@@ -1039,7 +1139,7 @@ where
         let recoverable = c.recoverable();
         let strain = bulk + recoverable;
         let dissipated_cohesive = c.cohesive_work - recoverable;
-        let dissipated_damage = deterministic_sum(s.damage_work.len(), |k| s.damage_work[k]);
+        let dissipated_damage = self.sum(false, |k| s.damage_work[k]);
         let dissipated = dissipated_damage + dissipated_cohesive;
         let total = kinetic + strain + dissipated;
         let scale = [kinetic, strain, s.initial_energy, s.external_work.abs(), dissipated]
@@ -1065,8 +1165,7 @@ where
     where
         Dim: Dimension<D>,
     {
-        (self.energy_of == Some(s.time.to_bits()))
-            .then(|| deterministic_sum(self.point_energies.len(), |k| self.point_energies[k]))
+        (self.energy_of == Some(s.time.to_bits())).then(|| self.sum(false, |k| self.point_energies[k]))
     }
 
     /// Bulk strain energy of the state by a pass over the points that
@@ -1079,7 +1178,7 @@ where
     {
         let model = self.model;
         let q = &model.quadrature;
-        deterministic_sum(q.len(), |k| {
+        self.sum(false, |k| {
             let e = green_lagrange(&self.gradient(s, k));
             point_energy(
                 q.weight[k],
@@ -1112,6 +1211,9 @@ where
         Dim: Dimension<D>,
     {
         let mass = &self.model.particles.mass;
+        if self.halo.is_some() {
+            return vector_sum_over_ranks(self.comm, mass.len(), &self.partition.particles, |i| s.v[i] * mass[i]);
+        }
         deterministic_vector_sum(mass.len(), |i| s.v[i] * mass[i])
     }
 }
