@@ -281,6 +281,9 @@ impl Partition {
 
     /// Ranges for `ranks` ranks, balanced by stored entries: the stress
     /// pass streams a point's row, the force pass a particle's column.
+    /// Without fracture (the halo exchange: each rank sums its own
+    /// entries) the cuts fall on multiples of the reduction chunk, so that
+    /// a rank's sums are whole chunks of the one-rank sum (solver::CHUNK).
     pub fn new<const D: usize>(model: &Model<D>, ranks: usize) -> Self
     where
         Dim: Dimension<D>,
@@ -288,11 +291,10 @@ impl Partition {
         let q = &model.quadrature;
         let rows = &q.rows;
         let cols = &q.by_particle;
+        let align = if model.fracture.is_none() { CHUNK } else { 1 };
         Partition {
-            // Cut at multiples of the reduction chunk: a rank's sums are
-            // then whole chunks of the one-rank sum (solver::CHUNK).
-            particles: balanced(model.particles.len(), ranks.max(1), CHUNK, |i| cols.range(i).len() + 1),
-            points: balanced(q.len(), ranks.max(1), CHUNK, |p| rows.range(p).len() + 1),
+            particles: balanced(model.particles.len(), ranks.max(1), align, |i| cols.range(i).len() + 1),
+            points: balanced(q.len(), ranks.max(1), align, |p| rows.range(p).len() + 1),
         }
     }
 
