@@ -413,7 +413,10 @@ fn main_inner(cli: Cli) -> Result<(), Failure> {
         } => {
             let case = load(&args)?;
             let out = out.unwrap_or_else(|| default_out_dir(&case));
-            if let Some(marker) = cpm::run::holds_a_run(&out) {
+            let held = cpm::run::holds_a_run(&out);
+            // Every rank looks before any writes (rank 0 writes once all have).
+            let held_anywhere = comm().any(u32::from(held.is_some())) != 0;
+            if let Some(marker) = held.or_else(|| held_anywhere.then(|| out.clone())) {
                 if !args.force {
                     return Err(Failure::Input(format!(
                         "error: {} holds another run's results ({}); choose another --out, or pass --force to overwrite them",
@@ -657,9 +660,10 @@ where
     if profile {
         print_profile(&s);
     }
-    // A finished run needs no checkpoint: it cannot be resumed.
+    // A finished run needs no checkpoint: it cannot be resumed (the rank
+    // that writes removes it).
     let ck = out.join(cpm::output::checkpoint::FILE);
-    if !keep_checkpoint && ck.exists() {
+    if !keep_checkpoint && comm.is_root() && ck.exists() {
         std::fs::remove_file(&ck)
             .map_err(|e| Failure::Run(format!("error: could not remove {}: {e}", ck.display())))?;
     }

@@ -1,24 +1,25 @@
 //! Many ranks: the communicator (one rank, or MPI ranks with the `mpi`
 //! feature), the partition of particles and quadrature points among the
-//! ranks, and the exchanges that keep every rank's arrays whole.
+//! ranks, the halo, and the exchanges and sums that keep every result
+//! bitwise that of one rank.
 //!
-//! The decomposition: particles and points are sorted along a Morton
-//! curve (model.rs), and each rank owns one contiguous range of each,
-//! balanced by the stored entries its passes stream. A rank computes the
-//! stress pass on its own points and the force pass on its own particles
-//! with the same gather code as one rank; the ranges are then exchanged,
-//! so that every rank holds the whole state, bitwise that of one rank, and
-//! runs the rest of the step (cohesive law, crack checks, insertion,
-//! energies, fragments) on it as one rank would. No result depends on the
-//! rank count: no sum is split across ranks.
+//! Particles and points are sorted along a Morton curve (model.rs), and
+//! each rank owns one contiguous range of each, balanced by the stored
+//! entries its passes stream. A rank computes the stress pass on its own
+//! points and the force pass on its own particles with the same gather
+//! code as one rank. Elastic runs then exchange the halo ([`Halo`]: the
+//! ghosts' displacements and stresses) and sum energies by chunks, each
+//! chunk by its owner ([`sum_over_ranks`]); runs with fracture gather every
+//! rank's ranges to every rank ([`share`]) and run the crack passes on the
+//! whole state, as one rank would. No sum is split across ranks in a new
+//! order, so no result depends on the rank count.
 //!
-//! This is replicated-data decomposition: memory per rank is that of one
-//! rank, and each exchange moves every rank's range to every rank. The
-//! ghost layers a distributed state would need (the halo) are computed by
-//! [`Partition::loads`] for `cpm check`; docs/mpi.md says what is left.
+//! Every rank holds the whole model and whole-sized arrays (memory is not
+//! distributed yet); docs/mpi.md says what is left.
 
 use crate::dim::{Dim, Dimension};
 use crate::model::Model;
+use crate::quadrature::Rows;
 use crate::solver::CHUNK;
 use std::ops::Range;
 
@@ -39,8 +40,6 @@ pub trait Comm: std::fmt::Debug + Sync {
     fn sum_owned(&self, data: &mut [f64]);
     /// Bitwise OR of `flags` over the ranks (every rank gets it).
     fn any(&self, flags: u32) -> u32;
-    /// Maximum of `value` over the ranks.
-    fn max(&self, value: f64) -> f64;
     /// Stops every rank with exit code `code` (after this rank's message
     /// is printed): no rank waits for one that failed.
     fn abort(&self, code: i32) -> !;
@@ -73,9 +72,6 @@ impl Comm for Serial {
     fn sum_owned(&self, _data: &mut [f64]) {}
     fn any(&self, flags: u32) -> u32 {
         flags
-    }
-    fn max(&self, value: f64) -> f64 {
-        value
     }
     fn abort(&self, code: i32) -> ! {
         std::process::exit(code)
@@ -195,13 +191,6 @@ impl Comm for Mpi {
         world().all_reduce_into(&flags, &mut out, SystemOperation::bitwise_or());
         out
     }
-    fn max(&self, value: f64) -> f64 {
-        use mpi::collective::SystemOperation;
-        use mpi::traits::*;
-        let mut out = 0f64;
-        world().all_reduce_into(&value, &mut out, SystemOperation::max());
-        out
-    }
     fn abort(&self, code: i32) -> ! {
         use mpi::traits::*;
         world().abort(code)
@@ -303,16 +292,6 @@ impl Partition {
         self.particles.len()
     }
 
-    /// The owner of particle `i`.
-    fn particle_owner(&self, i: usize) -> usize {
-        self.particles.partition_point(|r| r.end <= i)
-    }
-
-    /// The owner of point `p`.
-    fn point_owner(&self, p: usize) -> usize {
-        self.points.partition_point(|r| r.end <= p)
-    }
-
     /// What each rank owns, its ghosts and the bytes it would exchange.
     pub fn loads<const D: usize>(&self, model: &Model<D>) -> Vec<RankLoad>
     where
@@ -326,20 +305,8 @@ impl Partition {
         (0..self.ranks())
             .map(|k| {
                 let (pr, qr) = (self.particles[k].clone(), self.points[k].clone());
-                let mut ghost_particles: Vec<u32> = qr
-                    .clone()
-                    .flat_map(|p| rows.range(p).map(|e| rows.index[e]))
-                    .filter(|&i| self.particle_owner(i as usize) != k)
-                    .collect();
-                ghost_particles.sort_unstable();
-                ghost_particles.dedup();
-                let mut ghost_points: Vec<u32> = pr
-                    .clone()
-                    .flat_map(|i| cols.range(i).map(|e| cols.index[e]))
-                    .filter(|&p| self.point_owner(p as usize) != k)
-                    .collect();
-                ghost_points.sort_unstable();
-                ghost_points.dedup();
+                let ghost_particles = ghosts(rows, qr.clone(), &pr);
+                let ghost_points = ghosts(cols, pr.clone(), &qr);
                 let entries = qr.clone().map(|p| rows.range(p).len()).sum::<usize>()
                     + pr.clone().map(|i| cols.range(i).len()).sum::<usize>();
                 RankLoad {
@@ -354,6 +321,19 @@ impl Partition {
             })
             .collect()
     }
+}
+
+/// The columns that the rows `of` of `rows` reference outside `own`,
+/// sorted, each once: a rank's ghosts (the particles its points' rows read,
+/// or the points its particles' columns gather).
+fn ghosts<const D: usize>(rows: &Rows<D>, of: Range<usize>, own: &Range<usize>) -> Vec<u32> {
+    let mut v: Vec<u32> = of
+        .flat_map(|r| rows.range(r).map(|e| rows.index[e]))
+        .filter(|&i| !own.contains(&(i as usize)))
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    v
 }
 
 /// Which entries a rank sends to and receives from each rank in a halo exchange.
@@ -388,28 +368,10 @@ impl Halo {
         let ranks = part.ranks();
         // needs[k]: what rank k reads of other ranks, sorted.
         let particle_needs: Vec<Vec<u32>> = (0..ranks)
-            .map(|k| {
-                let mut v: Vec<u32> = part.points[k]
-                    .clone()
-                    .flat_map(|p| rows.range(p).map(|e| rows.index[e]))
-                    .filter(|&i| !part.particles[k].contains(&(i as usize)))
-                    .collect();
-                v.sort_unstable();
-                v.dedup();
-                v
-            })
+            .map(|k| ghosts(rows, part.points[k].clone(), &part.particles[k]))
             .collect();
         let point_needs: Vec<Vec<u32>> = (0..ranks)
-            .map(|k| {
-                let mut v: Vec<u32> = part.particles[k]
-                    .clone()
-                    .flat_map(|i| cols.range(i).map(|e| cols.index[e]))
-                    .filter(|&p| !part.points[k].contains(&(p as usize)))
-                    .collect();
-                v.sort_unstable();
-                v.dedup();
-                v
-            })
+            .map(|k| ghosts(cols, part.particles[k].clone(), &part.points[k]))
             .collect();
         let exchange = |needs: &[Vec<u32>], owned: &[Range<usize>]| Exchange {
             send: (0..ranks)
