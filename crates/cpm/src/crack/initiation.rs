@@ -75,6 +75,39 @@ pub struct Candidate<const D: usize> {
     pub fast_tip: Option<(Tip<D>, bool)>,
 }
 
+impl<const D: usize> Candidate<D> {
+    /// Doubles per candidate in [`Candidate::write_flat`].
+    pub const FLAT: usize = 4 + 5 * D;
+
+    /// The candidate as `FLAT` doubles (for an exchange between ranks;
+    /// [`Candidate::read_flat`] gives it back bit for bit).
+    pub fn write_flat(&self, out: &mut Vec<f64>) {
+        out.push(self.particle as f64);
+        out.extend_from_slice(self.normal.as_slice());
+        out.extend_from_slice(self.traction.as_slice());
+        out.push(f64::from(u8::from(self.from_tip.is_some())));
+        out.extend_from_slice(self.from_tip.unwrap_or_else(SVector::zeros).as_slice());
+        out.push(f64::from(u8::from(self.fast_tip.is_some())));
+        let ((end, dir), meets) = self.fast_tip.unwrap_or(((SVector::zeros(), SVector::zeros()), false));
+        out.extend_from_slice(end.as_slice());
+        out.extend_from_slice(dir.as_slice());
+        out.push(f64::from(u8::from(meets)));
+    }
+
+    /// A candidate from `FLAT` doubles written by [`Candidate::write_flat`].
+    pub fn read_flat(x: &[f64]) -> Self {
+        let v = |k: usize| SVector::<f64, D>::from_column_slice(&x[k..k + D]);
+        let (n, t, f, g) = (1, 1 + D, 1 + 2 * D, 2 + 3 * D);
+        Candidate {
+            particle: x[0] as usize,
+            normal: v(n),
+            traction: v(t),
+            from_tip: (x[f] != 0.0).then(|| v(f + 1)),
+            fast_tip: (x[g] != 0.0).then(|| ((v(g + 1), v(g + 1 + D)), x[g + 1 + 2 * D] != 0.0)),
+        }
+    }
+}
+
 /// The reach of a crack tip, in support radii of the particle that may
 /// continue it: beyond one radius, since every particle closer to a
 /// segment is cut by it and holds its enrichment.
@@ -330,6 +363,7 @@ pub fn candidates<const D: usize, C: Fn(usize) -> SMatrix<f64, D, D> + Sync>(
     kappa: &mut [f64],
     cracks: &Cracks<D>,
     tips: Option<&Tips<D>>,
+    particles: std::ops::Range<usize>,
 ) -> Vec<Candidate<D>>
 where
     Dim: Dimension<D>,
@@ -342,11 +376,13 @@ where
         crate::case::Damage::Mazars { a, b, eps0, .. } => Some(crate::material::damage::Mazars { a, b, eps0 }),
         crate::case::Damage::None => None,
     };
-    kappa
+    let first = particles.start;
+    kappa[particles]
         .par_iter_mut()
         .enumerate()
         .with_min_len(512)
-        .filter_map(|(i, k)| {
+        .filter_map(|(j, k)| {
+            let i = first + j;
             if !cracks.can_crack(i) {
                 return None;
             }
@@ -671,6 +707,50 @@ where
 mod tests {
     use super::principal;
     use nalgebra::{Matrix2, Matrix3};
+
+    /// Candidates travel between ranks as doubles and come back bit for
+    /// bit, with and without a tip and a fast tip.
+    #[test]
+    fn a_candidate_round_trips_through_doubles() {
+        use super::Candidate;
+        use nalgebra::Vector2;
+        let v = |a: f64, b: f64| Vector2::new(a, b);
+        let cases = [
+            Candidate {
+                particle: 12345,
+                normal: v(0.6, -0.8),
+                traction: v(1.0e8 / 3.0, -2.5e7),
+                from_tip: None,
+                fast_tip: None,
+            },
+            Candidate {
+                particle: 7,
+                normal: v(-1.0, 0.0),
+                traction: v(0.1, 0.2),
+                from_tip: Some(v(1e-3, -2e-3)),
+                fast_tip: Some(((v(3.0, 4.0), v(0.0, 1.0)), true)),
+            },
+            Candidate {
+                particle: 0,
+                normal: v(0.0, 1.0),
+                traction: v(-0.0, 5.0),
+                from_tip: Some(v(0.0, 0.0)),
+                fast_tip: Some(((v(-1.0, 2.0), v(1.0, 0.0)), false)),
+            },
+        ];
+        for c in cases {
+            let mut flat = Vec::new();
+            c.write_flat(&mut flat);
+            assert_eq!(flat.len(), Candidate::<2>::FLAT);
+            let back = Candidate::<2>::read_flat(&flat);
+            assert_eq!(back.particle, c.particle);
+            assert_eq!(back.from_tip, c.from_tip);
+            assert_eq!(back.fast_tip, c.fast_tip);
+            for (a, b) in [(back.normal, c.normal), (back.traction, c.traction)] {
+                assert!(a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()));
+            }
+        }
+    }
 
     #[test]
     fn principal_value_and_direction() {

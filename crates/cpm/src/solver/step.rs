@@ -14,7 +14,7 @@ use super::state::{Energy, State};
 use super::timestep::Schedule;
 use super::{deterministic_sum, deterministic_vector_sum};
 use crate::crack::enrichment::Enrichment;
-use crate::crack::initiation::{apply_rules, candidates, Tips};
+use crate::crack::initiation::{apply_rules, candidates, Candidate, Tips};
 use crate::crack::{insert, seed_notches};
 use crate::dim::{Dim, Dimension};
 use crate::material::damage::Mazars;
@@ -30,6 +30,28 @@ static SERIAL: Serial = Serial;
 
 /// Particles or points per parallel task: large enough to amortise scheduling.
 const MIN_LEN: usize = 512;
+
+/// Every rank's crack candidates, in rank order (the ranks' particle
+/// ranges ascend: particle order, as one rank finds them), and the bytes
+/// received.
+fn gather_candidates<const D: usize>(comm: &dyn Comm, mine: &[Candidate<D>]) -> (Vec<Candidate<D>>, usize) {
+    let (n, rank) = (comm.size(), comm.rank());
+    let mut counts = vec![0.0; n];
+    counts[rank] = mine.len() as f64;
+    comm.all_gather_blocks(&mut counts, &vec![1; n]);
+    let per = Candidate::<D>::FLAT;
+    let counts: Vec<usize> = counts.iter().map(|&c| c as usize * per).collect();
+    let before: usize = counts[..rank].iter().sum();
+    let mut all = vec![0.0; counts.iter().sum()];
+    let mut own = Vec::with_capacity(mine.len() * per);
+    for c in mine {
+        c.write_flat(&mut own);
+    }
+    all[before..before + own.len()].copy_from_slice(&own);
+    comm.all_gather_blocks(&mut all, &counts);
+    let bytes = (all.len() - own.len()) * 8;
+    (all.chunks(per).map(Candidate::read_flat).collect(), bytes)
+}
 
 /// `bytes` times the fraction `own / all` (a rank's share of a pass's arrays).
 fn share_of(bytes: usize, own: usize, all: usize) -> usize {
@@ -1035,6 +1057,9 @@ where
                         pk1[q] * f.transpose() / determinant(&f)
                     }
                 };
+                // On many ranks each checks its own particles; the
+                // candidates are gathered in particle order.
+                let own = self.own_particles();
                 let found = candidates(
                     model,
                     criterion,
@@ -1044,6 +1069,7 @@ where
                     &mut s.kappa_particle,
                     &s.cracks,
                     self.tips.as_ref(),
+                    own,
                 );
                 let t = &model.quadrature.by_particle;
                 let mut bytes = bytes_of(&t.offsets)
@@ -1054,7 +1080,19 @@ where
                 if self.wants.1 {
                     bytes += bytes_of(&self.strain);
                 }
+                let bytes = share_of(bytes, self.own_particles().len(), model.particles.len());
                 self.profile.add(Stage::CrackCheck, since, bytes);
+                let found = if self.comm.size() > 1 {
+                    let since = Instant::now();
+                    let ranges = &self.partition.particles;
+                    let mut bytes = share(self.comm, &mut s.kappa_particle, ranges);
+                    let (found, b) = gather_candidates(self.comm, &found);
+                    bytes += b;
+                    self.profile.add(Stage::Exchange, since, bytes);
+                    found
+                } else {
+                    found
+                };
                 let since = Instant::now();
                 if !found.is_empty() {
                     let accepted = apply_rules(model, &s.cracks, found, s.time);
