@@ -420,3 +420,60 @@ fn a_sweep_on_3_ranks_writes_the_table_of_one() {
     assert_eq!(said.matches("already finished").count(), 6, "{said}");
     assert_eq!(rows, sweep_rows(&three));
 }
+
+/// SIGTERM to one rank only (as a batch system may send it): every rank
+/// stops at the same step, rank 0 writes the checkpoint, the ranks exit 3
+/// and so does mpirun.
+#[test]
+fn sigterm_to_one_rank_stops_every_rank_with_exit_3() {
+    let case = examples().join("strip-damage-stability.toml");
+    let dir = temp_dir("term-one");
+    let log = temp_dir("term-one-log").join("said.txt");
+    let file = std::fs::File::create(&log).unwrap();
+    let args = [
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--threads",
+        "1",
+    ];
+    let mut child = command(2, &args)
+        .stdout(file.try_clone().unwrap())
+        .stderr(file)
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while std::fs::read_to_string(dir.join("history.csv")).map_or(0, |h| h.lines().count()) < 3
+        && t0.elapsed().as_secs() < 120
+    {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let ranks = children(child.id());
+    assert_eq!(ranks.len(), 2, "mpirun's children: {ranks:?}");
+    let _ = Command::new("kill").args(["-TERM", &ranks[1].to_string()]).status();
+    // A rank that stopped alone would leave the other waiting for ever:
+    // give them 60 s, then kill the job and fail.
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if t0.elapsed().as_secs() > 60 {
+            let mut kill = Command::new("kill");
+            kill.arg("-KILL").arg(child.id().to_string());
+            for r in &ranks {
+                kill.arg(r.to_string());
+            }
+            let _ = kill.status();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let said = std::fs::read_to_string(&log).unwrap_or_default();
+    let status = status.unwrap_or_else(|| panic!("the ranks did not stop within 60 s of the signal: {said}"));
+    assert_eq!(status.code(), Some(3), "{said}");
+    assert!(said.contains("interrupted at step"), "{said}");
+    assert!(dir.join("checkpoint.bin").is_file(), "no checkpoint: {said}");
+}
