@@ -20,7 +20,7 @@
 use crate::dim::{Dim, Dimension};
 use crate::model::Model;
 use crate::quadrature::Rows;
-use crate::solver::CHUNK;
+use rayon::prelude::*;
 use std::ops::Range;
 
 /// The ranks a run is spread over.
@@ -200,6 +200,23 @@ impl Comm for Mpi {
     }
 }
 
+/// Entries per chunk of a deterministic reduction (the ranks' ranges are
+/// cut at multiples of it, so that each chunk is one rank's: below).
+pub(crate) const CHUNK: usize = 2048;
+
+/// The sums of the chunks `chunks` of `f(i)`, `i in 0..n`, each summed in
+/// index order (in parallel over the chunks).
+pub(crate) fn chunk_sums<T, F>(n: usize, chunks: std::ops::Range<usize>, f: F) -> Vec<T>
+where
+    T: std::iter::Sum<T> + Send,
+    F: Fn(usize) -> T + Sync,
+{
+    chunks
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
+        .collect()
+}
+
 /// Which contiguous range of particles and of quadrature points each rank owns.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Partition {
@@ -272,7 +289,7 @@ impl Partition {
     /// pass streams a point's row, the force pass a particle's column.
     /// Without fracture (the halo exchange: each rank sums its own
     /// entries) the cuts fall on multiples of the reduction chunk, so that
-    /// a rank's sums are whole chunks of the one-rank sum (solver::CHUNK).
+    /// a rank's sums are whole chunks of the one-rank sum ([`CHUNK`]).
     pub fn new<const D: usize>(model: &Model<D>, ranks: usize) -> Self
     where
         Dim: Dimension<D>,
@@ -425,16 +442,9 @@ pub fn sum_over_ranks<F>(comm: &dyn Comm, n: usize, ranges: &[Range<usize>], f: 
 where
     F: Fn(usize) -> f64 + Sync,
 {
-    gathered_chunk_sums(
-        comm,
-        n,
-        ranges,
-        |c| crate::solver::chunk_sums::<f64, _>(n, c, &f),
-        1,
-        |x| x[0],
-    )
-    .iter()
-    .sum()
+    gathered_chunk_sums(comm, n, ranges, |c| chunk_sums::<f64, _>(n, c, &f), 1, |x| x[0])
+        .iter()
+        .sum()
 }
 
 /// The vector form of [`sum_over_ranks`].
@@ -451,7 +461,7 @@ where
         comm,
         n,
         ranges,
-        |c| crate::solver::chunk_sums::<nalgebra::SVector<f64, D>, _>(n, c, &f),
+        |c| chunk_sums::<nalgebra::SVector<f64, D>, _>(n, c, &f),
         D,
         nalgebra::SVector::<f64, D>::from_column_slice,
     )

@@ -10,24 +10,7 @@ pub use state::{Energy, State};
 pub use step::{Stepper, Workspace};
 pub use timestep::{critical_time_step, CriticalStep, Schedule};
 
-use rayon::prelude::*;
-
-/// Entries per chunk of a deterministic reduction (the ranks' ranges are
-/// cut at multiples of it, so that each chunk is one rank's: par.rs).
-pub(crate) const CHUNK: usize = 2048;
-
-/// The sums of the chunks `chunks` of `f(i)`, `i in 0..n`, each summed in
-/// index order (in parallel over the chunks).
-pub(crate) fn chunk_sums<T, F>(n: usize, chunks: std::ops::Range<usize>, f: F) -> Vec<T>
-where
-    T: std::iter::Sum<T> + Send,
-    F: Fn(usize) -> T + Sync,
-{
-    chunks
-        .into_par_iter()
-        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
-        .collect()
-}
+use crate::par::{chunk_sums, CHUNK};
 
 /// Sum of `f(i)` for `i in 0..n`, bitwise the same for any thread count:
 /// fixed chunks are summed in parallel, then the chunk sums in order.

@@ -378,7 +378,7 @@ where
             (comm.size() > 1 && self.model.fracture.is_none()).then(|| Halo::new(self.model, &partition, comm.rank()));
         if self.halo.is_some() {
             // Each rank sums its own entries: whole chunks only (par.rs).
-            let aligned = |r: &Range<usize>, n: usize| r.start % super::CHUNK == 0 || r.start == n;
+            let aligned = |r: &Range<usize>, n: usize| r.start % crate::par::CHUNK == 0 || r.start == n;
             let (n, m) = (self.model.particles.len(), self.model.quadrature.len());
             assert!(
                 partition.particles.iter().all(|r| aligned(r, n)) && partition.points.iter().all(|r| aligned(r, m)),
