@@ -6,7 +6,7 @@
 #![cfg(feature = "mpi")]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::time::{Duration, Instant};
 
 const CPM: &str = env!("CARGO_BIN_EXE_cpm");
@@ -243,6 +243,56 @@ fn children(pid: u32) -> Vec<u32> {
     out
 }
 
+/// SIGKILL to `mpirun` and its ranks (OpenMPI gives each rank its own
+/// process group: they are killed by pid); returns the ranks killed.
+fn kill_job(child: &mut Child) -> Vec<u32> {
+    let ranks = children(child.id());
+    let mut kill = Command::new("kill");
+    kill.arg("-KILL").arg(child.id().to_string());
+    for r in &ranks {
+        kill.arg(r.to_string());
+    }
+    let _ = kill.status();
+    let _ = child.wait();
+    ranks
+}
+
+/// `mpirun -n ranks cpm args...` started, its output into `log`.
+fn spawn_logged(ranks: usize, args: &[&str], log: &Path) -> Child {
+    let file = std::fs::File::create(log).unwrap();
+    command(ranks, args)
+        .stdout(file.try_clone().unwrap())
+        .stderr(file)
+        .spawn()
+        .unwrap()
+}
+
+/// The job's exit status within `secs`, else the job killed and `None`
+/// (a rank left waiting for another would otherwise hang the test).
+fn finish_within(child: &mut Child, secs: u64) -> Option<ExitStatus> {
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return Some(s);
+        }
+        if t0.elapsed().as_secs() > secs {
+            kill_job(child);
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Waits (at most 120 s) until the run in `dir` has written `rows` history rows.
+fn wait_for_rows(dir: &Path, rows: usize) {
+    let t0 = Instant::now();
+    while std::fs::read_to_string(dir.join("history.csv")).map_or(0, |h| h.lines().count()) < rows
+        && t0.elapsed().as_secs() < 120
+    {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 /// A run killed with SIGKILL on 3 ranks (every process of the job) and
 /// resumed on 2 ends with the outputs of an uninterrupted run on 1.
 #[test]
@@ -277,16 +327,8 @@ fn a_run_killed_on_3_ranks_resumes_on_2_to_the_same_bits() {
         std::thread::sleep(Duration::from_millis(5));
     }
     assert!(child.try_wait().unwrap().is_none(), "the run finished before the kill");
-    // OpenMPI gives each rank its own process group: kill them by pid.
-    let ranks = children(child.id());
+    let ranks = kill_job(&mut child);
     assert_eq!(ranks.len(), 3, "mpirun's children: {ranks:?}");
-    let mut kill = Command::new("kill");
-    kill.arg("-KILL").arg(child.id().to_string());
-    for r in &ranks {
-        kill.arg(r.to_string());
-    }
-    let _ = kill.status();
-    child.wait().unwrap();
     let at = cpm::output::checkpoint::Checkpoint::<2>::read(&dir).unwrap().state.time;
     let o = run(2, &["resume", dir.to_str().unwrap(), "--threads", "1"]);
     assert_eq!(o.status.code(), Some(0), "resume on 2 ranks: {}", text(&o));
@@ -304,13 +346,19 @@ fn a_failure_on_the_writing_rank_stops_every_rank_with_its_message() {
     let file = root.join("a-file");
     std::fs::write(&file, "not a directory").unwrap();
     let out = file.join("out");
+    let log = root.join("said.txt");
     let t = Instant::now();
-    let o = run(3, &["run", "--set", "time.end=1e-7", "--out", out.to_str().unwrap()]);
+    let mut child = spawn_logged(
+        3,
+        &["run", "--set", "time.end=1e-7", "--out", out.to_str().unwrap()],
+        &log,
+    );
+    let status = finish_within(&mut child, 30);
     let took = t.elapsed().as_secs_f64();
-    let said = text(&o);
-    assert_eq!(o.status.code(), Some(1), "{said}");
+    let said = std::fs::read_to_string(&log).unwrap_or_default();
+    let status = status.unwrap_or_else(|| panic!("the ranks did not stop within 30 s: {said}"));
+    assert_eq!(status.code(), Some(1), "{said}");
     assert!(said.contains("cannot write") && said.contains("a-file"), "{said}");
-    assert!(took < 30.0, "took {took:.1} s to stop");
     println!("stopped in {took:.1} s");
 }
 
@@ -327,31 +375,25 @@ fn sigterm_checkpoints_every_rank_and_resumes_on_another_count() {
         &["run", case.to_str().unwrap(), "--out", reference.to_str().unwrap()],
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let child = command(
-        2,
-        &[
-            "run",
-            case.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-            "--threads",
-            "1",
-        ],
-    )
-    .stdout(Stdio::piped())
-    .stderr(Stdio::piped())
-    .spawn()
-    .unwrap();
+    let log = root.join("said.txt");
+    let args = [
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--threads",
+        "1",
+    ];
+    let mut child = spawn_logged(2, &args, &log);
     // Once the run is stepping (its history has rows).
-    let t0 = Instant::now();
-    while std::fs::read_to_string(dir.join("history.csv")).map_or(0, |h| h.lines().count()) < 3
-        && t0.elapsed().as_secs() < 120
-    {
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_for_rows(&dir, 3);
     let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
-    let o = child.wait_with_output().unwrap();
-    let said = text(&o);
+    let status = finish_within(&mut child, 60);
+    let said = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(
+        status.is_some(),
+        "the ranks did not stop within 60 s of the signal: {said}"
+    );
     assert!(
         said.contains("interrupted at step") && said.contains("cpm resume"),
         "{said}"
@@ -429,7 +471,6 @@ fn sigterm_to_one_rank_stops_every_rank_with_exit_3() {
     let case = examples().join("strip-damage-stability.toml");
     let dir = temp_dir("term-one");
     let log = temp_dir("term-one-log").join("said.txt");
-    let file = std::fs::File::create(&log).unwrap();
     let args = [
         "run",
         case.to_str().unwrap(),
@@ -438,42 +479,50 @@ fn sigterm_to_one_rank_stops_every_rank_with_exit_3() {
         "--threads",
         "1",
     ];
-    let mut child = command(2, &args)
-        .stdout(file.try_clone().unwrap())
-        .stderr(file)
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    while std::fs::read_to_string(dir.join("history.csv")).map_or(0, |h| h.lines().count()) < 3
-        && t0.elapsed().as_secs() < 120
-    {
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let mut child = spawn_logged(2, &args, &log);
+    wait_for_rows(&dir, 3);
     let ranks = children(child.id());
     assert_eq!(ranks.len(), 2, "mpirun's children: {ranks:?}");
     let _ = Command::new("kill").args(["-TERM", &ranks[1].to_string()]).status();
-    // A rank that stopped alone would leave the other waiting for ever:
-    // give them 60 s, then kill the job and fail.
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break Some(s);
-        }
-        if t0.elapsed().as_secs() > 60 {
-            let mut kill = Command::new("kill");
-            kill.arg("-KILL").arg(child.id().to_string());
-            for r in &ranks {
-                kill.arg(r.to_string());
-            }
-            let _ = kill.status();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    // A rank that stopped alone would leave the other waiting for ever.
+    let status = finish_within(&mut child, 60);
     let said = std::fs::read_to_string(&log).unwrap_or_default();
     let status = status.unwrap_or_else(|| panic!("the ranks did not stop within 60 s of the signal: {said}"));
     assert_eq!(status.code(), Some(3), "{said}");
     assert!(said.contains("interrupted at step"), "{said}");
     assert!(dir.join("checkpoint.bin").is_file(), "no checkpoint: {said}");
+}
+
+/// Rank 0's run ends long before the others' (a tenth of their simulated
+/// time): its tables then lack their rows, and only the tables rank 0
+/// writes once every rank is done are those of a sweep on one rank.
+#[test]
+fn a_sweep_whose_rank_0_finishes_first_writes_every_row() {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/ring-sweep.toml");
+    let root = temp_dir("sweep-uneven");
+    let args = |dir: &Path| -> Vec<String> {
+        [
+            "sweep",
+            case.to_str().unwrap(),
+            "--vary",
+            "time.end=2.2e-8,2.2e-7,2.2e-7",
+            "--jobs",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let (one, three) = (root.join("one"), root.join("three"));
+    let a = args(&one);
+    let o = run(0, &a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let a = args(&three);
+    let o = run(3, &a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let rows = sweep_rows(&one);
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    assert!(rows.iter().skip(1).all(|r| r.contains(",finished,")), "{rows:?}");
+    assert_eq!(rows, sweep_rows(&three));
 }

@@ -266,6 +266,8 @@ where
     /// ranges (each rank's arrays are valid on its own entries and its
     /// ghosts only, until [`Stepper::gather`]).
     halo: Option<Halo>,
+    /// The external work's terms of a step (prescribed components, loads).
+    work_terms: Vec<f64>,
 }
 
 /// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
@@ -358,6 +360,7 @@ where
             comm: &SERIAL,
             partition: Partition::whole(model),
             halo: None,
+            work_terms: Vec::new(),
         }
     }
 
@@ -978,7 +981,10 @@ where
         // The work's terms are summed in this order at the end of the step
         // (on many ranks each by its particle's owner, the others adding 0).
         let (np, nl) = (model.prescribed.len(), model.loads.len());
-        let mut terms = vec![0.0; 2 * np + nl];
+        // (A buffer kept between steps: no allocation on the step's path.)
+        let mut terms = std::mem::take(&mut self.work_terms);
+        terms.clear();
+        terms.resize(2 * np + nl, 0.0);
         for k in 0..np {
             let p = model.prescribed[k];
             let (i, c) = (p.particle as usize, p.component as usize);
@@ -1027,10 +1033,11 @@ where
             self.comm.sum_owned(&mut terms);
         }
         let mut work = 0.0;
-        for t in terms {
+        for t in &terms {
             work += t;
         }
         s.external_work += work;
+        self.work_terms = terms;
         s.step += 1;
 
         // Crack check on the new stresses.
