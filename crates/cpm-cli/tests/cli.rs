@@ -40,7 +40,7 @@ fn broken_case(dir: &Path, from: &str, to: &str) -> (PathBuf, usize) {
 /// Width, height and RGB pixels of a PNG file.
 fn picture(path: &Path) -> (usize, usize, Vec<[u8; 3]>) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    cpm::output::canvas::decode_png(&bytes).unwrap_or_else(|| panic!("{}: not an RGB PNG", path.display()))
+    cpm::output::plot::decode_png(&bytes).unwrap_or_else(|| panic!("{}: not an RGB PNG", path.display()))
 }
 
 fn stderr(o: &Output) -> String {

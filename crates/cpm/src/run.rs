@@ -519,9 +519,9 @@ impl RunDimension<2> for Dim {
         let frag = frag.unwrap_or_else(|| identify(model, s));
         let field = crate::output::fields::picture_values(stepper, s, case.picture_field());
         let min = model.fracture.as_ref().map(|f| f.min_particles);
-        let png =
+        let picture =
             crate::output::pictures::final_state(model, s, &frag, min.unwrap_or(1), field.as_ref(), &summary.case);
-        crate::output::report::write(&png, min, summary, out)
+        crate::output::report::write(picture, min, summary, out)
     }
 }
 
@@ -542,8 +542,8 @@ impl RunDimension<3> for Dim {
     ) -> Result<(), OutputError> {
         let model = stepper.model();
         let (values, name) = crate::output::fields::picture_values_3d(stepper, s, case.picture_field());
-        let png = crate::output::pictures::solid_view(model, s, &values, name, &summary.case);
-        crate::output::report::write(&png, None, summary, out)
+        let picture = crate::output::pictures::solid_view(model, s, &values, name, &summary.case);
+        crate::output::report::write(picture, None, summary, out)
     }
 }
 

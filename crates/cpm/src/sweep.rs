@@ -774,8 +774,8 @@ fn write_report(sweep: &Sweep, specs: &[RunSpec], out: &Path) -> Result<(), Outp
     } else {
         format!("{x_key} (point index)")
     };
-    let png = crate::output::pictures::sweep(&x_title, &size, &count, &size_laws, &count_laws, log);
-    write_atomic(&out.join(SWEEP_PNG), &png)?;
+    let picture = crate::output::pictures::sweep(&x_title, &size, &count, &size_laws, &count_laws, log);
+    crate::output::plot::write_picture(&out.join(SWEEP_PNG), picture)?;
 
     let g = |x: f64| if x.is_finite() { format!("{x:.4e}") } else { "-".into() };
     let mut r = String::new();

@@ -2,11 +2,11 @@
 //! Every whole-file write goes to a temporary name and is renamed into
 //! place, so an interrupted run never leaves a half-written file.
 
-pub mod canvas;
 pub mod checkpoint;
 pub mod fields;
 pub mod history;
 pub mod pictures;
+pub mod plot;
 pub mod report;
 pub mod summary;
 pub mod vtk;

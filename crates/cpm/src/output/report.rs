@@ -3,6 +3,7 @@
 //! `fragment_sizes.png`).
 
 use super::pictures;
+use super::plot::{write_picture, Picture, PictureError};
 use super::summary::Summary;
 use super::{write_atomic, OutputError};
 use std::fmt::Write as _;
@@ -27,28 +28,29 @@ pub fn table(r: &mut String, head: &[&str], rows: &[Vec<String>]) {
 }
 
 /// Writes the pictures and `report.md` of a finished run into `out`:
-/// `final_state` is the picture of the final state (PNG); `min_particles`
+/// `final_state` is the picture of the final state; `min_particles`
 /// the smallest fragment counted in sizes, given when the run had a
 /// fracture model.
 pub fn write(
-    final_state: &[u8],
+    final_state: Result<Picture, PictureError>,
     min_particles: Option<usize>,
     summary: &Summary,
     out: &Path,
 ) -> Result<(), OutputError> {
     let (fracture, min) = (min_particles.is_some(), min_particles.unwrap_or(1));
-    write_atomic(&out.join(FINAL_STATE_PNG), final_state)?;
+    write_picture(&out.join(FINAL_STATE_PNG), final_state)?;
     let sizes = summary
         .fragments
         .as_ref()
         .and_then(|f| pictures::size_distribution(f, &format!("{}: fragment sizes", summary.case)));
-    if let Some(png) = &sizes {
-        write_atomic(&out.join(SIZES_PNG), png)?;
+    let with_sizes = sizes.is_some();
+    if let Some(picture) = sizes {
+        write_picture(&out.join(SIZES_PNG), picture)?;
     }
     // history.png from the history the run wrote (whole rows only).
     let history = std::fs::read_to_string(out.join("history.csv")).unwrap_or_default();
-    if let Some(png) = pictures::history(&history, fracture, &summary.case) {
-        write_atomic(&out.join(HISTORY_PNG), &png)?;
+    if let Some(picture) = pictures::history(&history, fracture, &summary.case) {
+        write_picture(&out.join(HISTORY_PNG), picture)?;
     }
     let g = |x: f64| format!("{x:.4e}");
     let mut r = String::new();
@@ -180,7 +182,7 @@ pub fn write(
         if let Some(w) = pictures::too_few_for_a_fit(f) {
             let _ = writeln!(r, "**Warning: {w}.**\n");
         }
-        if sizes.is_some() {
+        if with_sizes {
             let _ = writeln!(r, "![fragment sizes]({SIZES_PNG})\n");
         }
     }
