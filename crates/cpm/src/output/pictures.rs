@@ -6,8 +6,8 @@
 //! the varied parameter with the analytic laws.
 
 use super::plot::{
-    centred_text, chart, label, legend, legend_origin, line, render, rgb, right_text, text, Drawn, Figure, Frame,
-    Picture, PictureError, Rgb, BLACK, GREY, PALETTE, WHITE,
+    anchored_text, chart, label, legend, legend_origin, line, render, rgb, text, Drawn, Figure, Frame, HPos, Picture,
+    PictureError, Rgb, VPos, BLACK, GREY, PALETTE, WHITE,
 };
 use crate::fragments::{FragmentSummary, Fragmentation};
 use crate::model::Model;
@@ -129,8 +129,20 @@ fn colour_bar<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, name: &str, lo:
         let t = (x - x0) as f64 / (x1 - x0) as f64;
         root.draw(&Rectangle::new([(x, y0), (x + 1, y1)], rgb(heat(t)).filled()))?;
     }
-    centred_text(root, (x0 + x1) / 2, y0 - 20, name, 14.0, BLACK)?;
-    right_text(root, x0 - 8, (y0 + y1) / 2, &label(lo), 14.0, BLACK)?;
+    anchored_text(
+        root,
+        ((x0 + x1) / 2, y0 - 20),
+        name,
+        (14.0, BLACK),
+        (HPos::Center, VPos::Top),
+    )?;
+    anchored_text(
+        root,
+        (x0 - 8, (y0 + y1) / 2),
+        &label(lo),
+        (14.0, BLACK),
+        (HPos::Right, VPos::Center),
+    )?;
     text(root, x1 + 8, y0 - 2, &label(hi), 14.0, BLACK)
 }
 

@@ -8,7 +8,8 @@
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::text_anchor::Pos;
+pub use plotters::style::text_anchor::{HPos, VPos};
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];
@@ -197,33 +198,20 @@ pub fn text<DB: DrawingBackend>(
     px: f64,
     colour: Rgb,
 ) -> Drawn<DB> {
-    root.draw(&Text::new(s.to_string(), (x, y), font(px, colour)))
+    anchored_text(root, (x, y), s, (px, colour), (HPos::Left, VPos::Top))
 }
 
-/// Draws `s` centred horizontally on `x`, its top at `y`.
-pub fn centred_text<DB: DrawingBackend>(
+/// Draws `s` in the font `(pixels, colour)` with the point `anchor` of
+/// its box (left, centre or right; top, centre or bottom) at `at`.
+pub fn anchored_text<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    x: i32,
-    y: i32,
+    at: (i32, i32),
     s: &str,
-    px: f64,
-    colour: Rgb,
+    (px, colour): (f64, Rgb),
+    anchor: (HPos, VPos),
 ) -> Drawn<DB> {
-    let style = font(px, colour).pos(Pos::new(HPos::Center, VPos::Top));
-    root.draw(&Text::new(s.to_string(), (x, y), style))
-}
-
-/// Draws `s` ending at `x` (right-aligned), its middle at `y`.
-pub fn right_text<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    x: i32,
-    y: i32,
-    s: &str,
-    px: f64,
-    colour: Rgb,
-) -> Drawn<DB> {
-    let style = font(px, colour).pos(Pos::new(HPos::Right, VPos::Center));
-    root.draw(&Text::new(s.to_string(), (x, y), style))
+    let style = font(px, colour).pos(Pos::new(anchor.0, anchor.1));
+    root.draw(&Text::new(s.to_string(), at, style))
 }
 
 /// A straight line of `width` pixels.
