@@ -13,6 +13,20 @@ use crate::neighbours::{morton_key, CellList};
 use crate::quadrature::{ContourFn, Quadrature, QuadratureError};
 use nalgebra::SVector;
 
+/// Enrichments (crack lines) a particle may hold. A particle cracks only
+/// while it holds none; the enrichment code handles more than one (a
+/// particle cut by two cracks), but 2 measured no better without
+/// branching: B9 still did not branch (tip 0.91 c_R, cleaner path), the
+/// B5 ring gave 197 fragments instead of 190, B8's angle moved from 65.6
+/// to 61.6 degrees, and the step shrinks by sqrt(2/3). See docs/fracture.md.
+pub const MAX_ENRICHMENTS: usize = 1;
+
+/// Enrichments a particle may hold under tip branching: near a branch
+/// point a particle is cut by the crack that arrived and by both branches
+/// (with fewer, the branch inserted second lacks its jump where the first
+/// took the particle, and the two grow unlike; docs/fracture.md, B9).
+pub const ENRICHMENTS_WITH_BRANCHING: usize = 3;
+
 /// Particle data (structure of arrays), sorted along a Morton curve for locality.
 #[derive(Debug, Clone)]
 pub struct Particles<const D: usize> {
@@ -153,8 +167,8 @@ pub struct FractureModel {
     /// Least half length of a crack segment (m); 0: a segment spans the
     /// support of its particle (see [`FractureModel::segment_half_length`]).
     pub min_segment_half_length: f64,
-    /// Enrichments (crack lines) a particle may hold: [`crate::crack::MAX_ENRICHMENTS`],
-    /// or [`crate::crack::ENRICHMENTS_WITH_BRANCHING`] with branching.
+    /// Enrichments (crack lines) a particle may hold: [`MAX_ENRICHMENTS`],
+    /// or [`ENRICHMENTS_WITH_BRANCHING`] with branching.
     pub enrichments: usize,
 }
 
@@ -721,9 +735,9 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
             min_particles: f.fragments.min_particles,
             branching,
             enrichments: if branching.is_some() {
-                crate::crack::ENRICHMENTS_WITH_BRANCHING
+                ENRICHMENTS_WITH_BRANCHING
             } else {
-                crate::crack::MAX_ENRICHMENTS
+                MAX_ENRICHMENTS
             },
         }
     });

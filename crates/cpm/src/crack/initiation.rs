@@ -1,6 +1,5 @@
 //! Crack initiation and the cracking rules (MODEL.md 4.2, 4.4).
 
-use super::obscuration::Zones;
 use super::{lift, tangent_of, CrackKind, Cracks, NONE};
 use crate::case::Criterion;
 use crate::dim::{Dim, Dimension};
@@ -686,7 +685,7 @@ where
         };
         if kind == CrackKind::Nucleation {
             if let Some(z) = &zones {
-                let c = centres.get_or_insert_with(|| Zones::centres(cracks));
+                let c = centres.get_or_insert_with(|| cracks.zone_centres());
                 if z.covers(c, &x, t) {
                     continue;
                 }

@@ -28,19 +28,7 @@ pub const NONE: u32 = u32::MAX;
 /// Two normals count as parallel above this |cos| (20 degrees).
 pub const PARALLEL_COS: f64 = 0.94;
 
-/// Enrichments (crack lines) a particle may hold. A particle cracks only
-/// while it holds none; the enrichment code handles more than one (a
-/// particle cut by two cracks), but 2 measured no better without
-/// branching: B9 still did not branch (tip 0.91 c_R, cleaner path), the
-/// B5 ring gave 197 fragments instead of 190, B8's angle moved from 65.6
-/// to 61.6 degrees, and the step shrinks by sqrt(2/3). See docs/fracture.md.
-pub const MAX_ENRICHMENTS: usize = 1;
-
-/// Enrichments a particle may hold under tip branching: near a branch
-/// point a particle is cut by the crack that arrived and by both branches
-/// (with fewer, the branch inserted second lacks its jump where the first
-/// took the particle, and the two grow unlike; docs/fracture.md, B9).
-pub const ENRICHMENTS_WITH_BRANCHING: usize = 3;
+pub use crate::model::{ENRICHMENTS_WITH_BRANCHING, MAX_ENRICHMENTS};
 
 /// How a crack came to be.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -192,6 +180,16 @@ pub struct Cracks<const D: usize> {
 }
 
 impl<const D: usize> Cracks<D> {
+    /// Centres and birth times of the obscuration zones: the nucleations
+    /// so far ([`obscuration::Zones`]).
+    pub fn zone_centres(&self) -> Vec<(SVector<f64, D>, f64)> {
+        self.list
+            .iter()
+            .filter(|c| c.kind == CrackKind::Nucleation)
+            .map(|c| (c.point, c.time))
+            .collect()
+    }
+
     /// No cracks in a body of `n` particles.
     pub fn new(n: usize) -> Self {
         Cracks {

@@ -6,7 +6,6 @@
 //! The zones are the nucleation records of the crack list, so they need no
 //! state of their own and restart with the cracks.
 
-use super::{CrackKind, Cracks};
 use crate::case::{Obscuration, WaveSpeed};
 use crate::material::Elastic;
 use nalgebra::SVector;
@@ -41,16 +40,6 @@ impl Zones {
         (self.speed * age.max(0.0)).min(self.max_radius)
     }
 
-    /// Centres and birth times of the zones: the nucleations so far.
-    pub fn centres<const D: usize>(cracks: &Cracks<D>) -> Vec<(SVector<f64, D>, f64)> {
-        cracks
-            .list
-            .iter()
-            .filter(|c| c.kind == CrackKind::Nucleation)
-            .map(|c| (c.point, c.time))
-            .collect()
-    }
-
     /// Whether `x` lies inside one of the zones `centres` at time `t`.
     pub fn covers<const D: usize>(&self, centres: &[(SVector<f64, D>, f64)], x: &SVector<f64, D>, t: f64) -> bool {
         centres.iter().any(|(c, t0)| {
@@ -59,13 +48,18 @@ impl Zones {
         })
     }
 
-    /// Per particle at `positions`: inside a zone at time `t`.
-    pub fn covered<const D: usize>(&self, cracks: &Cracks<D>, positions: &[SVector<f64, D>], t: f64) -> Vec<bool> {
-        let centres = Self::centres(cracks);
+    /// Per particle at `positions`: inside one of the zones `centres`
+    /// ([`super::Cracks::zone_centres`]) at time `t`.
+    pub fn covered<const D: usize>(
+        &self,
+        centres: &[(SVector<f64, D>, f64)],
+        positions: &[SVector<f64, D>],
+        t: f64,
+    ) -> Vec<bool> {
         positions
             .par_iter()
             .with_min_len(256)
-            .map(|x| self.covers(&centres, x, t))
+            .map(|x| self.covers(centres, x, t))
             .collect()
     }
 }
@@ -73,6 +67,7 @@ impl Zones {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::crack::{CrackKind, Cracks};
     use nalgebra::Vector2;
 
     #[test]
@@ -130,7 +125,7 @@ mod tests {
                 extent: [-1.0, 1.0],
             });
         }
-        let c = Zones::centres(&cracks);
+        let c = cracks.zone_centres();
         assert_eq!(c, vec![(Vector2::new(1.0, 0.0), 1e-9), (Vector2::new(4.0, 0.0), 4e-9)]);
         // Per position: inside the zone of a nucleation, not of the notch,
         // the propagation or the cut (radius 0.5 m at t = 1 ms + 1 ns).
@@ -143,7 +138,7 @@ mod tests {
             .map(|&x| Vector2::new(x, 0.0))
             .collect();
         assert_eq!(
-            z.covered(&cracks, &at, 1e-3 + 1e-9),
+            z.covered(&cracks.zone_centres(), &at, 1e-3 + 1e-9),
             vec![false, true, false, false, true, false]
         );
     }

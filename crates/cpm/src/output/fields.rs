@@ -164,7 +164,7 @@ where
             "obscured" => match model.fracture.as_ref().and_then(|f| f.obscuration) {
                 // 1 inside an obscuration zone (no nucleation possible), else 0.
                 Some(z) => z
-                    .covered(cracks, &model.particles.position, s.time)
+                    .covered(&cracks.zone_centres(), &model.particles.position, s.time)
                     .into_iter()
                     .map(|b| if b { 1.0 } else { 0.0 })
                     .collect(),

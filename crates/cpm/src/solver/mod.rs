@@ -6,9 +6,9 @@ pub mod state;
 pub mod step;
 pub mod timestep;
 
-pub use state::{Energy, State};
+pub use state::{Energy, Schedule, State};
 pub use step::{Stepper, Workspace};
-pub use timestep::{critical_time_step, CriticalStep, Schedule};
+pub use timestep::{critical_time_step, CriticalStep};
 
 use crate::par::{chunk_sums, CHUNK};
 

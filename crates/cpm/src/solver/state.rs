@@ -1,4 +1,5 @@
-//! The State: where the body is now. It is what a checkpoint saves.
+//! The State: where the body is now (what a checkpoint saves), and the
+//! Schedule of the steps that take it on.
 
 use crate::crack::Cracks;
 use crate::dim::{Dim, Dimension};
@@ -82,5 +83,86 @@ impl<const D: usize> State<D> {
             initial_energy: 0.0,
             cracks: Cracks::new(n),
         }
+    }
+}
+
+/// The steps of a run: `first` for the first `first_steps` steps, then
+/// `then` (`[time] dt_until`: a short step while cracks nucleate, the
+/// CFL step after). A uniform schedule has `first_steps = u64::MAX`.
+/// Times are computed from the step count, never summed, so a uniform
+/// schedule gives `t = step dt` exactly, as before schedules existed.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Schedule {
+    /// Step of the first phase (s).
+    pub first: f64,
+    /// Steps of the first phase.
+    pub first_steps: u64,
+    /// Step after the first phase (s).
+    pub then: f64,
+}
+
+impl Schedule {
+    /// The same step throughout.
+    pub fn uniform(dt: f64) -> Self {
+        Schedule {
+            first: dt,
+            first_steps: u64::MAX,
+            then: dt,
+        }
+    }
+
+    /// The step from step `n` to step `n + 1` (s).
+    #[inline]
+    pub fn dt(&self, n: u64) -> f64 {
+        if n < self.first_steps {
+            self.first
+        } else {
+            self.then
+        }
+    }
+
+    /// The time at step `n` (s).
+    #[inline]
+    pub fn time(&self, n: u64) -> f64 {
+        if n <= self.first_steps {
+            n as f64 * self.first
+        } else {
+            self.first_steps as f64 * self.first + (n - self.first_steps) as f64 * self.then
+        }
+    }
+
+    /// When the first phase ends (s).
+    pub fn switch_time(&self) -> f64 {
+        self.time(self.first_steps)
+    }
+
+    /// Whether the step changes during the run.
+    pub fn is_uniform(&self) -> bool {
+        self.first_steps == u64::MAX || self.first.to_bits() == self.then.to_bits()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Schedule;
+
+    #[test]
+    fn a_schedule_switches_its_step_after_the_first_phase() {
+        let u = Schedule::uniform(0.1);
+        assert_eq!(u.time(7), 7.0 * 0.1);
+        assert_eq!(u.dt(1_000_000), 0.1);
+        assert!(u.is_uniform());
+        let s = Schedule {
+            first: 1.0,
+            first_steps: 3,
+            then: 10.0,
+        };
+        assert_eq!([s.dt(0), s.dt(2), s.dt(3), s.dt(4)], [1.0, 1.0, 10.0, 10.0]);
+        assert_eq!([s.time(0), s.time(3), s.time(4), s.time(6)], [0.0, 3.0, 13.0, 33.0]);
+        // Each step's length is the difference of the times.
+        for n in 0..8 {
+            assert_eq!(s.time(n + 1) - s.time(n), s.dt(n));
+        }
+        assert!(!s.is_uniform());
     }
 }

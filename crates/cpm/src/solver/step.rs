@@ -10,8 +10,8 @@
 //! and every reduction runs over fixed chunks combined in order.
 
 use super::profile::{bytes_of, Profile, Stage};
+use super::state::Schedule;
 use super::state::{Energy, State};
-use super::timestep::Schedule;
 use super::{deterministic_sum, deterministic_vector_sum};
 use crate::crack::enrichment::Enrichment;
 use crate::crack::initiation::{apply_rules, candidates, Candidate, Tips};
