@@ -22,8 +22,8 @@
 //! 1e5 and 3e5 /s, while at 1e6 /s no interface is fully open before
 //! about 23 t_c (docs/fragmentation.md).
 
-use crate::case::{Cohesive, CohesiveLaw};
 use crate::crack::cohesive::Law;
+use crate::crack::cohesive::{Cohesive, CohesiveLaw};
 use crate::crack::obscuration::Zones;
 use crate::laws::Problem;
 use crate::stochastic::{Distribution, STREAM_STRENGTH};

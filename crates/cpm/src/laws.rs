@@ -390,7 +390,7 @@ impl Comparison {
             length: ring.map(|(ri, ro)| std::f64::consts::PI * (ri + ro)),
             simulated_mean_size: fragments.mean_arc_length.unwrap_or(fragments.mean_equivalent_diameter),
             chain: match (ring, f.cohesive.law) {
-                (Some((ri, ro)), crate::case::CohesiveLaw::Linear) => {
+                (Some((ri, ro)), crate::crack::cohesive::CohesiveLaw::Linear) => {
                     let length = std::f64::consts::PI * (ri + ro);
                     let mut chain =
                         crate::chain::Chain::new(p, length, f.cohesive.strength_distribution, case.seed, ro - ri);

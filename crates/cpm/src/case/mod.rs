@@ -7,7 +7,12 @@ pub mod tree;
 
 pub use diagnostic::{CaseErrors, Diagnostic, Source, Span};
 
+pub use crate::crack::cohesive::{Cohesive, CohesiveLaw};
+pub use crate::crack::obscuration::{Obscuration, WaveSpeed};
+pub use crate::crack::rules::{Criterion, Propagation};
 use crate::geometry::{EdgeTag, Lattice, Notch, QuadratureRule, Shape, P2};
+pub use crate::material::damage::Damage;
+pub use crate::material::elastic::{Material, Plane};
 use crate::stochastic::Distribution;
 use reader::{finite, non_negative, point_node, positive, Reader, Table};
 use tree::{Input, Kind};
@@ -183,49 +188,6 @@ pub struct CaseSource {
     pub sets: Vec<String>,
 }
 
-/// `[damage]`: bulk scalar damage.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Damage {
-    /// Elastic bulk.
-    None,
-    /// Mazars-type exponential softening (MODEL.md 4.1).
-    Mazars {
-        /// Residual parameter.
-        a: f64,
-        /// Exponent.
-        b: f64,
-        /// Nominal damage threshold strain (the mean; Weibull: the scale).
-        eps0: f64,
-        /// Threshold strain per particle.
-        eps0_distribution: Distribution,
-    },
-}
-
-/// Crack initiation criterion.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Criterion {
-    /// Loss of material stability: `min_n det Q(n) <= 0` on the non-local strain.
-    Stability,
-    /// Non-local maximum principal stress reaches the particle's strength.
-    Rankine,
-}
-
-/// How an existing crack grows (`[initiation] propagation`, MODEL.md 4.4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Propagation {
-    /// Any particle with a cracked or cut neighbour that meets the
-    /// criterion continues the crack, in its own principal direction
-    /// (snapped onto a near-parallel neighbour's line).
-    #[default]
-    Neighbour,
-    /// Crack-tip rule: a particle within two support radii ahead of a free
-    /// crack tip cracks when the normal stress across the ray from the tip
-    /// through it reaches its strength, and its segment starts at the tip
-    /// along that ray; a particle beside a crack does not crack; elsewhere
-    /// the criterion nucleates new cracks.
-    Tip,
-}
-
 /// A line along which the strength is scaled (to place a crack).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WeakLine {
@@ -262,59 +224,6 @@ pub struct BranchingRule {
     pub speed: f64,
     /// Least and largest angle of a branch to the tip's direction (degrees).
     pub angles: [f64; 2],
-}
-
-/// Cohesive softening law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum CohesiveLaw {
-    /// Linear (Camacho-Ortiz).
-    Linear,
-    /// Exponential.
-    Exponential,
-}
-
-/// `[cohesive]`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cohesive {
-    /// Softening law.
-    pub law: CohesiveLaw,
-    /// Nominal cohesive strength sigma_c (Pa): the mean (Weibull: the scale)
-    /// of `strength_distribution`.
-    pub strength: f64,
-    /// Strength per particle (the Rankine threshold and the cohesive
-    /// strength of its crack).
-    pub strength_distribution: Distribution,
-    /// Nominal fracture energy G_f (J/m^2): the mean (Weibull: the scale).
-    pub fracture_energy: f64,
-    /// Fracture energy per particle (that of its crack).
-    pub fracture_energy_distribution: Distribution,
-    /// Weight of the tangential opening in the effective opening.
-    pub beta: f64,
-    /// Normal penalty on closing cracks (Pa/m).
-    pub contact_penalty: f64,
-}
-
-/// Wave speed of the obscuration zones.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum WaveSpeed {
-    /// Bar speed `sqrt(E/rho)` (nominal E).
-    Bar,
-    /// Dilatational speed of the 2D material.
-    Dilatational,
-    /// A given speed (m/s).
-    Value(f64),
-}
-
-/// `[obscuration]` (MODEL.md 5): a nucleation at time `t_I` forbids new
-/// nucleations within `min(k c (t - t_I), max_radius)` of it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Obscuration {
-    /// `k`: zone growth speed over the wave speed.
-    pub speed_factor: f64,
-    /// `c`.
-    pub wave_speed: WaveSpeed,
-    /// Cap on the zone radius (m).
-    pub max_radius: Option<f64>,
 }
 
 /// `[fragments]`.
@@ -364,31 +273,6 @@ pub struct Discretization {
     /// Each background cell is split into `n x n` quadrature cells; `None`
     /// takes the default of [`Case::cell_division`].
     pub cell_division: Option<usize>,
-}
-
-/// 2D kinematic assumption.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Plane {
-    /// Plane strain (default).
-    Strain,
-    /// Plane stress.
-    Stress,
-}
-
-/// `[material]`.
-#[derive(Debug, Clone)]
-pub struct Material {
-    /// Mass density (kg/m^3).
-    pub density: f64,
-    /// Nominal Young's modulus (Pa): the mean (Weibull: the scale).
-    pub youngs_modulus: f64,
-    /// Young's modulus per particle (a quadrature point takes its nearest
-    /// particle's).
-    pub youngs_modulus_distribution: Distribution,
-    /// Poisson's ratio.
-    pub poisson_ratio: f64,
-    /// Plane strain or plane stress.
-    pub plane: Plane,
 }
 
 /// `[initial_velocity]`.

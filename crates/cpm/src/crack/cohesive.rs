@@ -2,8 +2,38 @@
 //! `delta = sqrt(beta^2 |[[u]]_t|^2 + <[[u]]_n>^2)`, linear or exponential
 //! softening, unloading to the origin, a normal penalty on closing.
 
-use crate::case::{Cohesive, CohesiveLaw};
+use crate::stochastic::Distribution;
 use nalgebra::SVector;
+
+/// Cohesive softening law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CohesiveLaw {
+    /// Linear (Camacho-Ortiz).
+    Linear,
+    /// Exponential.
+    Exponential,
+}
+
+/// `[cohesive]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cohesive {
+    /// Softening law.
+    pub law: CohesiveLaw,
+    /// Nominal cohesive strength sigma_c (Pa): the mean (Weibull: the scale)
+    /// of `strength_distribution`.
+    pub strength: f64,
+    /// Strength per particle (the Rankine threshold and the cohesive
+    /// strength of its crack).
+    pub strength_distribution: Distribution,
+    /// Nominal fracture energy G_f (J/m^2): the mean (Weibull: the scale).
+    pub fracture_energy: f64,
+    /// Fracture energy per particle (that of its crack).
+    pub fracture_energy_distribution: Distribution,
+    /// Weight of the tangential opening in the effective opening.
+    pub beta: f64,
+    /// Normal penalty on closing cracks (Pa/m).
+    pub contact_penalty: f64,
+}
 
 /// Remaining energy fraction at which an exponential segment counts as
 /// fully open (`delta_open = (G_f / sigma_c) ln 1000`).

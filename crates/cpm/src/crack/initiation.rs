@@ -1,7 +1,7 @@
 //! Crack initiation and the cracking rules (MODEL.md 4.2, 4.4).
 
+use super::rules::Criterion;
 use super::{lift, tangent_of, CrackKind, Cracks, NONE};
-use crate::case::Criterion;
 use crate::dim::{Dim, Dimension};
 use crate::model::Model;
 use nalgebra::{SMatrix, SVector};
@@ -116,7 +116,7 @@ pub const TIP_REACH: f64 = 2.0;
 pub type Tip<const D: usize> = (SVector<f64, D>, SVector<f64, D>);
 
 /// Where the particles stand to the cracks, for the crack-tip rule
-/// ([`crate::case::Propagation::Tip`]); derived from the cracks, rebuilt with them.
+/// ([`super::rules::Propagation::Tip`]); derived from the cracks, rebuilt with them.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Tips<const D: usize> {
     /// Per particle: the nearest free crack tip within [`TIP_REACH`]
@@ -372,8 +372,10 @@ where
         .as_ref()
         .expect("a crack criterion needs a fracture model");
     let mazars = match fracture.damage {
-        crate::case::Damage::Mazars { a, b, eps0, .. } => Some(crate::material::damage::Mazars { a, b, eps0 }),
-        crate::case::Damage::None => None,
+        crate::material::damage::Damage::Mazars { a, b, eps0, .. } => {
+            Some(crate::material::damage::Mazars { a, b, eps0 })
+        }
+        crate::material::damage::Damage::None => None,
     };
     let first = particles.start;
     kappa[particles]
@@ -581,7 +583,7 @@ pub type Accepted<const D: usize> = (Candidate<D>, CrackKind, SVector<f64, D>);
 /// crack when a cracked particle is within its support, else nucleates,
 /// unless it lies in an obscuration zone at time `t` (MODEL.md 5).
 ///
-/// Under the crack-tip rule ([`crate::case::Propagation::Tip`]) the candidates from a
+/// Under the crack-tip rule ([`super::rules::Propagation::Tip`]) the candidates from a
 /// tip go first, the most overstressed first, and propagate their tip
 /// unless a particle accepted before them in this step lies within their
 /// support; the others nucleate (no snapping, no propagation by

@@ -17,6 +17,7 @@ pub mod cohesive;
 pub mod enrichment;
 pub mod initiation;
 pub mod obscuration;
+pub mod rules;
 
 use crate::dim::{Dim, Dimension};
 use crate::model::Model;

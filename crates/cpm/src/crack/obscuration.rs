@@ -6,10 +6,32 @@
 //! The zones are the nucleation records of the crack list, so they need no
 //! state of their own and restart with the cracks.
 
-use crate::case::{Obscuration, WaveSpeed};
 use crate::material::Elastic;
 use nalgebra::SVector;
 use rayon::prelude::*;
+
+/// Wave speed of the obscuration zones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WaveSpeed {
+    /// Bar speed `sqrt(E/rho)` (nominal E).
+    Bar,
+    /// Dilatational speed of the 2D material.
+    Dilatational,
+    /// A given speed (m/s).
+    Value(f64),
+}
+
+/// `[obscuration]` (MODEL.md 5): a nucleation at time `t_I` forbids new
+/// nucleations within `min(k c (t - t_I), max_radius)` of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obscuration {
+    /// `k`: zone growth speed over the wave speed.
+    pub speed_factor: f64,
+    /// `c`.
+    pub wave_speed: WaveSpeed,
+    /// Cap on the zone radius (m).
+    pub max_radius: Option<f64>,
+}
 
 /// The zone law of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,7 +2,26 @@
 //! positive principal strains, and its tangent for the stability analysis.
 
 use super::Elastic;
+use crate::stochastic::Distribution;
 use nalgebra::{SMatrix, SVector};
+
+/// `[damage]`: bulk scalar damage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Damage {
+    /// Elastic bulk.
+    None,
+    /// Mazars-type exponential softening (MODEL.md 4.1).
+    Mazars {
+        /// Residual parameter.
+        a: f64,
+        /// Exponent.
+        b: f64,
+        /// Nominal damage threshold strain (the mean; Weibull: the scale).
+        eps0: f64,
+        /// Threshold strain per particle.
+        eps0_distribution: Distribution,
+    },
+}
 
 /// Damage is capped below 1 so the bulk keeps a trace of stiffness.
 pub const MAX_DAMAGE: f64 = 0.9999;

@@ -1,8 +1,33 @@
 //! Isotropic linear elasticity in tensor form (no Voigt notation), valid for
 //! any dimension: `S = lambda tr(E) I + 2 mu E`.
 
-use crate::case::{Material, Plane};
+use crate::stochastic::Distribution;
 use nalgebra::SMatrix;
+
+/// 2D kinematic assumption.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Plane {
+    /// Plane strain (default).
+    Strain,
+    /// Plane stress.
+    Stress,
+}
+
+/// `[material]`.
+#[derive(Debug, Clone)]
+pub struct Material {
+    /// Mass density (kg/m^3).
+    pub density: f64,
+    /// Nominal Young's modulus (Pa): the mean (Weibull: the scale).
+    pub youngs_modulus: f64,
+    /// Young's modulus per particle (a quadrature point takes its nearest
+    /// particle's).
+    pub youngs_modulus_distribution: Distribution,
+    /// Poisson's ratio.
+    pub poisson_ratio: f64,
+    /// Plane strain or plane stress.
+    pub plane: Plane,
+}
 
 /// Isotropic elastic constants.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -322,15 +322,15 @@ where
         let checks = model
             .fracture
             .as_ref()
-            .is_some_and(|f| f.criterion == Some(crate::case::Criterion::Rankine));
+            .is_some_and(|f| f.criterion == Some(crate::crack::rules::Criterion::Rankine));
         let stability = model
             .fracture
             .as_ref()
-            .is_some_and(|f| f.criterion == Some(crate::case::Criterion::Stability));
+            .is_some_and(|f| f.criterion == Some(crate::crack::rules::Criterion::Stability));
         let damage = model
             .fracture
             .as_ref()
-            .is_some_and(|f| matches!(f.damage, crate::case::Damage::Mazars { .. }));
+            .is_some_and(|f| matches!(f.damage, crate::material::damage::Damage::Mazars { .. }));
         let buffer = |on: bool| {
             if on {
                 vec![SMatrix::zeros(); model.quadrature.len()]
@@ -608,7 +608,7 @@ where
             && model
                 .fracture
                 .as_ref()
-                .is_some_and(|f| matches!(f.damage, crate::case::Damage::Mazars { .. }));
+                .is_some_and(|f| matches!(f.damage, crate::material::damage::Damage::Mazars { .. }));
         if damage {
             let f = model.fracture.as_ref().map_or(0, |f| bytes_of(&f.point_eps0));
             b += 2
@@ -635,7 +635,7 @@ where
         let points = self.own_points();
         let cauchy = self.wants.0.then_some(self.cauchy.as_mut_slice());
         let mazars = match model.fracture.as_ref().map(|f| f.damage) {
-            Some(crate::case::Damage::Mazars { a, b, eps0, .. }) if update => Some(Mazars { a, b, eps0 }),
+            Some(crate::material::damage::Damage::Mazars { a, b, eps0, .. }) if update => Some(Mazars { a, b, eps0 }),
             _ => None,
         };
         let point_eps0 = model.fracture.as_ref().map_or(&[][..], |f| f.point_eps0.as_slice());
@@ -731,7 +731,7 @@ where
                 .model
                 .fracture
                 .as_ref()
-                .is_some_and(|f| matches!(f.damage, crate::case::Damage::Mazars { .. }));
+                .is_some_and(|f| matches!(f.damage, crate::material::damage::Damage::Mazars { .. }));
         let (want_cauchy, want_strain) = self.wants;
         let (comm, ranges) = (self.comm, &self.partition.points);
         let mut bytes = share(comm, &mut self.work.pk1, ranges);
