@@ -233,8 +233,12 @@ fn build<const D: usize>(case: &Case) -> Result<cpm::Model<D>, Failure>
 where
     Dim: Dimension<D> + Build<D>,
 {
-    <Dim as Build<D>>::build(case)
-        .map_err(|e| Failure::Input(format!("error: cannot discretise case `{}`: {e}", case.name)))
+    <Dim as Build<D>>::build(case).map_err(|e| {
+        Failure::Input(match e.key() {
+            Some(key) => format!("error: {}: `{key}`: {e}", case.place(&key)),
+            None => format!("error: cannot discretise case `{}`: {e}", case.name),
+        })
+    })
 }
 
 /// `cpm run` of a case in its dimension `D` (`Ok`: the output directory,
@@ -257,13 +261,13 @@ where
                 let part = cpm::par::Partition::new(&model, ranks);
                 print_decomposition(&part.loads(&model), rayon::current_num_threads());
             }
-            refuse(case, &p, args.force)?;
+            refuse(&p, args.force)?;
             say!("ok: the case is valid");
             Ok(())
         }
         Ok((out, keep_checkpoint, profile)) => {
             print_plan(case, &p, &out);
-            refuse(case, &p, args.force)?;
+            refuse(&p, args.force)?;
             execute(case, &model, &p, &out, None, keep_checkpoint, profile)
         }
     }
@@ -362,21 +366,17 @@ fn print_plan(case: &Case, p: &Plan, out: &std::path::Path) {
 
 /// Refuses a case the plan found unfit to run (exit 2), naming every
 /// reason; with `--force` it only warns and runs (to see it fail).
-fn refuse(case: &Case, p: &cpm::run::Plan, force: bool) -> Result<(), Failure> {
+fn refuse(p: &cpm::run::Plan, force: bool) -> Result<(), Failure> {
     if p.errors.is_empty() {
         return Ok(());
     }
     if force {
         for e in &p.errors {
-            tell!("warning: {}: {e} (running anyway: --force)", case.source.name);
+            tell!("warning: {e} (running anyway: --force)");
         }
         return Ok(());
     }
-    let what: Vec<String> = p
-        .errors
-        .iter()
-        .map(|e| format!("error: {}: {e}", case.source.name))
-        .collect();
+    let what: Vec<String> = p.errors.iter().map(|e| format!("error: {e}")).collect();
     Err(Failure::Input(format!(
         "{}\n(pass --force to run it anyway)",
         what.join("\n")

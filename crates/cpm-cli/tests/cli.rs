@@ -517,9 +517,18 @@ fn every_bad_case_exits_2_with_its_message() {
             .expect("first line states the expected message");
         let o = cpm(&["check", path.to_str().unwrap()]);
         let e = stderr(&o);
-        if o.status.code() != Some(2) || !e.contains(expect) {
+        // Every refusal says where: the file, line and column of the key.
+        let file = path.file_name().unwrap().to_string_lossy();
+        let placed = e.lines().filter(|l| l.starts_with("error: ")).all(|l| {
+            l.split_once(&format!("{file}:")).is_some_and(|(_, rest)| {
+                let mut it = rest.splitn(3, ':');
+                let (line, col) = (it.next().unwrap_or(""), it.next().unwrap_or(""));
+                !line.is_empty() && line.parse::<usize>().is_ok() && col.parse::<usize>().is_ok()
+            })
+        });
+        if o.status.code() != Some(2) || !e.contains(expect) || !placed {
             failures.push(format!(
-                "{}: exit {:?}, expected {expect:?} in:\n{e}",
+                "{}: exit {:?}, expected {expect:?} with its file:line:column in:\n{e}",
                 path.display(),
                 o.status.code()
             ));

@@ -245,6 +245,17 @@ pub enum BuildError {
     },
 }
 
+impl BuildError {
+    /// The case key the error is about, where one is (for the error's
+    /// place in the case file, [`crate::Case::place`]).
+    pub fn key(&self) -> Option<String> {
+        match self {
+            BuildError::EmptyRegion { boundary, .. } => Some(format!("boundary.{boundary}.region")),
+            _ => None,
+        }
+    }
+}
+
 fn region_contains(region: &Region, p: &P2) -> bool {
     match region {
         Region::Box(a, b) => p.x >= a[0] && p.x <= b[0] && p.y >= a[1] && p.y <= b[1],

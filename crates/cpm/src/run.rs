@@ -66,7 +66,8 @@ pub struct Plan {
     /// Ways to run the same case cheaper (printed as hints).
     pub hints: Vec<String>,
     /// Why the case must not run as it is (`cpm check` and `cpm run`
-    /// refuse it, exit 2): a run would blow up or mean nothing.
+    /// refuse it, exit 2): a run would blow up or mean nothing. Each
+    /// starts with where its key is written ([`Case::place`]) and the key.
     pub errors: Vec<String>,
 }
 
@@ -286,7 +287,8 @@ where
     if let TimeStep::Fixed(_) = case.time.step {
         if dt > critical.dt_critical {
             errors.push(format!(
-                "[time] dt = {dt:.4e} s is above the critical step {:.4e} s (the largest stable explicit step, from a power iteration{}): the run would blow up within a few steps; set dt <= {:.4e} s, or [time] cfl = {} instead of dt",
+                "{}: `time.dt`: [time] dt = {dt:.4e} s is above the critical step {:.4e} s (the largest stable explicit step, from a power iteration{}): the run would blow up within a few steps; set dt <= {:.4e} s, or [time] cfl = {} instead of dt",
+                case.place("time.dt"),
                 critical.dt_critical,
                 if model.fracture.is_some() { ", divided by sqrt 2 for the enriched degrees of freedom" } else { "" },
                 critical.dt_critical,
@@ -300,7 +302,8 @@ where
         let pieces = identify(model, &s).fragments.len();
         if pieces > 1 {
             errors.push(format!(
-                "the notches of [geometry] cut the body into {pieces} pieces at t = 0: nothing holds them together; shorten the notches so that they end inside the body"
+                "{}: `geometry.notches`: the notches of [geometry] cut the body into {pieces} pieces at t = 0: nothing holds them together; shorten the notches so that they end inside the body",
+                case.place("geometry.notches")
             ));
         }
     }

@@ -544,6 +544,40 @@ impl Case {
         })
     }
 
+    /// Where the key `path` (dotted, array elements by index:
+    /// `boundary.0.region`) is written: `file:line:column` of its value in
+    /// the case text, or `--set` with the override that set it; the file
+    /// name alone when the case does not write it (a default).
+    pub fn place(&self, path: &str) -> String {
+        let mut input = match Input::parse(&self.source.name, &self.source.text) {
+            Ok(i) => i,
+            Err(_) => return self.source.name.clone(),
+        };
+        if input.apply_overrides(&self.source.sets).is_err() {
+            return self.source.name.clone();
+        }
+        let mut node = &input.root;
+        for part in path.split('.') {
+            let next = match &node.kind {
+                tree::Kind::Table(entries) => entries.iter().find(|e| e.key == part).map(|e| &e.value),
+                tree::Kind::Array(items) => part.parse::<usize>().ok().and_then(|i| items.get(i)),
+                _ => None,
+            };
+            match next {
+                Some(n) => node = n,
+                None => return self.source.name.clone(),
+            }
+        }
+        match input.sources.get(node.span.source) {
+            Some(src) if node.span.source == 0 => {
+                let (line, col) = diagnostic::line_col(&src.text, node.span.start);
+                format!("{}:{line}:{col}", src.name)
+            }
+            Some(src) => format!("--set {}", src.text),
+            None => self.source.name.clone(),
+        }
+    }
+
     /// The built-in default case.
     pub fn default_case(sets: &[String]) -> Result<Case, CaseErrors> {
         Case::from_text("<built-in default case>", DEFAULT_CASE, sets)
