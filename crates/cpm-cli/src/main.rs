@@ -477,12 +477,6 @@ fn sweep(
 ) -> Result<(), Failure> {
     use cpm::sweep::{parse_vary, Outcome, Sweep};
     let case = load(&args)?;
-    if case.dimension == 3 {
-        return Err(Failure::Input(format!(
-            "error: {}: `cpm sweep` runs 2D cases only for now (a sweep counts fragments, and fracture is 2D); run a 3D case with `cpm run`",
-            case.source.name
-        )));
-    }
     if seeds == 0 {
         return Err(Failure::Input("error: --seeds must be at least 1".into()));
     }

@@ -744,6 +744,35 @@ fn sweep_rows(dir: &Path) -> Vec<String> {
         .collect()
 }
 
+/// A sweep of a 3D case runs each point as a 3D run: a row per run in
+/// `sweep.csv`, energies that follow the varied density, and a 3D summary
+/// in each run's directory.
+#[test]
+fn a_sweep_runs_3d_cases() {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/bar-wave-3d.toml");
+    let dir = temp_dir("sweep-3d");
+    let o = cpm(&[
+        "sweep",
+        case.to_str().unwrap(),
+        "--vary",
+        "material.density=2000,2500",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    assert!(rows.iter().all(|r| r[col("status")] == "finished"), "{csv}");
+    let kinetic: Vec<f64> = rows.iter().map(|r| r[col("kinetic")].parse().unwrap()).collect();
+    assert!(kinetic.iter().all(|k| *k > 0.0) && kinetic[0] != kinetic[1], "{csv}");
+    let run = summary_of(&dir.join("point001-seed0"));
+    assert_eq!(run["dimension"], 3);
+    assert!(dir.join("sweep.png").exists() && dir.join("sweep.svg").exists());
+}
+
 #[test]
 fn a_sweep_runs_the_product_of_values_and_seeds_and_skips_finished_runs() {
     let dir = temp_dir("sweep");

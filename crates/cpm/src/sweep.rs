@@ -388,9 +388,16 @@ fn run_one(case: &Case, dir: &Path, stop: Option<&AtomicBool>) -> Outcome {
         if dir.exists() {
             std::fs::remove_dir_all(dir).map_err(|e| format!("cannot clear {}: {e}", dir.display()))?;
         }
-        let model = crate::model::build(case).map_err(|e| e.to_string())?;
-        let p = plan(case, &model, rayon::current_num_threads());
-        match run_from(case, &model, &p, dir, None, stop, &mut |_| {}) {
+        let run = if case.dimension == 3 {
+            let model = crate::model::build_solid(case).map_err(|e| e.to_string())?;
+            let p = plan(case, &model, rayon::current_num_threads());
+            run_from(case, &model, &p, dir, None, stop, &mut |_| {})
+        } else {
+            let model = crate::model::build(case).map_err(|e| e.to_string())?;
+            let p = plan(case, &model, rayon::current_num_threads());
+            run_from(case, &model, &p, dir, None, stop, &mut |_| {})
+        };
+        match run {
             Ok(_) => Ok(()),
             Err(RunError::Interrupted { .. }) => Err(String::new()),
             Err(e) => Err(e.to_string()),
