@@ -233,3 +233,53 @@ impl<const D: usize> Quadrature<D> {
         vol
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    /// A 5 x 5 lattice of particles of spacing 1 and the 4 x 4 cell centres
+    /// as points of weight 1.
+    fn small() -> (Vec<Vector2<f64>>, Quadrature<2>) {
+        let particles: Vec<Vector2<f64>> = (0..25).map(|k| Vector2::new((k % 5) as f64, (k / 5) as f64)).collect();
+        let points: Vec<Vector2<f64>> = (0..16)
+            .map(|k| Vector2::new((k % 4) as f64 + 0.5, (k / 4) as f64 + 0.5))
+            .collect();
+        let support = vec![2.0; particles.len()];
+        let q = Quadrature::build(points, vec![1.0; 16], &particles, &support, 1.0, None).expect("rows");
+        (particles, q)
+    }
+
+    #[test]
+    fn rows_count_their_points_and_particles_and_hold_the_same_entries_both_ways() {
+        let (particles, q) = small();
+        assert_eq!(q.len(), 16);
+        assert!(!q.is_empty());
+        assert_eq!(q.rows.len(), 16);
+        assert!(!q.rows.is_empty());
+        assert_eq!(q.by_particle.len(), particles.len());
+        assert!(Rows::<2>::default().is_empty() && Rows::<2>::default().len() == 0);
+        let none = Quadrature::build(Vec::new(), Vec::new(), &particles, &[2.0; 25], 1.0, None).expect("no points");
+        assert!(none.is_empty() && none.len() == 0 && none.rows.is_empty());
+        // Every point-major entry appears once particle-major, times the weight.
+        let mut seen = 0;
+        for p in 0..q.len() {
+            for e in q.rows.range(p) {
+                let i = q.rows.index[e] as usize;
+                let k = q.by_particle.range(i).find(|&k| q.by_particle.index[k] as usize == p).expect("transposed");
+                assert_eq!(q.by_particle.grad[k], q.rows.grad[e] * q.weight[p]);
+                seen += 1;
+            }
+        }
+        assert_eq!(seen, q.by_particle.index.len());
+        // Partition of unity at every point; the lumped volumes add up to the
+        // points' weights.
+        for p in 0..q.len() {
+            let sum: f64 = q.rows.range(p).map(|e| q.values[e]).sum();
+            assert!((sum - 1.0).abs() < 1e-12, "point {p}: sum N = {sum}");
+        }
+        let total: f64 = q.lumped_volumes(particles.len()).iter().sum();
+        assert!((total - 16.0).abs() < 1e-12, "{total}");
+    }
+}
