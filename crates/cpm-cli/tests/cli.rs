@@ -281,7 +281,9 @@ fn default_run_writes_summary_history_and_snapshots() {
         assert!(summary["energy"].get(key).is_some(), "summary.json energy lacks {key}");
     }
     assert_eq!(summary["particles"], 9232);
-    assert!(summary["energy"]["balance_error"].as_f64().unwrap() < 0.005);
+    // 1.9e-7 measured: 1e-12 until the step lengthens at 2 t_c, where the
+    // conserved energy of the central-difference step jumps once.
+    assert!(summary["energy"]["balance_error"].as_f64().unwrap() < 1e-5);
     // The default case fragments, and says so beside the laws.
     let n = summary["fragments"]["count_min_particles"].as_u64().unwrap();
     assert!(n > 10, "{n} fragments");

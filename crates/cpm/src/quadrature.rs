@@ -267,7 +267,11 @@ mod tests {
         for p in 0..q.len() {
             for e in q.rows.range(p) {
                 let i = q.rows.index[e] as usize;
-                let k = q.by_particle.range(i).find(|&k| q.by_particle.index[k] as usize == p).expect("transposed");
+                let k = q
+                    .by_particle
+                    .range(i)
+                    .find(|&k| q.by_particle.index[k] as usize == p)
+                    .expect("transposed");
                 assert_eq!(q.by_particle.grad[k], q.rows.grad[e] * q.weight[p]);
                 seen += 1;
             }

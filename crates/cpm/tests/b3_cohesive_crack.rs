@@ -163,7 +163,9 @@ fn b4_separated_halves_carry_no_strain_energy() {
             "strain energy left {:.3e} of its peak",
             o.strain_left
         );
-        assert!(o.balance < 0.02, "balance error {:.3e}", o.balance);
+        // 6.4e-11 and 1.6e-11 measured (the balance of the energy the step
+        // conserves; 0.02 was the bound before it).
+        assert!(o.balance < 1e-8, "balance error {:.3e}", o.balance);
     }
 }
 
@@ -455,12 +457,17 @@ fn a_notched_strip_under_a_sudden_pull_balances_its_energy_and_splits_its_dissip
         c.dissipated_partly_open
     );
     assert_eq!(pieces, 2, "the strip splits in two");
-    assert!(coarse < 1e-3, "balance error {coarse:.2e} at the default step");
+    // The balance of the energy the step conserves (the staggered kinetic
+    // energy): 6.0e-7 measured at the default step (5.2e-4 with the kinetic
+    // energy of the integer-step velocities: mutation-checked); 6.2e-5 when
+    // a newborn point's first increment uses the born traction that did
+    // not act, 1.0e-3 when its work counts from a zero jump (both
+    // mutation-checked).
+    assert!(coarse < 1e-5, "balance error {coarse:.2e} at the default step");
     let (fine, _, _, _) = notched_glass(0.1);
-    // 3.0e-5 measured; 4.4e-5 when a newborn point's first increment uses
-    // the born traction that did not act (mutation-checked), 1.5e-3 at the
-    // default step when its work counts from a zero jump.
-    assert!(fine < 4e-5, "balance error {fine:.2e} at cfl 0.1");
+    // 3.6e-8 measured: what is left is the cohesive work's trapezoid at
+    // the law's kinks, second order in the step.
+    assert!(fine < 1e-6, "balance error {fine:.2e} at cfl 0.1");
     assert!(
         coarse / fine > 8.0,
         "not second order: {coarse:.2e} at cfl 0.4, {fine:.2e} at 0.1"

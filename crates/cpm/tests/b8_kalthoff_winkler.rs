@@ -58,5 +58,6 @@ fn crack_leaves_the_notch_tip_at_sixty_to_seventy_five_degrees() {
     );
     assert!(near.len() >= 5, "no crack from the tip ({} particles)", near.len());
     assert!((60.0..=75.0).contains(&angle), "crack angle {angle:.1} deg");
-    assert!(e.balance_error < 0.02, "energy balance error {:.3}", e.balance_error);
+    // 2.3e-6 measured.
+    assert!(e.balance_error < 1e-4, "energy balance error {:.3e}", e.balance_error);
 }

@@ -69,6 +69,10 @@ fn damage_dissipation_closes_the_energy_balance() {
         e.dissipated_damage, e.balance_error
     );
     assert!(damaged > 0 && e.dissipated_damage > 0.0, "the strip did not damage");
+    // 2.2e-3 measured (2.4e-3 before the balance took the energy the step
+    // conserves): not the step's oscillation, but the damage dissipation's
+    // trapezoid in the undamaged energy against the explicit stress work
+    // (docs/fracture.md, "Damage and stability"); a real gap, kept visible.
     assert!(e.balance_error < 0.005, "balance error {:.3e}", e.balance_error);
 }
 
@@ -100,7 +104,8 @@ fn loss_of_stability_cracks_the_strip_normal_to_the_load() {
         first.normal
     );
     assert!(e.dissipated_cohesive > 0.0 && e.dissipated_damage > 0.0);
-    assert!(e.balance_error < 0.02, "balance error {:.3e}", e.balance_error);
+    // 4.9e-6 measured.
+    assert!(e.balance_error < 1e-4, "balance error {:.3e}", e.balance_error);
 }
 
 /// The strain energy the history rows read from the last stress pass is

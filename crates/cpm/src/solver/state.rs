@@ -23,7 +23,9 @@ pub struct Energy {
     pub dissipated_damage: f64,
     /// `kinetic + strain + dissipated`.
     pub total: f64,
-    /// `|kinetic + strain + dissipated - kinetic0 - strain0 - external_work| / max(...)`.
+    /// `|K + strain + dissipated - K0 - strain0 - external_work| / max(...)`
+    /// with `K` the staggered kinetic energy the step conserves
+    /// ([`super::Stepper::staggered_kinetic`]), not `kinetic`.
     pub balance_error: f64,
 }
 

@@ -256,6 +256,9 @@ where
     /// Whether the plain stress pass keeps the point energies (the damage
     /// pass computes them anyway and always keeps them).
     keep_energies: bool,
+    /// Per particle, a bit per component whose velocity is prescribed
+    /// (the staggered kinetic energy takes no acceleration there).
+    driven: Vec<u8>,
     /// Time and bytes per stage of the steps taken.
     profile: Profile,
     /// The ranks the passes are spread over (one by default).
@@ -338,10 +341,15 @@ where
                 Vec::new()
             }
         };
+        let mut driven = vec![0u8; model.particles.len()];
+        for p in &model.prescribed {
+            driven[p.particle as usize] |= 1 << p.component;
+        }
         Stepper {
             model,
             dt,
             schedule,
+            driven,
             work: Workspace {
                 pk1: vec![SMatrix::zeros(); model.quadrature.len()],
                 cohesive: Vec::new(),
@@ -550,7 +558,7 @@ where
         }
         self.compute_forces(s, false);
         let e = self.energy(s);
-        s.initial_energy = e.kinetic + e.strain;
+        s.initial_energy = self.staggered_kinetic(s) + e.strain;
     }
 
     /// Prepares a State read from a checkpoint: rebuilds the enrichment
@@ -1199,7 +1207,7 @@ where
         let scale = [kinetic, strain, s.initial_energy, s.external_work.abs(), dissipated]
             .into_iter()
             .fold(0.0, f64::max);
-        let imbalance = (total - s.initial_energy - s.external_work).abs();
+        let imbalance = (self.staggered_kinetic(s) + strain + dissipated - s.initial_energy - s.external_work).abs();
         Energy {
             kinetic,
             strain,
@@ -1210,6 +1218,38 @@ where
             total,
             balance_error: if scale > 0.0 { imbalance / scale } else { 0.0 },
         }
+    }
+
+    /// The kinetic energy the central-difference step conserves with the
+    /// strain energy: `1/2 v(n - 1/2) . M v(n + 1/2)`, the half-step
+    /// velocities on either side of the state (`v(n) -+ dt/2 a(n)`, with
+    /// the steps before and after it; a prescribed component has no
+    /// acceleration of its own). For a linear elastic body the step keeps
+    /// it plus the strain energy exactly, where `1/2 v(n) . M v(n)`
+    /// oscillates by `O((omega dt)^2)` with the waves; the energy balance
+    /// ([`Energy::balance_error`]) is taken with it (docs/decisions.md).
+    pub fn staggered_kinetic(&self, s: &State<D>) -> f64
+    where
+        Dim: Dimension<D>,
+    {
+        let model = self.model;
+        let mass = &model.particles.mass;
+        let n = s.step;
+        let after = self.schedule.dt(n);
+        let before = if n == 0 { after } else { self.schedule.dt(n - 1) };
+        let product = |m: f64, v: &SVector<f64, D>, f: &SVector<f64, D>, driven: u8| {
+            let mut e = 0.0;
+            for c in 0..D {
+                let a = if driven >> c & 1 == 1 { 0.0 } else { f[c] / m };
+                e += (v[c] - 0.5 * before * a) * (v[c] + 0.5 * after * a);
+            }
+            0.5 * m * e
+        };
+        let c = &s.cracks;
+        self.sum(true, |i| product(mass[i], &s.v[i], &s.force[i], self.driven[i]))
+            + (0..c.list.len())
+                .map(|k| product(mass[c.list[k].particle as usize], &c.v[k], &c.force[k], 0))
+                .sum::<f64>()
     }
 
     /// The bulk strain energy the last stress pass kept for this state, or
