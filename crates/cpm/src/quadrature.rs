@@ -259,9 +259,11 @@ mod tests {
         assert_eq!(q.rows.len(), 16);
         assert!(!q.rows.is_empty());
         assert_eq!(q.by_particle.len(), particles.len());
-        assert!(Rows::<2>::default().is_empty() && Rows::<2>::default().len() == 0);
+        assert!(Rows::<2>::default().is_empty());
+        assert_eq!(Rows::<2>::default().len(), 0);
         let none = Quadrature::build(Vec::new(), Vec::new(), &particles, &[2.0; 25], 1.0, None).expect("no points");
-        assert!(none.is_empty() && none.len() == 0 && none.rows.is_empty());
+        assert!(none.is_empty() && none.rows.is_empty());
+        assert_eq!(none.len(), 0);
         // Every point-major entry appears once particle-major, times the weight.
         let mut seen = 0;
         for p in 0..q.len() {
