@@ -69,11 +69,25 @@ fn damage_dissipation_closes_the_energy_balance() {
         e.dissipated_damage, e.balance_error
     );
     assert!(damaged > 0 && e.dissipated_damage > 0.0, "the strip did not damage");
-    // 2.2e-3 measured (2.4e-3 before the balance took the energy the step
-    // conserves): not the step's oscillation, but the damage dissipation's
-    // trapezoid in the undamaged energy against the explicit stress work
-    // (docs/fracture.md, "Damage and stability"); a real gap, kept visible.
+    // 2.2e-3 measured at the default step (2.4e-3 before the balance took
+    // the energy the step conserves); 9.3e-3, 2.2e-3, 5.4e-4, 1.3e-4 at cfl
+    // 0.8, 0.4, 0.2, 0.1: the damage dissipation's trapezoid in the
+    // undamaged energy over steps where the damage jumps, second order in
+    // the step (docs/fracture.md, "Damage and stability").
     assert!(e.balance_error < 0.005, "balance error {:.3e}", e.balance_error);
+    let (fine, _) = run(&format!("{}\ncfl = 0.1\n", strip(0.2, "")));
+    println!("damage only at cfl 0.1: balance error {:.2e}", fine.balance_error);
+    assert!(
+        fine.balance_error < 2e-4,
+        "balance error {:.3e} at cfl 0.1",
+        fine.balance_error
+    );
+    assert!(
+        e.balance_error / fine.balance_error > 8.0,
+        "not second order: {:.2e} at the default step, {:.2e} at cfl 0.1",
+        e.balance_error,
+        fine.balance_error
+    );
 }
 
 #[test]
