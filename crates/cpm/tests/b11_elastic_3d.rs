@@ -174,7 +174,14 @@ fn a_thin_spherical_shell_breathes_at_the_membrane_frequency_and_keeps_its_energ
     // Alumina-like; mean radius 10.5 thicknesses, 3 spacings thick, on the
     // face-centred lattice (the cubic one at dilation 2 leaves too few
     // particles off the plane of the grid near the poles, where the shell
-    // is tangent to it: a singular moment matrix).
+    // is tangent to it: a singular moment matrix) and on the polar one
+    // (spherical layers on the inner, middle and outer surfaces).
+    for lattice in [Lattice::FaceCentredCubic, Lattice::Polar] {
+        breathe(lattice);
+    }
+}
+
+fn breathe(lattice: Lattice) {
     let (e, nu, rho) = (275e9, 0.25, 2750.0);
     let spacing = 1e-4;
     let t = 2.0 * spacing;
@@ -185,13 +192,7 @@ fn a_thin_spherical_shell_breathes_at_the_membrane_frequency_and_keeps_its_energ
         inner_radius: r - 0.5 * t,
         outer_radius: r + 0.5 * t,
     };
-    let mut m = common::solid_model(
-        solid,
-        spacing,
-        Lattice::FaceCentredCubic,
-        0.0,
-        Elastic::isotropic(e, nu, rho),
-    );
+    let mut m = common::solid_model(solid, spacing, lattice, 0.0, Elastic::isotropic(e, nu, rho));
     let rate = 1e3;
     m.initial_velocity = m.particles.position.iter().map(|x| (x - center) * rate).collect();
     let omega = (2.0 * e / (rho * (1.0 - nu))).sqrt() / r;
@@ -234,7 +235,7 @@ fn a_thin_spherical_shell_breathes_at_the_membrane_frequency_and_keeps_its_energ
     let measured = std::f64::consts::PI / half;
     let err = (measured - omega).abs() / omega;
     println!(
-        "B11 breathing shell, {} particles, {steps} steps (10 periods): omega {measured:.5e} vs {omega:.5e} rad/s ({:+.2} %), energy deviation {worst:.2e}, momentum drift {dp:.2e}",
+        "B11 breathing shell, {lattice:?} lattice, {} particles, {steps} steps (10 periods): omega {measured:.5e} vs {omega:.5e} rad/s ({:+.2} %), energy deviation {worst:.2e}, momentum drift {dp:.2e}",
         m.particles.len(),
         100.0 * (measured - omega) / omega
     );

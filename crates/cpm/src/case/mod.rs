@@ -1255,10 +1255,10 @@ fn read_discretization(
         t.choice(
             r,
             "lattice",
-            &["cubic", "face_centred_cubic"],
+            &["cubic", "face_centred_cubic", "polar"],
             Some(usize::from(curved)),
         )
-        .map(|i| [Lattice::Cubic, Lattice::FaceCentredCubic][i])
+        .map(|i| [Lattice::Cubic, Lattice::FaceCentredCubic, Lattice::Polar][i])
     } else {
         t.choice(r, "lattice", &["square", "hexagonal", "polar"], Some(0))
             .map(|i| [Lattice::Square, Lattice::Hexagonal, Lattice::Polar][i])
@@ -1363,6 +1363,14 @@ fn read_discretization(
                 Some("use lattice = \"face_centred_cubic\" (the default for curved bodies), or dilation = 2.5".into()),
             );
         }
+    }
+    if dimension == 3 && lattice == Some(Lattice::Polar) && solid.is_some() && !curved {
+        t.key_error(
+            r,
+            "lattice",
+            "the polar lattice needs a curved body: shape = \"tube\", \"cylinder\", \"sphere\" or \"spherical_shell\"",
+            Some("use \"cubic\" or \"face_centred_cubic\" for a box".into()),
+        );
     }
     if let (Some(Lattice::Polar), Some(g)) = (lattice, geometry) {
         if !matches!(g.shape, Shape::Annulus { .. } | Shape::Disc { .. }) {

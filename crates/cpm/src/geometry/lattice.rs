@@ -12,23 +12,16 @@ pub enum Lattice {
     Square,
     /// Staggered rows (triangular lattice).
     Hexagonal,
-    /// Concentric circles with equal arc spacing on each (annulus and disc).
+    /// Concentric circles with equal arc spacing on each (annulus and
+    /// disc); in 3D, the same rings in every cross-section along the axis
+    /// (tube, cylinder) or concentric spheres of nearly even points
+    /// (sphere, spherical shell): particles on the curved surfaces.
     Polar,
     /// 3D: simple cubic grid.
     Cubic,
     /// 3D: face-centred cubic (nearest neighbours a spacing apart, sqrt 2
     /// times as many particles as the cubic lattice).
     FaceCentredCubic,
-}
-
-impl Lattice {
-    /// The dimension the lattice fills.
-    pub fn dimension(self) -> usize {
-        match self {
-            Lattice::Square | Lattice::Hexagonal | Lattice::Polar => 2,
-            Lattice::Cubic | Lattice::FaceCentredCubic => 3,
-        }
-    }
 }
 
 /// Quadrature rule in each background cell.

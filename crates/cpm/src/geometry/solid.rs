@@ -635,12 +635,89 @@ fn push_face(k: usize, at: f64, side: f64, lo: &P3, hi: &P3, rule: &[(f64, f64)]
 /// Particles and quadrature points of a 3D body.
 pub type Cloud3 = Cloud<P3, Block>;
 
-/// Whether a lattice is one of the 3D ones.
-pub fn is_3d_lattice(lattice: Lattice) -> bool {
-    matches!(lattice, Lattice::Cubic | Lattice::FaceCentredCubic)
+/// Particles on the curved surfaces of a tube, cylinder, sphere or
+/// spherical shell (`lattice = "polar"`): layers a fitted step apart
+/// through the thickness (the inner and outer surfaces among them), on
+/// each layer points about `spacing` apart: rings of equal arc spacing in
+/// every cross-section (the axial step fitted to the length) for a tube or
+/// cylinder, a Fibonacci spiral of nearly even points (one per
+/// `sqrt(3)/2 spacing^2` of area) on each sphere; a solid body's centre
+/// line or centre a particle too.
+fn polar_particles(solid: &Solid, spacing: f64) -> Vec<P3> {
+    let layers = |r_in: f64, r_out: f64| -> Vec<f64> {
+        let n = (((r_out - r_in) / spacing).round() as usize).max(1);
+        (0..=n).map(|i| r_in + (r_out - r_in) * i as f64 / n as f64).collect()
+    };
+    let mut out = Vec::new();
+    let prism = match *solid {
+        Solid::Tube {
+            center,
+            inner_radius,
+            outer_radius,
+            length,
+            axis,
+        } => Some((center, inner_radius, outer_radius, length, axis)),
+        Solid::Cylinder {
+            center,
+            radius,
+            length,
+            axis,
+        } => Some((center, 0.0, radius, length, axis)),
+        _ => None,
+    };
+    let ball = match *solid {
+        Solid::SphericalShell {
+            center,
+            inner_radius,
+            outer_radius,
+        } => Some((center, inner_radius, outer_radius)),
+        Solid::Sphere { center, radius } => Some((center, 0.0, radius)),
+        _ => None,
+    };
+    if let Some((center, inner_radius, outer_radius, length, axis)) = prism {
+        let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+        let rings = layers(inner_radius, outer_radius);
+        let na = ((length / spacing).round() as usize).max(1);
+        for a in 0..=na {
+            let along = -0.5 * length + length * a as f64 / na as f64;
+            for &r in &rings {
+                let n = if r == 0.0 {
+                    1
+                } else {
+                    ((2.0 * PI * r / spacing).round() as usize).max(6)
+                };
+                for k in 0..n {
+                    let th = 2.0 * PI * k as f64 / n as f64;
+                    let mut p = center;
+                    p[axis] += along;
+                    p[i] += r * th.cos();
+                    p[j] += r * th.sin();
+                    out.push(p);
+                }
+            }
+        }
+    }
+    if let Some((center, inner_radius, outer_radius)) = ball {
+        let golden = PI * (3.0 - 5f64.sqrt());
+        for r in layers(inner_radius, outer_radius) {
+            if r == 0.0 {
+                out.push(center);
+                continue;
+            }
+            let n = ((4.0 * PI * r * r / (0.75f64.sqrt() * spacing * spacing)).round() as usize).max(12);
+            for k in 0..n {
+                let z = 1.0 - (2.0 * k as f64 + 1.0) / n as f64;
+                let rho = (1.0 - z * z).sqrt();
+                let th = golden * k as f64;
+                out.push(center + P3::new(rho * th.cos(), rho * th.sin(), z) * r);
+            }
+        }
+    }
+    out
 }
 
-/// Generates particles and quadrature points of a 3D body. `cubic`:
+/// Generates particles and quadrature points of a 3D body (`polar`: see
+/// `polar_particles`; the background cells as for `cubic`). `cubic`:
 /// particles at the nodes of a grid of `spacing`; `face_centred_cubic`:
 /// the nodes of a grid of `spacing / sqrt 2` whose index sum is even
 /// (nearest neighbours `spacing` apart, sqrt 2 times as many particles).
@@ -681,15 +758,19 @@ pub fn discretize_solid(
     let step = P3::from_fn(|k, _| if fitted(k) { ext[k] / n[k] as f64 } else { grid });
     let tol = 1e-9 * spacing;
     let mut particles = Vec::new();
-    for c in 0..=n[2] {
-        for b in 0..=n[1] {
-            for a in 0..=n[0] {
-                if fcc && (a + b + c) % 2 == 1 {
-                    continue;
-                }
-                let p = lo + P3::new(a as f64 * step.x, b as f64 * step.y, c as f64 * step.z);
-                if solid.contains(&p, tol) {
-                    particles.push(p);
+    if lattice == Lattice::Polar {
+        particles = polar_particles(solid, spacing);
+    } else {
+        for c in 0..=n[2] {
+            for b in 0..=n[1] {
+                for a in 0..=n[0] {
+                    if fcc && (a + b + c) % 2 == 1 {
+                        continue;
+                    }
+                    let p = lo + P3::new(a as f64 * step.x, b as f64 * step.y, c as f64 * step.z);
+                    if solid.contains(&p, tol) {
+                        particles.push(p);
+                    }
                 }
             }
         }
@@ -852,6 +933,72 @@ mod tests {
                     assert!((g - nalgebra::Matrix3::identity() * v).norm() < 1e-9 * v, "{cell:?}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_polar_lattice_puts_particles_on_the_curved_surfaces_about_a_spacing_apart() {
+        let h = 0.05;
+        for s in shapes().into_iter().filter(|s| !matches!(s, Solid::Box { .. })) {
+            let cloud = discretize_solid(&s, h, Lattice::Polar, QuadratureRule::CellCentre, 1, 0.0, 1);
+            let p = &cloud.particles;
+            assert!(p.iter().all(|x| s.contains(x, 1e-9)), "{s:?}: a particle outside");
+            // The distance from the centre (line) of each particle.
+            let (center, axis) = match s {
+                Solid::Tube { center, axis, .. } | Solid::Cylinder { center, axis, .. } => (center, Some(axis)),
+                Solid::Sphere { center, .. } | Solid::SphericalShell { center, .. } => (center, None),
+                Solid::Box { .. } => unreachable!(),
+            };
+            let radius = |x: &P3| {
+                let mut d = x - center;
+                if let Some(a) = axis {
+                    d[a] = 0.0;
+                }
+                d.norm()
+            };
+            let (r_in, r_out) = match s {
+                Solid::Tube {
+                    inner_radius,
+                    outer_radius,
+                    ..
+                }
+                | Solid::SphericalShell {
+                    inner_radius,
+                    outer_radius,
+                    ..
+                } => (inner_radius, outer_radius),
+                Solid::Cylinder { radius, .. } | Solid::Sphere { radius, .. } => (0.0, radius),
+                Solid::Box { .. } => unreachable!(),
+            };
+            let on = |r: f64| p.iter().filter(|x| (radius(x) - r).abs() < 1e-12).count();
+            assert!(
+                on(r_out) > 12 && on(r_in) >= 1,
+                "{s:?}: {} on the outer, {} on the inner surface",
+                on(r_out),
+                on(r_in)
+            );
+            // Nearest neighbours about a spacing apart, none much closer.
+            let nearest: Vec<f64> = p
+                .iter()
+                .enumerate()
+                .map(|(i, x)| {
+                    p.iter()
+                        .enumerate()
+                        .filter(|(j, _)| *j != i)
+                        .map(|(_, y)| (x - y).norm())
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect();
+            let lo = nearest.iter().copied().fold(f64::INFINITY, f64::min);
+            let mean = nearest.iter().sum::<f64>() / nearest.len() as f64;
+            println!(
+                "{s:?}: {} particles, nearest neighbour {lo:.4} to mean {mean:.4}",
+                p.len()
+            );
+            assert!(
+                lo > 0.5 * h && (0.8 * h..1.2 * h).contains(&mean),
+                "{s:?}: nearest {lo}, mean {mean}"
+            );
         }
     }
 
