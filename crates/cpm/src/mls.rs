@@ -248,3 +248,52 @@ pub fn evaluate<const D: usize>(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    /// A 4 x 4 lattice of spacing 1 and every particle a candidate.
+    fn lattice() -> (Vec<Vector2<f64>>, Vec<f64>, Vec<u32>) {
+        let p: Vec<Vector2<f64>> = (0..16).map(|k| Vector2::new((k % 4) as f64, (k / 4) as f64)).collect();
+        let h = vec![2.0; p.len()];
+        let all = (0..p.len() as u32).collect();
+        (p, h, all)
+    }
+
+    #[test]
+    fn a_row_reused_for_another_point_holds_only_that_point() {
+        let (p, h, all) = lattice();
+        let (a, b) = (Vector2::new(0.2, 0.3), Vector2::new(2.7, 2.9));
+        let mut reused = MlsRow::default();
+        evaluate(&a, &all, &p, &h, 1.0, &mut reused).expect("a row at a");
+        evaluate(&b, &all, &p, &h, 1.0, &mut reused).expect("a row at b");
+        let mut fresh = MlsRow::default();
+        evaluate(&b, &all, &p, &h, 1.0, &mut fresh).expect("a row at b");
+        assert_eq!(reused.neighbours, fresh.neighbours);
+        assert_eq!(reused.values, fresh.values);
+        assert_eq!(reused.gradients, fresh.gradients);
+        assert_eq!(reused.weights, fresh.weights);
+    }
+
+    /// A particle at a NaN position, or with a NaN support, never reaches
+    /// the moment matrix (the distance test drops it): the row is finite.
+    #[test]
+    fn a_nan_position_or_support_gives_no_nan_row() {
+        let (mut p, h, all) = lattice();
+        p[5] = Vector2::new(f64::NAN, 1.0);
+        let mut row = MlsRow::default();
+        let at = Vector2::new(1.1, 1.2);
+        assert!(
+            evaluate(&at, &all, &p, &h, 1.0, &mut row).is_err() || row.values.iter().all(|v| v.is_finite()),
+            "NaN shape functions returned as a row: {:?}",
+            row.values
+        );
+        // A NaN in the moment matrix itself (a support of NaN).
+        let (p, mut h, all) = lattice();
+        h[5] = f64::NAN;
+        let r = evaluate(&at, &all, &p, &h, 1.0, &mut row);
+        assert!(r.is_err() || row.values.iter().all(|v| v.is_finite()), "{:?}", row.values);
+    }
+}
