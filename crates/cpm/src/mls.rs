@@ -294,6 +294,45 @@ mod tests {
         let (p, mut h, all) = lattice();
         h[5] = f64::NAN;
         let r = evaluate(&at, &all, &p, &h, 1.0, &mut row);
-        assert!(r.is_err() || row.values.iter().all(|v| v.is_finite()), "{:?}", row.values);
+        assert!(
+            r.is_err() || row.values.iter().all(|v| v.is_finite()),
+            "{:?}",
+            row.values
+        );
+    }
+
+    /// The moment matrix is judged by the ratio of its pivots, not their
+    /// size: neighbours all at the edge of their supports (weights about
+    /// 1e-12) give a well-conditioned matrix and a row that reproduces
+    /// linear fields; nearly collinear ones (1e-7 off a line) a singular one.
+    #[test]
+    fn singularity_is_the_pivot_ratio_not_the_pivot_size() {
+        let at = Vector2::new(0.3, -0.2);
+        let ring: Vec<Vector2<f64>> = (0..8)
+            .map(|k| {
+                let t = std::f64::consts::PI * k as f64 / 4.0;
+                at + Vector2::new(t.cos(), t.sin()) * 0.9999
+            })
+            .collect();
+        let all: Vec<u32> = (0..8).collect();
+        let mut row = MlsRow::default();
+        evaluate(&at, &all, &ring, &[1.0; 8], 1.0, &mut row).expect("a well-conditioned matrix of tiny weights");
+        let x: f64 = row
+            .neighbours
+            .iter()
+            .zip(&row.values)
+            .map(|(&i, n)| n * ring[i as usize].x)
+            .sum();
+        assert!((x - at.x).abs() < 1e-9, "linear reproduction {x} vs {}", at.x);
+        let line: Vec<Vector2<f64>> = (0..8)
+            .map(|k| Vector2::new(k as f64 * 0.25, if k % 2 == 0 { 1e-7 } else { -1e-7 }))
+            .collect();
+        let r = evaluate(&Vector2::new(0.9, 0.0), &all, &line, &[1.0; 8], 1.0, &mut row);
+        match r {
+            Err(MlsError::Singular { pivot_ratio }) => {
+                assert!(pivot_ratio > 0.0 && pivot_ratio < 1e-10, "{pivot_ratio:e}")
+            }
+            other => panic!("nearly collinear neighbours: {other:?}"),
+        }
     }
 }
