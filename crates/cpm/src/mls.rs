@@ -335,4 +335,28 @@ mod tests {
             other => panic!("nearly collinear neighbours: {other:?}"),
         }
     }
+
+    /// At a particle's own position (distance zero, where the kernel's
+    /// slope over the distance is 0/0) the gradients are finite and
+    /// consistent: they sum to zero and reproduce the identity.
+    #[test]
+    fn gradients_at_a_particle_itself_are_finite_and_consistent() {
+        let (p, h, all) = lattice();
+        let mut row = MlsRow::default();
+        evaluate(&p[5], &all, &p, &h, 1.0, &mut row).expect("a row at a particle");
+        let sum: Vector2<f64> = row.gradients.iter().sum();
+        let mut g = nalgebra::Matrix2::<f64>::zeros();
+        for (k, &i) in row.neighbours.iter().enumerate() {
+            g += p[i as usize] * row.gradients[k].transpose();
+        }
+        assert!(
+            row.gradients.iter().all(|x| x.iter().all(|c| c.is_finite())),
+            "{:?}",
+            row.gradients
+        );
+        assert!(
+            sum.norm() < 1e-12 && (g - nalgebra::Matrix2::identity()).norm() < 1e-12,
+            "{sum} {g}"
+        );
+    }
 }
