@@ -28,8 +28,9 @@ pub const ASSUMED_ENTRY_RATE_ELASTIC: f64 = 1.0e8;
 /// slower per entry than the elastic step (`docs/performance.md`).
 pub const ASSUMED_ENTRY_RATE_FRACTURE: f64 = 3.5e7;
 
-/// An energy balance error above this stops the run as a blow-up: the
-/// books are off by more than half the energy in play.
+/// An energy drift ([`crate::solver::Energy::drift`], the balance with
+/// the integer-step kinetic energy) above this stops the run as a
+/// blow-up: the books are off by more than half the energy in play.
 pub const BLOW_UP_BALANCE: f64 = 0.5;
 
 /// What a run will be, before it runs.
@@ -458,7 +459,7 @@ pub enum RunError {
         dir: String,
     },
     /// The solution blew up.
-    #[error("the solution blew up at step {step} (t = {time:e} s; energy balance error {balance_error:.2e}), fastest at particle {particle} at {position:?} m; the time step is probably too large (dt = {dt:e} s, critical {dt_critical:e} s) or a parameter is unphysical")]
+    #[error("the solution blew up at step {step} (t = {time:e} s; energy drift {balance_error:.2e}), fastest at particle {particle} at {position:?} m; the time step is probably too large (dt = {dt:e} s, critical {dt_critical:e} s) or a parameter is unphysical")]
     NonFinite {
         /// Energy balance error when detected.
         balance_error: f64,
@@ -846,7 +847,7 @@ where
         let e = stepper.energy(state);
         let p = stepper.momentum(state);
         let finite = e.kinetic.is_finite() && e.strain.is_finite();
-        if !finite || e.balance_error > BLOW_UP_BALANCE {
+        if !finite || e.drift > BLOW_UP_BALANCE {
             stepper.gather(state);
             // The particle moving fastest (or first non-finite) names the place.
             let particle = (0..n)
@@ -860,7 +861,7 @@ where
                 .map_or(0, |(i, _)| i);
             let x = model.particles.position[particle];
             return Err(RunError::NonFinite {
-                balance_error: e.balance_error,
+                balance_error: e.drift,
                 step: state.step,
                 time: state.time,
                 particle,

@@ -27,6 +27,12 @@ pub struct Energy {
     /// with `K` the staggered kinetic energy the step conserves
     /// ([`super::Stepper::staggered_kinetic`]), not `kinetic`.
     pub balance_error: f64,
+    /// The same balance with `kinetic`: it grows with an unstable step,
+    /// where the staggered kinetic energy keeps the balance (the step
+    /// conserves it even then, for a linear body): what a blow-up is
+    /// detected by. Not written out.
+    #[serde(skip)]
+    pub drift: f64,
 }
 
 /// Kinematic and material state at one time.

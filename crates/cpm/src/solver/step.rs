@@ -1217,6 +1217,11 @@ where
             dissipated_damage,
             total,
             balance_error: if scale > 0.0 { imbalance / scale } else { 0.0 },
+            drift: if scale > 0.0 {
+                (total - s.initial_energy - s.external_work).abs() / scale
+            } else {
+                0.0
+            },
         }
     }
 
