@@ -130,7 +130,7 @@ fn same_on_ranks(name: &str, case: Option<&Path>, sets: &[&str], ranks: &[(usize
             "--threads".into(),
             threads.to_string(),
         ]);
-        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let a = strs(&args);
         let t = Instant::now();
         let o = run(ranks, &a);
         assert_eq!(o.status.code(), Some(0), "{name} on {ranks} rank(s): {}", text(&o));
@@ -414,53 +414,73 @@ fn sweep_rows(dir: &Path) -> Vec<String> {
         .collect()
 }
 
+/// The arguments as `&str`s.
+fn strs(a: &[String]) -> Vec<&str> {
+    a.iter().map(String::as_str).collect()
+}
+
+/// What [`sweep_on_one_and_three`] ran and saw.
+struct Sweeps {
+    /// `sweep.csv` of the sweep on one rank, without the wall times.
+    rows: Vec<String>,
+    /// The arguments of the sweep on three ranks.
+    three: Vec<String>,
+    /// What the sweep on three ranks said.
+    said: String,
+}
+
+/// The sweep of `tests/cases/ring-sweep.toml` with `vary` (the arguments
+/// after the case) run on one rank and on three into `name/one` and
+/// `name/three`: both succeed, the table of one has `runs` finished rows
+/// and the table of three is the same.
+fn sweep_on_one_and_three(name: &str, vary: &[&str], runs: usize) -> Sweeps {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/ring-sweep.toml");
+    let root = temp_dir(name);
+    let args = |dir: &Path| -> Vec<String> {
+        let mut a = vec!["sweep".to_string(), case.to_str().unwrap().to_string()];
+        a.extend(vary.iter().map(|v| v.to_string()));
+        a.extend(["--jobs", "1", "--out", dir.to_str().unwrap()].map(String::from));
+        a
+    };
+    let (one, three) = (root.join("one"), root.join("three"));
+    let o = run(0, &strs(&args(&one)));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let three_args = args(&three);
+    let o = run(3, &strs(&three_args));
+    let said = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{said}");
+    let rows = sweep_rows(&one);
+    assert_eq!(rows.len(), runs + 1, "{rows:?}");
+    assert!(rows.iter().skip(1).all(|r| r.contains(",finished,")), "{rows:?}");
+    assert_eq!(rows, sweep_rows(&three));
+    Sweeps {
+        rows,
+        three: three_args,
+        said,
+    }
+}
+
 /// A sweep on 3 ranks (its 6 runs spread over them) writes the table of a
 /// sweep on one, and its rerun skips every run.
 #[test]
 fn a_sweep_on_3_ranks_writes_the_table_of_one() {
-    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/ring-sweep.toml");
-    let root = temp_dir("sweep");
-    let args = |dir: &Path| -> Vec<String> {
-        [
-            "sweep",
-            case.to_str().unwrap(),
-            "--vary",
-            "initial_velocity.strain_rate=6e4,1e5",
-            "--seeds",
-            "3",
-            "--jobs",
-            "1",
-            "--out",
-            dir.to_str().unwrap(),
-        ]
-        .map(String::from)
-        .to_vec()
-    };
-    let (one, three) = (root.join("one"), root.join("three"));
-    let a = args(&one);
-    let o = run(0, &a.iter().map(String::as_str).collect::<Vec<_>>());
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let a = args(&three);
-    let a: Vec<&str> = a.iter().map(String::as_str).collect();
-    let o = run(3, &a);
-    let said = text(&o);
-    assert_eq!(o.status.code(), Some(0), "{said}");
+    let vary = ["--vary", "initial_velocity.strain_rate=6e4,1e5", "--seeds", "3"];
+    let s = sweep_on_one_and_three("sweep", &vary, 6);
     for r in 0..3 {
         assert_eq!(
-            said.matches(&format!("rank {r}: [")).count(),
+            s.said.matches(&format!("rank {r}: [")).count(),
             2,
-            "two runs per rank: {said}"
+            "two runs per rank: {}",
+            s.said
         );
     }
-    let rows = sweep_rows(&one);
-    assert_eq!(rows.len(), 7, "{rows:?}");
-    assert!(rows.iter().skip(1).all(|r| r.contains(",finished,")), "{rows:?}");
-    assert_eq!(rows, sweep_rows(&three));
+    let a = strs(&s.three);
     let o = run(2, &a);
     let said = text(&o);
     assert_eq!(o.status.code(), Some(0), "{said}");
     assert_eq!(said.matches("already finished").count(), 6, "{said}");
-    assert_eq!(rows, sweep_rows(&three));
+    let three = Path::new(a[a.len() - 1]);
+    assert_eq!(s.rows, sweep_rows(three));
 }
 
 /// SIGTERM to one rank only (as a batch system may send it): every rank
@@ -498,31 +518,6 @@ fn sigterm_to_one_rank_stops_every_rank_with_exit_3() {
 /// writes once every rank is done are those of a sweep on one rank.
 #[test]
 fn a_sweep_whose_rank_0_finishes_first_writes_every_row() {
-    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/ring-sweep.toml");
-    let root = temp_dir("sweep-uneven");
-    let args = |dir: &Path| -> Vec<String> {
-        [
-            "sweep",
-            case.to_str().unwrap(),
-            "--vary",
-            "time.end=2.2e-8,2.2e-7,2.2e-7",
-            "--jobs",
-            "1",
-            "--out",
-            dir.to_str().unwrap(),
-        ]
-        .map(String::from)
-        .to_vec()
-    };
-    let (one, three) = (root.join("one"), root.join("three"));
-    let a = args(&one);
-    let o = run(0, &a.iter().map(String::as_str).collect::<Vec<_>>());
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let a = args(&three);
-    let o = run(3, &a.iter().map(String::as_str).collect::<Vec<_>>());
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let rows = sweep_rows(&one);
-    assert_eq!(rows.len(), 4, "{rows:?}");
-    assert!(rows.iter().skip(1).all(|r| r.contains(",finished,")), "{rows:?}");
-    assert_eq!(rows, sweep_rows(&three));
+    let vary = ["--vary", "time.end=2.2e-8,2.2e-7,2.2e-7"];
+    sweep_on_one_and_three("sweep-uneven", &vary, 3);
 }

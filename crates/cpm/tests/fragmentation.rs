@@ -102,12 +102,16 @@ type History = Vec<(f64, f64, f64)>;
 
 /// [`run_with_events`] and the run's history rows.
 fn run_with_history(text: &str, tag: &str) -> (Summary, Nucleations, Nucleations, History) {
-    let case = cpm::Case::from_text("ring.toml", text, &[]).expect("valid case");
-    let model = cpm::build(&case).expect("model");
-    let plan = cpm::run::plan(&case, &model, rayon::current_num_threads());
+    run_case_with_history(&cpm::Case::from_text("ring.toml", text, &[]).expect("valid case"), tag)
+}
+
+/// [`run_with_history`] of a case already read.
+fn run_case_with_history(case: &cpm::Case, tag: &str) -> (Summary, Nucleations, Nucleations, History) {
+    let model = cpm::build(case).expect("model");
+    let plan = cpm::run::plan(case, &model, rayon::current_num_threads());
     let dir = std::env::temp_dir().join(format!("cpm-fragmentation-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let s = cpm::run::run(&case, &model, &plan, &dir, &mut |_| {}).expect("run");
+    let s = cpm::run::run(case, &model, &plan, &dir, &mut |_| {}).expect("run");
     let read = |name: &str| -> Nucleations {
         let csv = std::fs::read_to_string(dir.join(name)).expect("an events file");
         csv.lines()
@@ -494,6 +498,65 @@ fn b10_fragment_count_converges_with_spacing_and_b5_at_1e5_is_in_the_zmr_band() 
     assert!(
         (0.67..=1.5).contains(&finest),
         "B5 at 1e5 /s: mean size {finest:.2} of ZMR"
+    );
+}
+
+/// Fragment counts of a cohesive ring of a fixed thickness, 0.09 mm (two
+/// thirds of the ZMR fragment at 1e5 /s, against 3 spacings in B5 and B10),
+/// on `lattice` at `spacings`, counted at 40 t_c, with `[initiation]
+/// segment_length = 0.225e-3` (2.5 thicknesses, as `cpm check` advises: a
+/// crack segment spans the thickness from any particle when it forms).
+fn thick_ring_counts(lattice: &str, spacings: &[f64]) -> Vec<f64> {
+    let (rate, thickness) = (1e5, 0.09e-3);
+    let mut ns = Vec::new();
+    for &h in spacings {
+        let sets = [
+            format!("geometry.inner_radius={:e}", R - 0.5 * thickness),
+            format!("geometry.outer_radius={:e}", R + 0.5 * thickness),
+            format!("discretization.lattice={lattice}"),
+            "initiation.segment_length=0.225e-3".to_string(),
+        ];
+        let case = cpm::Case::from_text("ring.toml", &ring_phased(rate, h, 1, "", 40.0), &sets).expect("valid case");
+        let (s, _, _, _) = run_case_with_history(&case, &format!("thick-{lattice}-{h}"));
+        let (n, size, nuc, diss, zmr) = figures(&s);
+        println!(
+            "{lattice} ring {thickness:.2e} m thick at spacing {h:.3e}: N = {n}, nucleations {nuc}, mean arc {size:.4e} m ({:.2} ZMR), dissipated / (G_c open length) {diss:.3}",
+            size / zmr
+        );
+        ns.push(n);
+    }
+    ns
+}
+
+/// Issue 18, item 4: the thick ring of [`thick_ring_counts`] at spacings
+/// of 0.0225, 0.015 and 0.01 mm (4, 6 and 9 spacings across) on the
+/// hexagonal lattice and at the finest two on the polar one: on each
+/// lattice the two finest counts lie within 5 %, and the lattices' finest
+/// counts within 5 % of each other. Measured 2026-12-18: hexagonal 309,
+/// 323, 325 (0.6 %), polar (326,) 315, 323 (2.5 %); without
+/// `segment_length` hexagonal 309, 183, 96 and polar 289, 150, 163 (cracks
+/// that must grow through the thickness particle by particle stall while
+/// new ones nucleate beside them; docs/fragmentation.md, B10). About 290 s
+/// on 2 threads.
+#[test]
+fn a_thick_ring_counted_at_40_tc_converges_with_spacing_on_both_lattices() {
+    let hexagonal = thick_ring_counts("hexagonal", &[0.0225e-3, 0.015e-3, 0.01e-3]);
+    let polar = thick_ring_counts("polar", &[0.015e-3, 0.01e-3]);
+    let change = |a: f64, b: f64| (b - a).abs() / a;
+    for (lattice, ns) in [("hexagonal", &hexagonal), ("polar", &polar)] {
+        let c = change(ns[ns.len() - 2], ns[ns.len() - 1]);
+        assert!(
+            c < 0.05,
+            "the thick ring's N on the {lattice} lattice changes by {:.1} % between the two finest spacings: {ns:?}",
+            100.0 * c
+        );
+    }
+    let c = change(hexagonal[2], polar[1]);
+    assert!(
+        c < 0.05,
+        "at 0.01 mm the thick ring gives N = {} on the hexagonal lattice and {} on the polar one",
+        hexagonal[2],
+        polar[1]
     );
 }
 

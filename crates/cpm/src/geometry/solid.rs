@@ -91,88 +91,77 @@ fn axial(p: &P3, c: &P3, axis: usize) -> (f64, f64) {
     (r2.sqrt(), along)
 }
 
+/// A box, or a curved body by its radii: around an axis (a cylinder is a
+/// tube with no hole) or about a centre (a sphere is a shell with no hole).
+enum Form {
+    /// `Solid::Box`: lower corner and size (m).
+    Box(P3, P3),
+    /// A tube or cylinder: centre, inner and outer radius, length (m), axis.
+    Prism(P3, f64, f64, f64, usize),
+    /// A spherical shell or sphere: centre, inner and outer radius (m).
+    Ball(P3, f64, f64),
+}
+
 impl Solid {
-    /// Volume (m^3).
-    pub fn volume(&self) -> f64 {
+    /// The body as a box or by its radii.
+    fn form(&self) -> Form {
         match *self {
-            Solid::Box { size, .. } => size.x * size.y * size.z,
-            Solid::Cylinder { radius, length, .. } => PI * radius * radius * length,
-            Solid::Tube {
-                inner_radius,
-                outer_radius,
-                length,
-                ..
-            } => PI * (outer_radius * outer_radius - inner_radius * inner_radius) * length,
-            Solid::Sphere { radius, .. } => 4.0 / 3.0 * PI * radius.powi(3),
-            Solid::SphericalShell {
-                inner_radius,
-                outer_radius,
-                ..
-            } => 4.0 / 3.0 * PI * (outer_radius.powi(3) - inner_radius.powi(3)),
-        }
-    }
-
-    /// Bounding box (lower, upper corner).
-    pub fn bbox(&self) -> (P3, P3) {
-        match *self {
-            Solid::Box { origin, size } => (origin, origin + size),
-            Solid::Cylinder {
-                center,
-                radius: r,
-                length,
-                axis,
-            }
-            | Solid::Tube {
-                center,
-                outer_radius: r,
-                length,
-                axis,
-                ..
-            } => {
-                let mut e = P3::repeat(r);
-                e[axis] = 0.5 * length;
-                (center - e, center + e)
-            }
-            Solid::Sphere { center, radius: r }
-            | Solid::SphericalShell {
-                center,
-                outer_radius: r,
-                ..
-            } => (center - P3::repeat(r), center + P3::repeat(r)),
-        }
-    }
-
-    /// Whether `p` is inside the body grown by `tol` (shrunk for `tol < 0`).
-    pub fn contains(&self, p: &P3, tol: f64) -> bool {
-        match *self {
-            Solid::Box { origin, size } => (0..3).all(|k| p[k] >= origin[k] - tol && p[k] <= origin[k] + size[k] + tol),
+            Solid::Box { origin, size } => Form::Box(origin, size),
             Solid::Cylinder {
                 center,
                 radius,
                 length,
                 axis,
-            } => {
-                let (r, a) = axial(p, &center, axis);
-                r <= radius + tol && a.abs() <= 0.5 * length + tol
-            }
+            } => Form::Prism(center, 0.0, radius, length, axis),
             Solid::Tube {
                 center,
                 inner_radius,
                 outer_radius,
                 length,
                 axis,
-            } => {
-                let (r, a) = axial(p, &center, axis);
-                r >= inner_radius - tol && r <= outer_radius + tol && a.abs() <= 0.5 * length + tol
-            }
-            Solid::Sphere { center, radius } => (p - center).norm() <= radius + tol,
+            } => Form::Prism(center, inner_radius, outer_radius, length, axis),
+            Solid::Sphere { center, radius } => Form::Ball(center, 0.0, radius),
             Solid::SphericalShell {
                 center,
                 inner_radius,
                 outer_radius,
-            } => {
+            } => Form::Ball(center, inner_radius, outer_radius),
+        }
+    }
+
+    /// Volume (m^3).
+    pub fn volume(&self) -> f64 {
+        match self.form() {
+            Form::Box(_, size) => size.x * size.y * size.z,
+            Form::Prism(_, ri, ro, length, _) => PI * (ro * ro - ri * ri) * length,
+            Form::Ball(_, ri, ro) => 4.0 / 3.0 * PI * (ro.powi(3) - ri.powi(3)),
+        }
+    }
+
+    /// Bounding box (lower, upper corner).
+    pub fn bbox(&self) -> (P3, P3) {
+        match self.form() {
+            Form::Box(origin, size) => (origin, origin + size),
+            Form::Prism(center, _, r, length, axis) => {
+                let mut e = P3::repeat(r);
+                e[axis] = 0.5 * length;
+                (center - e, center + e)
+            }
+            Form::Ball(center, _, r) => (center - P3::repeat(r), center + P3::repeat(r)),
+        }
+    }
+
+    /// Whether `p` is inside the body grown by `tol` (shrunk for `tol < 0`).
+    pub fn contains(&self, p: &P3, tol: f64) -> bool {
+        match self.form() {
+            Form::Box(origin, size) => (0..3).all(|k| p[k] >= origin[k] - tol && p[k] <= origin[k] + size[k] + tol),
+            Form::Prism(center, ri, ro, length, axis) => {
+                let (r, a) = axial(p, &center, axis);
+                r >= ri - tol && r <= ro + tol && a.abs() <= 0.5 * length + tol
+            }
+            Form::Ball(center, ri, ro) => {
                 let r = (p - center).norm();
-                r >= inner_radius - tol && r <= outer_radius + tol
+                r >= ri - tol && r <= ro + tol
             }
         }
     }
@@ -649,67 +638,45 @@ fn polar_particles(solid: &Solid, spacing: f64) -> Vec<P3> {
         (0..=n).map(|i| r_in + (r_out - r_in) * i as f64 / n as f64).collect()
     };
     let mut out = Vec::new();
-    let prism = match *solid {
-        Solid::Tube {
-            center,
-            inner_radius,
-            outer_radius,
-            length,
-            axis,
-        } => Some((center, inner_radius, outer_radius, length, axis)),
-        Solid::Cylinder {
-            center,
-            radius,
-            length,
-            axis,
-        } => Some((center, 0.0, radius, length, axis)),
-        _ => None,
-    };
-    let ball = match *solid {
-        Solid::SphericalShell {
-            center,
-            inner_radius,
-            outer_radius,
-        } => Some((center, inner_radius, outer_radius)),
-        Solid::Sphere { center, radius } => Some((center, 0.0, radius)),
-        _ => None,
-    };
-    if let Some((center, inner_radius, outer_radius, length, axis)) = prism {
-        let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
-        let rings = layers(inner_radius, outer_radius);
-        let na = ((length / spacing).round() as usize).max(1);
-        for a in 0..=na {
-            let along = -0.5 * length + length * a as f64 / na as f64;
-            for &r in &rings {
-                let n = if r == 0.0 {
-                    1
-                } else {
-                    ((2.0 * PI * r / spacing).round() as usize).max(6)
-                };
-                for k in 0..n {
-                    let th = 2.0 * PI * k as f64 / n as f64;
-                    let mut p = center;
-                    p[axis] += along;
-                    p[i] += r * th.cos();
-                    p[j] += r * th.sin();
-                    out.push(p);
+    match solid.form() {
+        Form::Box(..) => {}
+        Form::Prism(center, inner_radius, outer_radius, length, axis) => {
+            let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+            let rings = layers(inner_radius, outer_radius);
+            let na = ((length / spacing).round() as usize).max(1);
+            for a in 0..=na {
+                let along = -0.5 * length + length * a as f64 / na as f64;
+                for &r in &rings {
+                    let n = if r == 0.0 {
+                        1
+                    } else {
+                        ((2.0 * PI * r / spacing).round() as usize).max(6)
+                    };
+                    for k in 0..n {
+                        let th = 2.0 * PI * k as f64 / n as f64;
+                        let mut p = center;
+                        p[axis] += along;
+                        p[i] += r * th.cos();
+                        p[j] += r * th.sin();
+                        out.push(p);
+                    }
                 }
             }
         }
-    }
-    if let Some((center, inner_radius, outer_radius)) = ball {
-        let golden = PI * (3.0 - 5f64.sqrt());
-        for r in layers(inner_radius, outer_radius) {
-            if r == 0.0 {
-                out.push(center);
-                continue;
-            }
-            let n = ((4.0 * PI * r * r / (0.75f64.sqrt() * spacing * spacing)).round() as usize).max(12);
-            for k in 0..n {
-                let z = 1.0 - (2.0 * k as f64 + 1.0) / n as f64;
-                let rho = (1.0 - z * z).sqrt();
-                let th = golden * k as f64;
-                out.push(center + P3::new(rho * th.cos(), rho * th.sin(), z) * r);
+        Form::Ball(center, inner_radius, outer_radius) => {
+            let golden = PI * (3.0 - 5f64.sqrt());
+            for r in layers(inner_radius, outer_radius) {
+                if r == 0.0 {
+                    out.push(center);
+                    continue;
+                }
+                let n = ((4.0 * PI * r * r / (0.75f64.sqrt() * spacing * spacing)).round() as usize).max(12);
+                for k in 0..n {
+                    let z = 1.0 - (2.0 * k as f64 + 1.0) / n as f64;
+                    let rho = (1.0 - z * z).sqrt();
+                    let th = golden * k as f64;
+                    out.push(center + P3::new(rho * th.cos(), rho * th.sin(), z) * r);
+                }
             }
         }
     }
