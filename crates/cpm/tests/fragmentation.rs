@@ -533,8 +533,10 @@ fn thick_ring_counts(lattice: &str, spacings: &[f64]) -> Vec<f64> {
 /// hexagonal lattice and at the finest two on the polar one: on each
 /// lattice the two finest counts lie within 5 %, and the lattices' finest
 /// counts within 5 % of each other. Measured 2026-12-18: hexagonal 309,
-/// 323, 325 (0.6 %), polar (326,) 315, 323 (2.5 %); without
-/// `segment_length` hexagonal 309, 183, 96 and polar 289, 150, 163 (cracks
+/// 320, 323 (0.9 %), polar 314, 320 (1.9 %); `cpm run` of the B5 example
+/// with the same radii (its `dt_until` 0.8 % longer) gave hexagonal 309,
+/// 323, 325 and polar (326,) 315, 323, and without `segment_length`
+/// hexagonal 309, 183, 96 and polar 289, 150, 163 (cracks
 /// that must grow through the thickness particle by particle stall while
 /// new ones nucleate beside them; docs/fragmentation.md, B10). About 290 s
 /// on 2 threads.

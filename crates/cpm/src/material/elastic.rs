@@ -123,7 +123,94 @@ impl Elastic {
 
 #[cfg(test)]
 mod tests {
-    use super::Elastic;
+    use super::{Elastic, Material, Plane};
+    use crate::stochastic::Distribution;
+    use nalgebra::{Matrix2, Matrix3};
+
+    fn material(plane: Plane) -> Material {
+        Material {
+            density: 2500.0,
+            youngs_modulus: 70e9,
+            youngs_modulus_distribution: Distribution::Constant(70e9),
+            poisson_ratio: 0.25,
+            plane,
+        }
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1.0)
+    }
+
+    #[test]
+    fn uniaxial_stress_and_shear_give_youngs_modulus_and_the_shear_modulus() {
+        let (e, nu, eps) = (70e9, 0.25, 1e-3);
+        // 3D: the strain of uniaxial stress gives sigma_xx = E eps alone.
+        let c3 = Elastic::new(&material(Plane::Stress), 3);
+        let s = c3.stress(&Matrix3::from_diagonal(&[eps, -nu * eps, -nu * eps].into()));
+        assert!(
+            close(s[(0, 0)], e * eps) && s[(1, 1)].abs() < 1e-6 && s[(2, 2)].abs() < 1e-6,
+            "{s}"
+        );
+        assert_eq!(
+            c3,
+            Elastic::isotropic(e, nu, 2500.0),
+            "plane stress means nothing in 3D"
+        );
+        // Plane stress: the same in 2D.
+        let ps = Elastic::new(&material(Plane::Stress), 2);
+        let s = ps.stress(&Matrix2::from_diagonal(&[eps, -nu * eps].into()));
+        assert!(close(s[(0, 0)], e * eps) && s[(1, 1)].abs() < 1e-6, "{s}");
+        // Plane strain: no transverse strain, sigma_yy = nu / (1 - nu) sigma_xx.
+        let pe = Elastic::new(&material(Plane::Strain), 2);
+        let s = pe.stress(&Matrix2::from_diagonal(&[eps, 0.0].into()));
+        let m = e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        assert!(
+            close(s[(0, 0)], m * eps) && close(s[(1, 1)], nu / (1.0 - nu) * m * eps),
+            "{s}"
+        );
+        // Shear: sigma_xy = 2 mu e_xy with mu = E / (2 (1 + nu)) in every case.
+        for c in [ps, pe] {
+            let s = c.stress(&Matrix2::new(0.0, eps, eps, 0.0));
+            assert!(close(s[(0, 1)], e / (1.0 + nu) * eps) && close(s[(1, 0)], s[(0, 1)]) && s[(0, 0)] == 0.0);
+        }
+    }
+
+    #[test]
+    fn the_energy_density_is_half_stress_times_strain() {
+        let c = Elastic::new(&material(Plane::Strain), 2);
+        let strains = [
+            Matrix2::new(1e-3, 2e-4, 2e-4, -5e-4),
+            Matrix2::new(-3e-4, -1e-4, -1e-4, 7e-4),
+        ];
+        for e in strains {
+            let w = c.energy_density(&e);
+            let half = 0.5 * c.stress(&e).component_mul(&e).sum();
+            assert!(close(w, half) && w > 0.0, "{w} against {half}");
+        }
+        let c3 = Elastic::new(&material(Plane::Strain), 3);
+        let e = Matrix3::new(1e-3, 1e-4, 0.0, 1e-4, -2e-4, 3e-4, 0.0, 3e-4, 5e-4);
+        assert!(close(
+            c3.energy_density(&e),
+            0.5 * c3.stress(&e).component_mul(&e).sum()
+        ));
+    }
+
+    #[test]
+    fn wave_speeds_follow_from_the_constants() {
+        let (e, nu, rho) = (70e9_f64, 0.25, 2500.0);
+        let pe = Elastic::new(&material(Plane::Strain), 2);
+        let ps = Elastic::new(&material(Plane::Stress), 2);
+        assert!(close(pe.bar_speed(), (e / rho).sqrt()) && close(ps.bar_speed(), pe.bar_speed()));
+        assert!(close(pe.shear_speed(), (e / (2.0 * (1.0 + nu)) / rho).sqrt()));
+        assert!(close(ps.shear_speed(), pe.shear_speed()));
+        // Plane strain (and 3D): E (1 - nu) / ((1 + nu) (1 - 2 nu)); plane
+        // stress: the plate modulus E / (1 - nu^2).
+        assert!(close(
+            pe.dilatational_speed(),
+            (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu)) / rho).sqrt()
+        ));
+        assert!(close(ps.dilatational_speed(), (e / (1.0 - nu * nu) / rho).sqrt()));
+    }
 
     fn elastic(e: f64, nu: f64) -> Elastic {
         let mu = e / (2.0 * (1.0 + nu));
