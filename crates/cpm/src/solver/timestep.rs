@@ -189,6 +189,34 @@ end = 1e-6
             first.last_change, 1.0,
             "the first estimate changes from zero by all of itself"
         );
+        // The first estimate is the Rayleigh quotient x.Kx / x.Mx of the
+        // start vector, components uniform in [-0.5, 0.5) from the
+        // particles' ids (a random start, so that no mode is missed).
+        let n = m.particles.len();
+        let x: Vec<SVector<f64, 2>> = (0..n)
+            .map(|i| {
+                SVector::from_fn(|k, _| uniform(m.seed, STREAM_POWER_ITERATION, m.particles.id[i], k as u64) - 0.5)
+            })
+            .collect();
+        assert!(
+            x.iter().any(|v| v.x < -0.1) && x.iter().any(|v| v.y > 0.1),
+            "a start of both signs"
+        );
+        let damage = vec![0.0; m.quadrature.len()];
+        let mut pk1 = vec![SMatrix::<f64, 2, 2>::zeros(); m.quadrature.len()];
+        stress_pass(&m, &x, None, &damage, &mut pk1, None, None, Kinematics::Linear);
+        let xkx: f64 = (0..n).map(|i| x[i].dot(&internal_force(&m, &pk1, i))).sum();
+        let xmx: f64 = (0..n).map(|i| m.particles.mass[i] * x[i].norm_squared()).sum();
+        assert!(
+            (first.lambda_max - xkx / xmx).abs() < 1e-12 * first.lambda_max,
+            "first estimate {:e}, Rayleigh quotient of the start {:e}",
+            first.lambda_max,
+            xkx / xmx
+        );
+        assert!(
+            first.lambda_max < few.lambda_max,
+            "the iteration climbs towards the largest eigenvalue"
+        );
     }
 
     #[test]
