@@ -191,6 +191,18 @@ impl<const D: usize> Cracks<D> {
             .collect()
     }
 
+    /// The enrichments of particle `i`, in order: the `count[i]` entries
+    /// of the list from `of_particle[i]` on that belong to it (none without
+    /// one; no scan of the whole list, which grows with every crack).
+    pub fn of_particle_list(&self, i: usize) -> impl Iterator<Item = &Crack<D>> + '_ {
+        let first = self.of_particle[i];
+        let start = if first == NONE { self.list.len() } else { first as usize };
+        self.list[start..]
+            .iter()
+            .filter(move |c| c.particle as usize == i)
+            .take(self.count[i] as usize)
+    }
+
     /// No cracks in a body of `n` particles.
     pub fn new(n: usize) -> Self {
         Cracks {
@@ -355,11 +367,7 @@ pub fn insert<const D: usize>(
         if j == particle || cracks.count[j] as usize >= capacity {
             continue;
         }
-        let same_line = cracks
-            .list
-            .iter()
-            .filter(|c| c.particle as usize == j)
-            .any(|c| c.collinear(&x, &normal, tol));
+        let same_line = cracks.of_particle_list(j).any(|c| c.collinear(&x, &normal, tol));
         if same_line {
             continue;
         }
