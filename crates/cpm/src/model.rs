@@ -40,6 +40,8 @@ pub struct Particles<const D: usize> {
     pub support: Vec<f64>,
     /// Global id: the generation index, independent of sorting (random streams use it).
     pub id: Vec<u64>,
+    /// The largest of `support`, found once (insertions ask for it).
+    largest_support: f64,
 }
 
 impl<const D: usize> Particles<D> {
@@ -55,7 +57,7 @@ impl<const D: usize> Particles<D> {
 
     /// The largest support radius (m): the reach of any particle.
     pub fn max_support(&self) -> f64 {
-        self.support.iter().cloned().fold(0.0, f64::max)
+        self.largest_support
     }
 }
 
@@ -353,6 +355,7 @@ where
             position,
             volume,
             mass,
+            largest_support: support.iter().cloned().fold(0.0, f64::max),
             support,
             id,
         },

@@ -406,8 +406,23 @@ pub fn insert<const D: usize>(
     }
     cracks.list[first].extent = [lo, hi];
     // Parts of that chord which collinear earlier cracks already integrate.
-    let covered: Vec<(f64, f64)> = cracks.list[..first]
+    // Only a primary crack (a particle's own) whose jump overlaps [lo, hi]
+    // counts ([`uncovered`] ignores the others), and such a crack lies near:
+    // its extent spans at most its segment and two supports either side of
+    // its point, its line is within `tol` of `x` and at most
+    // `acos(PARALLEL_COS)` off this one, and its point within three
+    // supports of its particle (a tip's continuation). So its particle is
+    // within `reach` of `x` (twice the bound, to spare round-off), found
+    // without a scan of the whole list, which grows with every crack.
+    let h_max = model.particles.max_support();
+    let hs_max = model.fracture.as_ref().map_or(h_max, |f| f.segment_half_length(h_max));
+    let reach = 2.0 * (lo.abs().max(hi.abs()) + hs_max + 2.0 * h_max + tol) / PARALLEL_COS + 3.0 * h_max;
+    model.cells.query(&x, reach, &mut near);
+    let covered: Vec<(f64, f64)> = near
         .iter()
+        .map(|&j| cracks.own[j as usize])
+        .filter(|&k| k != NONE && (k as usize) < first)
+        .map(|k| &cracks.list[k as usize])
         .filter(|c| matches!(c.kind, CrackKind::Nucleation | CrackKind::Propagation) && c.collinear(&x, &normal, tol))
         .map(|c| {
             let tc = tangent_of(&c.normal);
