@@ -610,6 +610,10 @@ where
     let branching = model.fracture.as_ref().and_then(|f| f.branching);
     let mut centres = None;
     let mut accepted: Vec<Accepted<D>> = Vec::new();
+    // The first accepted entry of each particle, for the entries indexed
+    // so far (a lookup per neighbour, not a scan of what was accepted).
+    let mut first_accepted: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+    let mut indexed = 0;
     let mut near = Vec::new();
     let tol = 0.5 * model.spacing;
     // Fast tips already split or continued in this step.
@@ -645,6 +649,10 @@ where
             continue;
         }
         let cand = *cand;
+        for (k, a) in accepted.iter().enumerate().skip(indexed) {
+            first_accepted.entry(a.0.particle).or_insert(k);
+        }
+        indexed = accepted.len();
         model.cells.query(&x, h, &mut near);
         let mut neighbour_cracked = false;
         let mut covered = false;
@@ -656,7 +664,7 @@ where
                 continue;
             }
             let c = cracks.of_particle[j];
-            let new_here = accepted.iter().find(|a| a.0.particle == j);
+            let new_here = first_accepted.get(&j).map(|&k| &accepted[k]);
             let line = if c != NONE {
                 let k = &cracks.list[c as usize];
                 Some((k.point, k.normal))
