@@ -575,7 +575,65 @@ where
 
 #[cfg(test)]
 mod tests {
-    use super::uncovered;
+    use super::{enrich, uncovered, Crack, CrackKind, Cracks};
+    use nalgebra::Vector2;
+
+    /// What `insert` relies on when it looks for covering cracks near the
+    /// new one only: intervals that miss `[lo, hi]` change nothing, nor
+    /// does the order the intervals come in.
+    #[test]
+    fn uncovered_ignores_intervals_outside_and_their_order() {
+        let mut seed = 7u64;
+        let mut u = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let (lo, hi) = (-1.0 + 0.5 * u(), 0.5 + 0.5 * u());
+            let all: Vec<(f64, f64)> = (0..(u() * 8.0) as usize)
+                .map(|_| {
+                    let a = -4.0 + 8.0 * u();
+                    (a, a + 2.0 * u())
+                })
+                .collect();
+            let near: Vec<(f64, f64)> = all.iter().copied().filter(|&(a, b)| b >= lo && a <= hi).collect();
+            let mut reversed = all.clone();
+            reversed.reverse();
+            let expected = uncovered(lo, hi, all.clone());
+            assert_eq!(uncovered(lo, hi, near), expected, "{lo} {hi} {all:?}");
+            assert_eq!(uncovered(lo, hi, reversed), expected, "{lo} {hi} {all:?}");
+        }
+    }
+
+    /// A particle's enrichments found from its first are those a scan of
+    /// the whole list finds, in the same order, with other particles'
+    /// enrichments in between.
+    #[test]
+    fn a_particles_enrichments_are_found_from_its_first() {
+        let mut cracks = Cracks::<2>::new(4);
+        let crack = |particle: u32, time: f64| Crack {
+            particle,
+            point: Vector2::new(time, 0.0),
+            normal: Vector2::new(1.0, 0.0),
+            time,
+            kind: CrackKind::Cut,
+            extent: [0.0, 0.0],
+        };
+        for (k, &p) in [2u32, 0, 2, 1, 0, 2].iter().enumerate() {
+            enrich(&mut cracks, p as usize, crack(p, k as f64));
+        }
+        for i in 0..4 {
+            let scan: Vec<f64> = cracks
+                .list
+                .iter()
+                .filter(|c| c.particle as usize == i)
+                .map(|c| c.time)
+                .collect();
+            let found: Vec<f64> = cracks.of_particle_list(i).map(|c| c.time).collect();
+            assert_eq!(found, scan, "particle {i}");
+        }
+        assert_eq!(cracks.of_particle_list(3).count(), 0);
+    }
 
     #[test]
     fn uncovered_parts_of_a_segment() {
