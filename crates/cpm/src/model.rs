@@ -36,7 +36,8 @@ pub struct Particles<const D: usize> {
     pub volume: Vec<f64>,
     /// Row-sum lumped masses `rho V_I` (kg per m of thickness in 2D).
     pub mass: Vec<f64>,
-    /// Support radii `h_I` (m).
+    /// Support radii `h_I` (m), fixed at build ([`Particles::max_support`]
+    /// is found from them then).
     pub support: Vec<f64>,
     /// Global id: the generation index, independent of sorting (random streams use it).
     pub id: Vec<u64>,
