@@ -3,7 +3,7 @@
 //! (or a notch) or both ends are fully damaged; fragments are the connected
 //! components (union-find), measured in the current configuration.
 
-use crate::crack::{CrackKind, Cracks};
+use crate::crack::CrackKind;
 use crate::dim::{Dim, Dimension};
 use crate::model::Model;
 use crate::solver::State;
@@ -111,35 +111,25 @@ fn cuts(p: [f64; 2], q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> bool {
     (-1e-9..=1.0 + 1e-9).contains(&s)
 }
 
-/// Open crack pieces as 2D segments: fully open cohesive pieces and notches.
-fn open_pieces<const D: usize>(model: &Model<D>, cracks: &Cracks<D>) -> Vec<([f64; 2], [f64; 2])>
+/// The pieces that a notch cuts links with: it cuts links a spacing beyond
+/// its ends too (its ends usually sit on the boundary; see
+/// `CohesivePoint::reach`), split into pieces of at most a spacing so that
+/// the search around each stays local.
+fn notch_pieces<const D: usize>(model: &Model<D>) -> Vec<([f64; 2], [f64; 2])>
 where
     Dim: Dimension<D>,
 {
     let mut out = Vec::new();
-    if let Some(f) = &model.fracture {
-        for p in &cracks.points {
-            if p.is_open(&f.law) {
-                out.push(([p.reach[0][0], p.reach[0][1]], [p.reach[1][0], p.reach[1][1]]));
-            }
-        }
-        if cracks.list.iter().any(|c| c.kind == CrackKind::Notch) {
-            // A notch cuts links a spacing beyond its ends too (its ends
-            // usually sit on the boundary; see CohesivePoint::reach).
-            // Split into pieces of at most a spacing, so that the search
-            // radius around pieces stays local.
-            for n in &model.notches {
-                let t = (n.to - n.from).normalize() * model.spacing;
-                let (a, b) = (n.from - t, n.to + t);
-                let k = ((b - a).norm() / model.spacing).ceil().max(1.0) as usize;
-                for j in 0..k {
-                    let (p, q) = (
-                        a + (b - a) * (j as f64 / k as f64),
-                        a + (b - a) * ((j + 1) as f64 / k as f64),
-                    );
-                    out.push(([p.x, p.y], [q.x, q.y]));
-                }
-            }
+    for n in &model.notches {
+        let t = (n.to - n.from).normalize() * model.spacing;
+        let (a, b) = (n.from - t, n.to + t);
+        let k = ((b - a).norm() / model.spacing).ceil().max(1.0) as usize;
+        for j in 0..k {
+            let (p, q) = (
+                a + (b - a) * (j as f64 / k as f64),
+                a + (b - a) * ((j + 1) as f64 / k as f64),
+            );
+            out.push(([p.x, p.y], [q.x, q.y]));
         }
     }
     out
@@ -228,81 +218,173 @@ where
     out
 }
 
-/// Identifies the fragments of a state.
+/// Fragment labels of the particles, kept up to date along a run.
+///
+/// The links (pairs of particles within each other's support) are found
+/// once. A link once cut stays cut: cohesive points only ever open more
+/// (`delta_max` only grows), notches stay, and damage only grows. So each
+/// [`Labels::update`] tests only the links near the pieces opened since the
+/// last one, then joins the uncut links (union-find). The labels are those
+/// of a labelling from scratch: they depend on the set of cut links alone,
+/// and a fragment's id is the rank of its smallest particle.
+#[derive(Debug, Clone)]
+pub struct Labels {
+    /// Links of particle `i` to particles `j > i`: `partners[offsets[i]..offsets[i + 1]]`.
+    offsets: Vec<u32>,
+    partners: Vec<u32>,
+    /// Whether each link is cut by an open piece.
+    cut: Vec<bool>,
+    /// Cohesive points whose pieces have been applied (they were open).
+    applied: Vec<bool>,
+    /// Whether the notches' pieces have been applied.
+    notches_applied: bool,
+    /// Fragment of each particle, from the last update.
+    of_particle: Vec<usize>,
+    /// Number of fragments, from the last update.
+    count: usize,
+}
+
+impl Labels {
+    /// The links of `model`'s particles, none cut yet.
+    pub fn new<const D: usize>(model: &Model<D>) -> Self
+    where
+        Dim: Dimension<D>,
+    {
+        let n = model.particles.len();
+        let pos = &model.particles.position;
+        let support = &model.particles.support;
+        let hmax = model.particles.max_support();
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut partners = Vec::new();
+        let mut near = Vec::new();
+        offsets.push(0);
+        for i in 0..n {
+            model.cells.query_unsorted(&pos[i], hmax, &mut near);
+            partners.extend(near.iter().filter(|&&j| {
+                j as usize > i && (pos[j as usize] - pos[i]).norm() < support[i].min(support[j as usize])
+            }));
+            offsets.push(u32::try_from(partners.len()).expect("fewer than 2^32 links"));
+        }
+        let cut = vec![false; partners.len()];
+        Labels {
+            offsets,
+            partners,
+            cut,
+            applied: Vec::new(),
+            notches_applied: false,
+            of_particle: Vec::new(),
+            count: 0,
+        }
+    }
+
+    /// Cuts the links that the pieces opened since the last update cut,
+    /// and labels the particles. Returns the number of fragments.
+    pub fn update<const D: usize>(&mut self, model: &Model<D>, state: &State<D>) -> usize
+    where
+        Dim: Dimension<D>,
+    {
+        let n = model.particles.len();
+        assert_eq!(self.offsets.len(), n + 1, "labels of another model");
+        let pos = &model.particles.position;
+        let hmax = model.particles.max_support();
+        let points = &state.cracks.points;
+        assert!(self.applied.len() <= points.len(), "labels of a later state");
+        self.applied.resize(points.len(), false);
+        let mut fresh = Vec::new();
+        if let Some(f) = &model.fracture {
+            for (k, p) in points.iter().enumerate() {
+                if !self.applied[k] && p.is_open(&f.law) {
+                    self.applied[k] = true;
+                    fresh.push(([p.reach[0][0], p.reach[0][1]], [p.reach[1][0], p.reach[1][1]]));
+                }
+            }
+            if !self.notches_applied && state.cracks.list.iter().any(|c| c.kind == CrackKind::Notch) {
+                self.notches_applied = true;
+                fresh.extend(notch_pieces(model));
+            }
+        }
+        // A link cut by a piece meets it: both its ends lie within a link's
+        // length (below hmax) of a point of the piece, so within
+        // hmax + half its length of its midpoint (a piece's length is
+        // added in full, for round-off).
+        let mut near = Vec::new();
+        for &(a, b) in &fresh {
+            let mid = SVector::<f64, D>::from_fn(|k, _| if k < 2 { 0.5 * (a[k] + b[k]) } else { 0.0 });
+            let len = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            model.cells.query_unsorted(&mid, hmax + len, &mut near);
+            for &i in &near {
+                let i = i as usize;
+                let p = [pos[i][0], pos[i][1]];
+                for l in self.offsets[i] as usize..self.offsets[i + 1] as usize {
+                    if !self.cut[l] {
+                        let j = self.partners[l] as usize;
+                        self.cut[l] = cuts(p, [pos[j][0], pos[j][1]], a, b);
+                    }
+                }
+            }
+        }
+        // A particle's material is broken when all its points are fully damaged.
+        let broken: Vec<bool> = (0..n)
+            .map(|i| {
+                let t = &model.quadrature.by_particle;
+                let r = t.range(i);
+                !r.is_empty() && r.clone().all(|k| state.damage[t.index[k] as usize] >= BROKEN_DAMAGE)
+            })
+            .collect();
+        let mut parent: Vec<usize> = (0..n).collect();
+        for i in 0..n {
+            for l in self.offsets[i] as usize..self.offsets[i + 1] as usize {
+                let j = self.partners[l] as usize;
+                if !(self.cut[l] || broken[i] && broken[j]) {
+                    union(&mut parent, i, j);
+                }
+            }
+        }
+        let mut id_of_root = vec![usize::MAX; n];
+        self.of_particle.resize(n, 0);
+        let mut count = 0;
+        for i in 0..n {
+            let r = find(&mut parent, i);
+            if id_of_root[r] == usize::MAX {
+                id_of_root[r] = count;
+                count += 1;
+            }
+            self.of_particle[i] = id_of_root[r];
+        }
+        self.count = count;
+        count
+    }
+
+    /// Fragment of each particle, from the last update.
+    pub fn of_particle(&self) -> &[usize] {
+        &self.of_particle
+    }
+
+    /// Updates the labels and measures the fragments of `state`.
+    pub fn fragmentation<const D: usize>(&mut self, model: &Model<D>, state: &State<D>) -> Fragmentation
+    where
+        Dim: Dimension<D>,
+    {
+        self.update(model, state);
+        measure(model, state, self.of_particle.clone(), self.count)
+    }
+}
+
+/// Identifies the fragments of a state (labelling from scratch).
 pub fn identify<const D: usize>(model: &Model<D>, state: &State<D>) -> Fragmentation
 where
     Dim: Dimension<D>,
 {
+    Labels::new(model).fragmentation(model, state)
+}
+
+/// The fragments of the labels `of_particle` (`count` of them): masses,
+/// centroids, velocities and sizes.
+fn measure<const D: usize>(model: &Model<D>, state: &State<D>, of_particle: Vec<usize>, count: usize) -> Fragmentation
+where
+    Dim: Dimension<D>,
+{
     let n = model.particles.len();
-    let pos = &model.particles.position;
-    let mut parent: Vec<usize> = (0..n).collect();
-    let pieces = open_pieces(model, &state.cracks);
-    // Pieces near each particle, through the cell list of piece midpoints.
-    let mids: Vec<SVector<f64, D>> = pieces
-        .iter()
-        .map(|(a, b)| SVector::from_fn(|k, _| if k < 2 { 0.5 * (a[k] + b[k]) } else { 0.0 }))
-        .collect();
-    let hmax = model.particles.max_support();
-    let piece_cells = (!mids.is_empty()).then(|| crate::neighbours::CellList::new(&mids, hmax));
-    let longest = pieces
-        .iter()
-        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
-        .fold(0.0, f64::max);
-    // A particle's material is broken when all its points are fully damaged.
-    let broken: Vec<bool> = (0..n)
-        .map(|i| {
-            let t = &model.quadrature.by_particle;
-            let r = t.range(i);
-            !r.is_empty() && r.clone().all(|k| state.damage[t.index[k] as usize] >= BROKEN_DAMAGE)
-        })
-        .collect();
-    // Only particles near an open piece can have a cut link.
-    let mut near = Vec::new();
-    let mut exposed = vec![false; n];
-    for m in &mids {
-        model.cells.query_unsorted(m, hmax + longest, &mut near);
-        for &j in &near {
-            exposed[j as usize] = true;
-        }
-    }
-    let mut near_pieces = Vec::new();
-    for i in 0..n {
-        model.cells.query_unsorted(&pos[i], hmax, &mut near);
-        near_pieces.clear();
-        if exposed[i] {
-            if let Some(pc) = &piece_cells {
-                pc.query_unsorted(&pos[i], hmax + longest, &mut near_pieces);
-            }
-        }
-        for &j in &near {
-            let j = j as usize;
-            if j <= i || (pos[j] - pos[i]).norm() >= model.particles.support[i].min(model.particles.support[j]) {
-                continue;
-            }
-            if broken[i] && broken[j] {
-                continue;
-            }
-            let (p, q) = ([pos[i][0], pos[i][1]], [pos[j][0], pos[j][1]]);
-            let cut = near_pieces.iter().any(|&k| {
-                let (a, b) = pieces[k as usize];
-                cuts(p, q, a, b)
-            });
-            if !cut {
-                union(&mut parent, i, j);
-            }
-        }
-    }
-    let mut id_of_root = vec![usize::MAX; n];
-    let mut of_particle = vec![0; n];
-    let mut count = 0;
-    for i in 0..n {
-        let r = find(&mut parent, i);
-        if id_of_root[r] == usize::MAX {
-            id_of_root[r] = count;
-            count += 1;
-        }
-        of_particle[i] = id_of_root[r];
-    }
     let mut acc = vec![(0usize, 0.0, 0.0, [0.0; 2], [0.0; 2], 0.0); count];
     for i in 0..n {
         let a = &mut acc[of_particle[i]];

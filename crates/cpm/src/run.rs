@@ -4,7 +4,7 @@
 use crate::case::{Case, TimeStep};
 use crate::crack::{Crack, CrackKind};
 use crate::dim::{Dim, Dimension};
-use crate::fragments::{identify, Fragmentation};
+use crate::fragments::{identify, Fragmentation, Labels};
 use crate::model::Model;
 use crate::output::checkpoint::{Checkpoint, LoopState};
 use crate::output::fields::{particle_arrays, vec3};
@@ -567,6 +567,9 @@ struct Snapshots<'a> {
     fragments_csv: String,
     /// The last fragmentation written.
     last: Option<Fragmentation>,
+    /// Fragment labels, kept up to date by the history rows and the
+    /// snapshots (built at the first use, with fracture).
+    labels: Option<Labels>,
     /// Whether this rank writes the files (else it only keeps the record).
     writes: bool,
 }
@@ -681,7 +684,11 @@ impl Snapshots<'_> {
             .map(|(x, u)| vec3(&(x + u)))
             .collect();
         let index = self.entries.iter().filter(|e| e.part == 0).count();
-        let frag = model.fracture.as_ref().map(|_| identify(model, s));
+        let frag = model.fracture.as_ref().map(|_| {
+            self.labels
+                .get_or_insert_with(|| Labels::new(model))
+                .fragmentation(model, s)
+        });
         let arrays = particle_arrays(stepper, s, self.fields, frag.as_ref().map(|f| f.of_particle.as_slice()));
         self.put(&file, &vtu_bytes(&points, &arrays))?;
         self.entries.push(PvdEntry {
@@ -824,6 +831,7 @@ where
         fields: &case.output.fields,
         fragments_csv: std::mem::take(&mut lp.fragments_csv),
         last: None,
+        labels: None,
         writes,
     };
     let mut next_hist = lp.next_history;
@@ -840,6 +848,7 @@ where
                   state: &mut State<D>,
                   history: &mut History,
                   frag_cache: &mut ((usize, usize), usize, f64),
+                  labels: &mut Option<Labels>,
                   around: &mut Profile|
      -> Result<(), RunError> {
         let since = Instant::now();
@@ -878,7 +887,8 @@ where
             Some(f) => {
                 // Pieces change only when cracks appear or open fully: recount
                 // only then, and at most every end/100 s of simulated time
-                // (identification costs about a step) or at the last row.
+                // or at the last row (an update of the labels tests only the
+                // links near newly opened pieces, but joins every link).
                 let key = (state.cracks.list.len(), state.cracks.fully_open(&f.law));
                 let due = state.time >= frag_cache.2 + 0.01 * case.time.end || state.step >= plan.steps;
                 if frag_cache.0 != key && due {
@@ -888,7 +898,7 @@ where
                         if key.0 == 0 {
                             1
                         } else {
-                            identify(model, state).fragments.len()
+                            labels.get_or_insert_with(|| Labels::new(model)).update(model, state)
                         },
                         state.time,
                     );
@@ -910,7 +920,14 @@ where
         let t = state.time;
         let last = state.step >= plan.steps;
         if reached(t, next_hist, hist_every) || last {
-            if let Err(e) = record(&mut stepper, &mut state, &mut history, &mut frag_cache, &mut around) {
+            if let Err(e) = record(
+                &mut stepper,
+                &mut state,
+                &mut history,
+                &mut frag_cache,
+                &mut snaps.labels,
+                &mut around,
+            ) {
                 // Keep the blown-up state for inspection (best effort).
                 if matches!(e, RunError::NonFinite { .. }) {
                     let _ = snaps.write(&stepper, &state);

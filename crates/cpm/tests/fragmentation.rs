@@ -749,3 +749,50 @@ fn a_ring_with_dt_until_resumes_bitwise_from_its_second_phase() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Fragment labels kept up to date along a run (each update tests only
+/// the links near the pieces opened since the last one) are those of a
+/// labelling from scratch at every update: on the default ring (cracks
+/// opening all along, damage) and on the notched glass strip (a notch, and
+/// a crack from it that splits the strip in two).
+#[test]
+fn fragment_labels_kept_along_a_run_are_those_of_a_labelling_from_scratch() {
+    let ring = cpm::Case::default_case(&["discretization.spacing=0.04e-3".into()]).unwrap_or_else(|e| panic!("{e}"));
+    let strip = cpm::Case::from_text(
+        "notched-glass-strip.toml",
+        include_str!("../../../examples/notched-glass-strip.toml"),
+        &[],
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    for (name, case) in [("default ring", ring), ("notched glass strip", strip)] {
+        let model = cpm::model::build(&case).unwrap_or_else(|e| panic!("{e}"));
+        let plan = cpm::run::plan(&case, &model, 1);
+        let mut state = cpm::solver::State::initial(&model);
+        let mut stepper = cpm::solver::Stepper::scheduled(&model, plan.schedule);
+        stepper.initialize(&mut state);
+        let mut labels = cpm::fragments::Labels::new(&model);
+        let mut counts = Vec::new();
+        for k in 0..=plan.steps {
+            if k % 50 == 0 || k == plan.steps {
+                let n = labels.update(&model, &state);
+                let scratch = cpm::fragments::identify(&model, &state);
+                assert_eq!(
+                    labels.of_particle(),
+                    scratch.of_particle.as_slice(),
+                    "{name}, step {k}: kept labels differ from a labelling from scratch"
+                );
+                assert_eq!(n, scratch.fragments.len());
+                counts.push(n);
+            }
+            if k < plan.steps {
+                stepper.step(&mut state);
+            }
+        }
+        println!("{name}: fragments every 50 steps {counts:?}");
+        let last = *counts.last().expect("counts");
+        assert!(
+            counts.windows(2).any(|w| w[1] > w[0]) && last > 1,
+            "{name}: the body never broke ({counts:?}): the test compared no cut"
+        );
+    }
+}
