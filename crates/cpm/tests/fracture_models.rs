@@ -220,10 +220,7 @@ fn transposes_agree(
         }
     }
     for (q, row) in point_rows.iter().enumerate() {
-        let range = e.point_offsets[q] as usize..e.point_offsets[q + 1] as usize;
-        let held: Vec<_> = range
-            .map(|k| (e.point_crack[k], e.point_grad[k].map(f64::to_bits)))
-            .collect();
+        let held: Vec<_> = e.point_entries(q).map(|(c, g)| (c, g.map(f64::to_bits))).collect();
         assert_eq!(&held, row, "{tag}: point {q}'s enriched row");
     }
     let mut crack_rows = vec![Vec::new(); cracks.list.len()];

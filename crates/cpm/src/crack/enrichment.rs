@@ -16,16 +16,18 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 
 /// Derived enrichment rows.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct Enrichment<const D: usize> {
     /// Number of cracks these rows were built for.
     pub cracks: usize,
-    /// Point-major offsets (`len = points + 1`), empty when there are no cracks.
-    pub point_offsets: Vec<u32>,
-    /// Crack of each point-major entry.
-    pub point_crack: Vec<u32>,
-    /// `psi grad N` of each point-major entry.
-    pub point_grad: Vec<SVector<f64, D>>,
+    /// Point-major rows of the earlier cracks.
+    pub point: PointRows<D>,
+    /// Point-major rows of the later cracks: a point's entries are those
+    /// of `point` then those of `recent` (cracks ascending). New cracks
+    /// are merged into `recent` alone until it holds an eighth of
+    /// `point`'s entries, then both into `point`: an insertion copies a
+    /// small part of the rows, not all of them.
+    pub recent: PointRows<D>,
     /// Crack-major offsets (`len = cracks + 1`).
     pub crack_offsets: Vec<u32>,
     /// Point of each crack-major entry.
@@ -62,6 +64,141 @@ pub struct Enrichment<const D: usize> {
     pub mls_value: Vec<f64>,
 }
 
+/// Equal rows: the point-major entries of each point the same, however
+/// they are split between `point` and `recent`, and all else the same.
+impl<const D: usize> PartialEq for Enrichment<D> {
+    fn eq(&self, o: &Self) -> bool {
+        let points = self.point.offsets.len().max(self.recent.offsets.len());
+        let point_major = points == o.point.offsets.len().max(o.recent.offsets.len())
+            && (0..points.saturating_sub(1)).all(|q| self.point_entries(q).eq(o.point_entries(q)));
+        point_major
+            && self.cracks == o.cracks
+            && self.crack_offsets == o.crack_offsets
+            && self.crack_point == o.crack_point
+            && self.crack_grad == o.crack_grad
+            && self.jump_offsets == o.jump_offsets
+            && self.jump_crack == o.jump_crack
+            && self.jump_coef == o.jump_coef
+            && self.jump_by_crack_offsets == o.jump_by_crack_offsets
+            && self.jump_by_crack_point == o.jump_by_crack_point
+            && self.jump_by_crack_coef == o.jump_by_crack_coef
+            && self.momentum_mass == o.momentum_mass
+            && self.mls_offsets == o.mls_offsets
+            && self.mls_particle == o.mls_particle
+            && self.mls_value == o.mls_value
+    }
+}
+
+/// Enrichment entries grouped by quadrature point, cracks ascending within
+/// a point.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PointRows<const D: usize> {
+    /// Offsets (`len = points + 1`), empty when there are no entries.
+    pub offsets: Vec<u32>,
+    /// Crack of each entry.
+    pub crack: Vec<u32>,
+    /// `psi grad N` of each entry.
+    pub grad: Vec<SVector<f64, D>>,
+}
+
+impl<const D: usize> PointRows<D> {
+    /// Entries of point `q`.
+    #[inline]
+    pub fn range(&self, q: usize) -> std::ops::Range<usize> {
+        if self.offsets.is_empty() {
+            0..0
+        } else {
+            self.offsets[q] as usize..self.offsets[q + 1] as usize
+        }
+    }
+
+    /// Number of entries.
+    pub fn len(&self) -> usize {
+        self.crack.len()
+    }
+
+    /// Whether there are no entries.
+    pub fn is_empty(&self) -> bool {
+        self.crack.is_empty()
+    }
+
+    /// Bytes the rows hold.
+    pub fn bytes(&self) -> usize {
+        std::mem::size_of_val(self.offsets.as_slice())
+            + std::mem::size_of_val(self.crack.as_slice())
+            + std::mem::size_of_val(self.grad.as_slice())
+    }
+
+    /// The rows of the crack-major entries of `cracks` (each point's
+    /// entries in crack order: a counting sort), over `nq` points.
+    fn of_cracks(
+        e_offsets: &[u32],
+        e_point: &[u32],
+        e_grad: &[SVector<f64, D>],
+        cracks: std::ops::Range<usize>,
+        q: &crate::quadrature::Quadrature<D>,
+    ) -> Self {
+        let nq = q.len();
+        let (first, last) = (e_offsets[cracks.start] as usize, e_offsets[cracks.end] as usize);
+        let offsets = offsets_by_key(&e_point[first..last], nq);
+        let added = last - first;
+        let (mut crack, mut grad) = (vec![0u32; added], vec![SVector::<f64, D>::zeros(); added]);
+        let mut fill = offsets.clone();
+        for c in cracks {
+            for k in e_offsets[c] as usize..e_offsets[c + 1] as usize {
+                let qi = e_point[k] as usize;
+                let at = fill[qi] as usize;
+                crack[at] = c as u32;
+                grad[at] = e_grad[k] / q.weight[qi];
+                fill[qi] += 1;
+            }
+        }
+        PointRows { offsets, crack, grad }
+    }
+
+    /// Each point's entries of `a` then those of `b`, over `nq` points.
+    /// Points are filled in parallel blocks, each writing its own part of
+    /// the rows.
+    fn merged(a: &Self, b: &Self, nq: usize) -> Self {
+        let offsets: Vec<u32> = (0..=nq)
+            .map(|i| a.offsets.get(i).copied().unwrap_or(0) + b.offsets.get(i).copied().unwrap_or(0))
+            .collect();
+        let total = offsets[nq] as usize;
+        let mut crack_out = vec![0u32; total];
+        let mut grad_out = vec![SVector::<f64, D>::zeros(); total];
+        // Disjoint output blocks of BLOCK points each.
+        const BLOCK: usize = 1024;
+        let mut blocks = Vec::with_capacity(nq.div_ceil(BLOCK));
+        let (mut rest_c, mut rest_g) = (crack_out.as_mut_slice(), grad_out.as_mut_slice());
+        for start in (0..nq).step_by(BLOCK) {
+            let end = (start + BLOCK).min(nq);
+            let len = (offsets[end] - offsets[start]) as usize;
+            let (hc, tc) = std::mem::take(&mut rest_c).split_at_mut(len);
+            let (hg, tg) = std::mem::take(&mut rest_g).split_at_mut(len);
+            blocks.push((start..end, hc, hg));
+            rest_c = tc;
+            rest_g = tg;
+        }
+        blocks.into_par_iter().for_each(|(points, out_c, out_g)| {
+            let mut at = 0;
+            for p in points {
+                for rows in [a, b] {
+                    let r = rows.range(p);
+                    let len = r.len();
+                    out_c[at..at + len].copy_from_slice(&rows.crack[r.clone()]);
+                    out_g[at..at + len].copy_from_slice(&rows.grad[r]);
+                    at += len;
+                }
+            }
+        });
+        PointRows {
+            offsets,
+            crack: crack_out,
+            grad: grad_out,
+        }
+    }
+}
+
 /// Offsets (`len = n + 1`) of the entries grouped by key (each below `n`):
 /// the first half of a counting sort.
 fn offsets_by_key(keys: &[u32], n: usize) -> Vec<u32> {
@@ -90,9 +227,9 @@ impl<const D: usize> Enrichment<D> {
     /// cohesive points were only appended since the last update (as
     /// [`super::insert`] does; a shorter list rebuilds from scratch). The
     /// rows of the earlier cracks and the shape-function rows of the
-    /// earlier cohesive points are kept; the point-major rows and the jump
-    /// coefficients (new enrichments reach old points) are redone. The
-    /// result is bitwise that of [`Enrichment::build`].
+    /// earlier cohesive points are kept, and so are the jump coefficients
+    /// of the points that no new enrichment reaches; the point-major rows
+    /// are merged anew. The result is bitwise that of [`Enrichment::build`].
     pub fn update(&mut self, model: &Model<D>, cracks: &Cracks<D>)
     where
         Dim: Dimension<D>,
@@ -155,22 +292,33 @@ impl<const D: usize> Enrichment<D> {
             }
             self.mls_offsets.push(self.mls_particle.len() as u32);
         }
-        // Jump coefficients at every cohesive point (in parallel, joined in
-        // point order).
+        // Jump coefficients (in parallel, joined in point order). A point's
+        // row depends only on the enrichments of the particles of its
+        // shape-function row, and those only were appended: rows that reach
+        // no particle enriched since the last update are kept as they were.
+        let mut fresh = vec![false; model.particles.len()];
+        for c in &cracks.list[old..] {
+            fresh[c.particle as usize] = true;
+        }
+        let kept = self.jump_offsets.len().saturating_sub(1);
         let eps = 1e-6 * model.spacing;
         let tol = 0.5 * model.spacing;
         let (offsets, ids) = cracks.by_particle();
         let (mls_offsets, mls_particle, mls_value) = (&self.mls_offsets, &self.mls_particle, &self.mls_value);
-        let rows: Vec<Vec<(u32, f64)>> = cracks
+        let rows: Vec<Option<Vec<(u32, f64)>>> = cracks
             .points
             .par_iter()
             .with_min_len(256)
             .enumerate()
             .map(|(p, pt)| {
+                let reach = mls_offsets[p] as usize..mls_offsets[p + 1] as usize;
+                if p < kept && !mls_particle[reach.clone()].iter().any(|&j| fresh[j as usize]) {
+                    return None;
+                }
                 let n = cracks.list[pt.crack as usize].normal;
                 let (above, below) = (pt.position + n * eps, pt.position - n * eps);
                 let mut row = Vec::new();
-                for k in mls_offsets[p] as usize..mls_offsets[p + 1] as usize {
+                for k in reach {
                     let j = mls_particle[k] as usize;
                     for &c in &ids[offsets[j] as usize..offsets[j + 1] as usize] {
                         let crack = &cracks.list[c as usize];
@@ -190,17 +338,29 @@ impl<const D: usize> Enrichment<D> {
                         }
                     }
                 }
-                row
+                Some(row)
             })
             .collect();
-        self.jump_offsets.clear();
-        self.jump_crack.clear();
-        self.jump_coef.clear();
+        let (old_offsets, old_crack, old_coef) = (
+            std::mem::take(&mut self.jump_offsets),
+            std::mem::take(&mut self.jump_crack),
+            std::mem::take(&mut self.jump_coef),
+        );
+        self.jump_offsets.reserve(rows.len() + 1);
         self.jump_offsets.push(0);
-        for row in &rows {
-            for &(c, coef) in row {
-                self.jump_crack.push(c);
-                self.jump_coef.push(coef);
+        for (p, row) in rows.iter().enumerate() {
+            match row {
+                Some(row) => {
+                    for &(c, coef) in row {
+                        self.jump_crack.push(c);
+                        self.jump_coef.push(coef);
+                    }
+                }
+                None => {
+                    let r = old_offsets[p] as usize..old_offsets[p + 1] as usize;
+                    self.jump_crack.extend_from_slice(&old_crack[r.clone()]);
+                    self.jump_coef.extend_from_slice(&old_coef[r]);
+                }
             }
             self.jump_offsets.push(self.jump_crack.len() as u32);
         }
@@ -222,81 +382,57 @@ impl<const D: usize> Enrichment<D> {
         self.jump_by_crack_offsets = by_crack;
     }
 
-    /// Point-major rows (cracks ascending within a point): each point's
-    /// entries of the cracks before `old` as they were, then those of the
-    /// cracks from `old` on, which only were appended. Points are filled
-    /// in parallel blocks, each writing its own part of the rows: the
-    /// result is that of a counting sort of all entries, bitwise.
+    /// Point-major rows: the entries of the cracks from `old` on, which
+    /// only were appended, go into `recent` (after its own), and `recent`
+    /// into `point` once it holds an eighth of `point`'s entries. Either
+    /// way each point's entries, `point`'s then `recent`'s, are those of a
+    /// counting sort of all entries by point, bitwise.
     fn merge_point_major(&mut self, q: &crate::quadrature::Quadrature<D>, old: usize) {
         let nq = q.len();
-        let old_offsets = if self.point_offsets.is_empty() {
-            vec![0u32; nq + 1]
-        } else {
-            std::mem::take(&mut self.point_offsets)
-        };
-        // The new cracks' entries by point (counting sort of those only).
-        let first = self.crack_offsets[old] as usize;
-        let new_offsets = offsets_by_key(&self.crack_point[first..], nq);
-        let added = self.crack_point.len() - first;
-        let (mut new_crack, mut new_grad) = (vec![0u32; added], vec![SVector::<f64, D>::zeros(); added]);
-        let mut fill = new_offsets.clone();
-        for c in old..self.cracks {
-            for k in self.crack_offsets[c] as usize..self.crack_offsets[c + 1] as usize {
-                let qi = self.crack_point[k] as usize;
-                let at = fill[qi] as usize;
-                new_crack[at] = c as u32;
-                new_grad[at] = self.crack_grad[k] / q.weight[qi];
-                fill[qi] += 1;
-            }
-        }
-        let offsets: Vec<u32> = (0..=nq).map(|i| old_offsets[i] + new_offsets[i]).collect();
-        let total = offsets[nq] as usize;
-        let (old_crack, old_grad) = (
-            std::mem::take(&mut self.point_crack),
-            std::mem::take(&mut self.point_grad),
+        let fresh = PointRows::of_cracks(
+            &self.crack_offsets,
+            &self.crack_point,
+            &self.crack_grad,
+            old..self.cracks,
+            q,
         );
-        let mut crack_out = vec![0u32; total];
-        let mut grad_out = vec![SVector::<f64, D>::zeros(); total];
-        // Disjoint output blocks of BLOCK points each.
-        const BLOCK: usize = 1024;
-        let mut blocks = Vec::with_capacity(nq.div_ceil(BLOCK));
-        let (mut rest_c, mut rest_g) = (crack_out.as_mut_slice(), grad_out.as_mut_slice());
-        for b in (0..nq).step_by(BLOCK) {
-            let e = (b + BLOCK).min(nq);
-            let len = (offsets[e] - offsets[b]) as usize;
-            let (hc, tc) = std::mem::take(&mut rest_c).split_at_mut(len);
-            let (hg, tg) = std::mem::take(&mut rest_g).split_at_mut(len);
-            blocks.push((b..e, hc, hg));
-            rest_c = tc;
-            rest_g = tg;
+        self.recent = PointRows::merged(&self.recent, &fresh, nq);
+        if 8 * self.recent.len() > self.point.len() {
+            self.point = PointRows::merged(&self.point, &self.recent, nq);
+            self.recent = PointRows::default();
         }
-        blocks.into_par_iter().for_each(|(points, out_c, out_g)| {
-            let mut at = 0;
-            for p in points {
-                let (o0, o1) = (old_offsets[p] as usize, old_offsets[p + 1] as usize);
-                let (n0, n1) = (new_offsets[p] as usize, new_offsets[p + 1] as usize);
-                out_c[at..at + o1 - o0].copy_from_slice(&old_crack[o0..o1]);
-                out_g[at..at + o1 - o0].copy_from_slice(&old_grad[o0..o1]);
-                at += o1 - o0;
-                out_c[at..at + n1 - n0].copy_from_slice(&new_crack[n0..n1]);
-                out_g[at..at + n1 - n0].copy_from_slice(&new_grad[n0..n1]);
-                at += n1 - n0;
-            }
-        });
-        self.point_offsets = offsets;
-        self.point_crack = crack_out;
-        self.point_grad = grad_out;
+    }
+
+    /// Point-major entries of point `q`: cracks ascending, with `psi grad N`.
+    pub fn point_entries(&self, q: usize) -> impl Iterator<Item = (u32, &SVector<f64, D>)> + '_ {
+        [&self.point, &self.recent]
+            .into_iter()
+            .flat_map(move |rows| rows.range(q).map(move |k| (rows.crack[k], &rows.grad[k])))
+    }
+
+    /// Bytes the point-major rows hold.
+    pub fn point_bytes(&self) -> usize {
+        self.point.bytes() + self.recent.bytes()
+    }
+
+    /// Bytes the last update wrote to the point-major rows: `recent`, or
+    /// all of `point` when `recent` went into it.
+    pub fn point_bytes_written(&self) -> usize {
+        if self.recent.is_empty() {
+            self.point.bytes()
+        } else {
+            self.recent.bytes()
+        }
     }
 
     /// Enriched part of the displacement gradient at point `q`.
     #[inline]
     pub fn gradient(&self, u: &[SVector<f64, D>], q: usize) -> nalgebra::SMatrix<f64, D, D> {
         let mut h = nalgebra::SMatrix::<f64, D, D>::zeros();
-        if self.point_offsets.is_empty() {
-            return h;
-        }
-        for k in self.point_offsets[q] as usize..self.point_offsets[q + 1] as usize {
-            h += u[self.point_crack[k] as usize] * self.point_grad[k].transpose();
+        for rows in [&self.point, &self.recent] {
+            for k in rows.range(q) {
+                h += u[rows.crack[k] as usize] * rows.grad[k].transpose();
+            }
         }
         h
     }

@@ -471,23 +471,28 @@ where
     where
         Dim: Dimension<D>,
     {
+        let before = self.enrichment.cracks;
         self.enrichment.update(self.model, cracks);
         let tip_rule = self.model.fracture.as_ref().is_some_and(|f| f.grows_from_tips());
         self.tips = tip_rule.then(|| Tips::new(self.model, cracks));
-        let e = &self.enrichment;
+        // Points only ever freeze, and only the points of the cracks added
+        // since the last rebuild (appended, as the enrichment assumes) can
+        // freeze now: flag those, or all when the rows were rebuilt anew.
         let n = self.model.quadrature.len();
-        self.frozen = if e.point_offsets.is_empty() {
-            vec![false; n]
+        let from = if self.frozen.len() != n || before > cracks.list.len() {
+            self.frozen = vec![false; n];
+            0
         } else {
-            (0..n)
-                .into_par_iter()
-                .with_min_len(MIN_LEN)
-                .map(|q| {
-                    (e.point_offsets[q] as usize..e.point_offsets[q + 1] as usize)
-                        .any(|k| cracks.list[e.point_crack[k] as usize].kind != crate::crack::CrackKind::Notch)
-                })
-                .collect()
+            before
         };
+        let e = &self.enrichment;
+        for (c, crack) in cracks.list.iter().enumerate().skip(from) {
+            if crack.kind != crate::crack::CrackKind::Notch {
+                for k in e.crack_offsets[c] as usize..e.crack_offsets[c + 1] as usize {
+                    self.frozen[e.crack_point[k] as usize] = true;
+                }
+            }
+        }
     }
 
     /// Whether the next stress passes keep each point's strain energy for
@@ -606,8 +611,7 @@ where
             + bytes_of(&model.stiffness);
         if !s.cracks.list.is_empty() {
             let e = &self.enrichment;
-            b +=
-                bytes_of(&e.point_offsets) + bytes_of(&e.point_crack) + bytes_of(&e.point_grad) + bytes_of(&s.cracks.u);
+            b += e.point_bytes() + bytes_of(&s.cracks.u);
         }
         if self.wants.0 {
             b += 2 * bytes_of(&self.cauchy);
@@ -1147,19 +1151,16 @@ where
                             c.points[p].jump = self.enrichment.jump(&c.u, p);
                         }
                     }
-                    // What the rebuild wrote: the point-major and jump rows
-                    // and their crack-major copy (redone at every
-                    // insertion) and the frozen flags.
+                    // What the rebuild wrote: the point-major rows it
+                    // merged, the jump rows and their crack-major copy
+                    // (redone at every insertion).
                     let e = &self.enrichment;
-                    let bytes = bytes_of(&e.point_offsets)
-                        + bytes_of(&e.point_crack)
-                        + bytes_of(&e.point_grad)
+                    let bytes = e.point_bytes_written()
                         + bytes_of(&e.jump_offsets)
                         + bytes_of(&e.jump_crack)
                         + bytes_of(&e.jump_coef)
                         + bytes_of(&e.jump_by_crack_point)
-                        + bytes_of(&e.jump_by_crack_coef)
-                        + bytes_of(&self.frozen);
+                        + bytes_of(&e.jump_by_crack_coef);
                     self.profile.add(Stage::Insertion, since, bytes);
                 }
             }
