@@ -640,3 +640,58 @@ mod fit_tests {
         assert!(SizeFits::of(&[1.0, 2.0]).is_none());
     }
 }
+
+#[cfg(test)]
+mod cut_tests {
+    use super::cuts;
+
+    /// A slanted piece from (1, 2) to (3, 5): tangent (2, 3), canonical
+    /// normal (3, -2) (its largest component positive).
+    const A: [f64; 2] = [1.0, 2.0];
+    const B: [f64; 2] = [3.0, 5.0];
+
+    /// The point at `s` along the piece, offset `d` along the unit normal.
+    fn at(s: f64, d: f64) -> [f64; 2] {
+        let n = [3.0 / 13f64.sqrt(), -2.0 / 13f64.sqrt()];
+        [A[0] + s * (B[0] - A[0]) + d * n[0], A[1] + s * (B[1] - A[1]) + d * n[1]]
+    }
+
+    /// Both orders of the piece's ends and of the link's ends.
+    fn cut(p: [f64; 2], q: [f64; 2]) -> bool {
+        let all = [cuts(p, q, A, B), cuts(q, p, A, B), cuts(p, q, B, A), cuts(q, p, B, A)];
+        assert!(all.iter().all(|&c| c == all[0]), "order matters: {all:?} for {p:?}-{q:?}");
+        all[0]
+    }
+
+    #[test]
+    fn a_link_is_cut_where_it_crosses_the_piece_ends_included() {
+        for s in [0.0, 0.1, 0.5, 0.93, 1.0] {
+            assert!(cut(at(s, 0.3), at(s, -0.2)), "a link across the piece at s = {s}");
+            // Slanted across it, meeting it at s.
+            assert!(cut(at(s - 0.2, 0.1), at(s + 0.6, -0.3)), "a slanted link meeting at s = {s}");
+        }
+        // Beyond the ends the line is no crack.
+        for s in [-0.05, 1.05, 2.0, -1.0] {
+            assert!(!cut(at(s, 0.3), at(s, -0.2)), "a link across the line at s = {s}");
+        }
+        // Crossing the line beyond an end though both ends lie beside the piece.
+        assert!(!cut(at(0.9, 0.1), at(1.5, -0.2)), "meets the line at s = 1.1");
+        assert!(cut(at(0.5, 0.2), at(1.1, -0.1)), "meets the line at s = 0.5 + 2/3 x 0.6 = 0.9");
+    }
+
+    #[test]
+    fn a_link_on_one_side_is_not_cut_and_the_line_counts_on_the_normals_side() {
+        assert!(!cut(at(0.5, 0.3), at(0.4, 0.1)));
+        assert!(!cut(at(0.5, -0.3), at(0.6, -0.1)));
+        assert!(!cut(at(0.2, 0.3), at(0.8, 0.3)), "parallel to the piece");
+        // A particle on the line (to round-off) is on the normal's side,
+        // whichever way the piece runs.
+        assert!(!cut(at(0.5, 0.0), at(0.5, 0.2)));
+        assert!(cut(at(0.5, 0.0), at(0.5, -0.2)));
+        assert!(!cut(at(0.5, 1e-12), at(0.5, 0.2)));
+        assert!(cut(at(0.5, -1e-12), at(0.5, -0.2)), "within the band: on the normal's side");
+        assert!(!cut(at(0.5, -1e-6), at(0.5, -0.2)), "beyond the band: on the other side");
+        // Both on the line.
+        assert!(!cut(at(0.2, 0.0), at(0.7, 0.0)));
+    }
+}
