@@ -5,7 +5,9 @@
 //! vector sizes (the body's shape and its background cells) is reached
 //! through [`Dimension`], implemented by [`Dim`] for `D = 2` and `D = 3`.
 //! Code generic over `D` names the bound `Dim: Dimension<D>`; a 2D-only
-//! function takes `Model<2>`, so a 3D run cannot reach it.
+//! function takes `Model<2>`, so a 3D run cannot reach it: generic code
+//! calls it through [`Dimension::two`], which hands its arguments over as
+//! their 2D types in 2D and is `None` in 3D.
 
 use crate::geometry::cell::Cell;
 use crate::geometry::solid::{Block, Solid};
@@ -34,6 +36,25 @@ pub trait Dimension<const D: usize> {
     /// The annulus a body is (centre in its plane, inner and outer radius),
     /// which gives fragments an arc length; `None` for other bodies and in 3D.
     fn annulus(shape: &Self::Shape) -> Option<([f64; 2], f64, f64)>;
+    /// `x` as its 2D type: `Some(x)` in 2D, `None` in 3D. The way from
+    /// generic code into a 2D-only function (the crack segments, the
+    /// plane's stability scan): the 3D step has no path into it.
+    fn two<'a, F: Family>(x: F::Of<'a, D>) -> Option<F::Of<'a, 2>>
+    where
+        Dim: Dimension<D> + Dimension<2>;
+    /// A 2D value as the type of dimension `D`: `Some(x)` in 2D, `None` in 3D.
+    fn of_two<'a, F: Family>(x: F::Of<'a, 2>) -> Option<F::Of<'a, D>>
+    where
+        Dim: Dimension<D> + Dimension<2>;
+}
+
+/// A family of types indexed by the dimension (the arguments of a 2D-only
+/// function, say), for [`Dimension::two`].
+pub trait Family {
+    /// The member of dimension `D`.
+    type Of<'a, const D: usize>
+    where
+        Dim: Dimension<D>;
 }
 
 /// The shape type of dimension `D`.
@@ -45,6 +66,12 @@ pub type CloudOf<const D: usize> = Cloud<SVector<f64, D>, <Dim as Dimension<D>>:
 impl Dimension<2> for Dim {
     type Shape = Shape;
     type Cell = Cell;
+    fn two<'a, F: Family>(x: F::Of<'a, 2>) -> Option<F::Of<'a, 2>> {
+        Some(x)
+    }
+    fn of_two<'a, F: Family>(x: F::Of<'a, 2>) -> Option<F::Of<'a, 2>> {
+        Some(x)
+    }
     fn contains(shape: &Shape, p: &SVector<f64, 2>, tol: f64) -> bool {
         shape.contains(p, tol)
     }
@@ -72,6 +99,12 @@ impl Dimension<2> for Dim {
 impl Dimension<3> for Dim {
     type Shape = Solid;
     type Cell = Block;
+    fn two<'a, F: Family>(_: F::Of<'a, 3>) -> Option<F::Of<'a, 2>> {
+        None
+    }
+    fn of_two<'a, F: Family>(_: F::Of<'a, 2>) -> Option<F::Of<'a, 3>> {
+        None
+    }
     fn contains(shape: &Solid, p: &SVector<f64, 3>, tol: f64) -> bool {
         shape.contains(p, tol)
     }

@@ -659,7 +659,10 @@ mod cut_tests {
     /// Both orders of the piece's ends and of the link's ends.
     fn cut(p: [f64; 2], q: [f64; 2]) -> bool {
         let all = [cuts(p, q, A, B), cuts(q, p, A, B), cuts(p, q, B, A), cuts(q, p, B, A)];
-        assert!(all.iter().all(|&c| c == all[0]), "order matters: {all:?} for {p:?}-{q:?}");
+        assert!(
+            all.iter().all(|&c| c == all[0]),
+            "order matters: {all:?} for {p:?}-{q:?}"
+        );
         all[0]
     }
 
@@ -668,7 +671,10 @@ mod cut_tests {
         for s in [0.0, 0.1, 0.5, 0.93, 1.0] {
             assert!(cut(at(s, 0.3), at(s, -0.2)), "a link across the piece at s = {s}");
             // Slanted across it, meeting it at s.
-            assert!(cut(at(s - 0.2, 0.1), at(s + 0.6, -0.3)), "a slanted link meeting at s = {s}");
+            assert!(
+                cut(at(s - 0.2, 0.1), at(s + 0.6, -0.3)),
+                "a slanted link meeting at s = {s}"
+            );
         }
         // Beyond the ends the line is no crack.
         for s in [-0.05, 1.05, 2.0, -1.0] {
@@ -676,7 +682,10 @@ mod cut_tests {
         }
         // Crossing the line beyond an end though both ends lie beside the piece.
         assert!(!cut(at(0.9, 0.1), at(1.5, -0.2)), "meets the line at s = 1.1");
-        assert!(cut(at(0.5, 0.2), at(1.1, -0.1)), "meets the line at s = 0.5 + 2/3 x 0.6 = 0.9");
+        assert!(
+            cut(at(0.5, 0.2), at(1.1, -0.1)),
+            "meets the line at s = 0.5 + 2/3 x 0.6 = 0.9"
+        );
     }
 
     #[test]
@@ -689,8 +698,14 @@ mod cut_tests {
         assert!(!cut(at(0.5, 0.0), at(0.5, 0.2)));
         assert!(cut(at(0.5, 0.0), at(0.5, -0.2)));
         assert!(!cut(at(0.5, 1e-12), at(0.5, 0.2)));
-        assert!(cut(at(0.5, -1e-12), at(0.5, -0.2)), "within the band: on the normal's side");
-        assert!(!cut(at(0.5, -1e-6), at(0.5, -0.2)), "beyond the band: on the other side");
+        assert!(
+            cut(at(0.5, -1e-12), at(0.5, -0.2)),
+            "within the band: on the normal's side"
+        );
+        assert!(
+            !cut(at(0.5, -1e-6), at(0.5, -0.2)),
+            "beyond the band: on the other side"
+        );
         // Both on the line.
         assert!(!cut(at(0.2, 0.0), at(0.7, 0.0)));
     }

@@ -211,3 +211,23 @@ fn physics_modules_do_not_read_the_case() {
         assert!(mods.contains_key(m), "no module {m}");
     }
 }
+
+/// No generic code asserts its dimension (issue 19): a 2D-only function
+/// takes 2D types and generic code reaches it through `Dimension::two`,
+/// so that a 3D run has no path into it.
+#[test]
+fn no_generic_code_asserts_its_dimension() {
+    let mut offenders = Vec::new();
+    for (m, p) in &modules() {
+        let code: String = code(p).chars().filter(|c| !c.is_whitespace()).collect();
+        for pattern in ["assert!(D==", "assert!(D!=", "assert_eq!(D,", "assert_ne!(D,"] {
+            if code.contains(pattern) {
+                offenders.push(format!("{m}: {pattern}"));
+            }
+        }
+    }
+    assert!(
+        offenders.is_empty(),
+        "dimension asserted in generic code: {offenders:?}"
+    );
+}

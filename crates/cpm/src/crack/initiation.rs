@@ -2,7 +2,8 @@
 
 use super::rules::Criterion;
 use super::{lift, tangent_of, CrackKind, Cracks, NONE};
-use crate::dim::{Dim, Dimension};
+use crate::dim::{Dim, Dimension, Family};
+use crate::material::damage::Tangent;
 use crate::model::Model;
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
@@ -309,6 +310,41 @@ const STABLE_MARGIN: f64 = 1e-6;
 /// Angles scanned for the minimum of `det Q(n)` (then refined).
 const SCAN: usize = 90;
 
+/// Two tensors of dimension `D` (the strain and the effective strain's
+/// gradient), for [`Dimension::two`].
+struct Tensors;
+
+impl Family for Tensors {
+    type Of<'a, const D: usize>
+        = [SMatrix<f64, D, D>; 2]
+    where
+        Dim: Dimension<D>;
+}
+
+/// A vector of dimension `D`, for [`Dimension::of_two`].
+struct Vector;
+
+impl Family for Vector {
+    type Of<'a, const D: usize>
+        = SVector<f64, D>
+    where
+        Dim: Dimension<D>;
+}
+
+/// The least stable normal of the loading tangent `tangent` at strain `e`
+/// where the plane's stability is lost (`min_n det Q(n) <= 0`), else
+/// `None`. The closed form's minimum first: clearly positive, no normal
+/// of the scan can reach zero (the scan samples what the closed form
+/// minimises exactly), so the verdict is the scan's without it.
+fn unstable_normal(tangent: &Tangent<2>, e: &SMatrix<f64, 2, 2>) -> Option<SVector<f64, 2>> {
+    let (least, _) = tangent.least_stable(e);
+    if least > STABLE_MARGIN * (tangent.diagonal + tangent.along).powi(2) {
+        return None;
+    }
+    let (d, n) = min_det(|n| super::super::solver::step::determinant(&tangent.acoustic(n)));
+    (d <= 0.0).then_some(n)
+}
+
 /// `min_n det Q(n)` over unit normals in 2D and its minimiser.
 fn min_det<F: Fn(&SVector<f64, 2>) -> f64>(det: F) -> (f64, SVector<f64, 2>) {
     let at = |th: f64| SVector::<f64, 2>::new(th.cos(), th.sin());
@@ -423,7 +459,6 @@ where
                     (s1 >= strength[i]).then(|| found(sigma, canonical(n), None))
                 }
                 Criterion::Stability => {
-                    assert!(D == 2, "the stability scan is implemented in 2D");
                     let m = crate::material::damage::Mazars {
                         eps0: fracture.eps0[i],
                         ..mazars?
@@ -437,22 +472,13 @@ where
                     if hist.max(eff.0) <= m.eps0 {
                         return None;
                     }
-                    // The 2D tensors of the scan and the closed form.
-                    let two = |a: &SMatrix<f64, D, D>| SMatrix::<f64, 2, 2>::from_fn(|r, c| a[(r, c)]);
-                    let e2 = two(&e);
-                    let tangent = m.tangent(&model.material, &e2, (eff.0, two(&eff.1)), hist);
+                    // The scan is over the plane's normals: 2D (a 3D
+                    // model has no fracture: the case reader refuses it).
+                    let [e2, deff2] = Dim::two::<Tensors>([e, eff.1])?;
+                    let tangent = m.tangent(&model.material, &e2, (eff.0, deff2), hist);
                     tangent.loading?;
-                    // The closed form's minimum first: clearly positive, no
-                    // normal of the scan can reach zero (the scan samples
-                    // what the closed form minimises exactly), so the
-                    // verdict is the scan's without it.
-                    let (least, _) = tangent.least_stable(&e2);
-                    if least > STABLE_MARGIN * (tangent.diagonal + tangent.along).powi(2) {
-                        return None;
-                    }
-                    let (d, n2) = min_det(|n| super::super::solver::step::determinant(&tangent.acoustic(n)));
-                    let lift = SVector::<f64, D>::from_fn(|c, _| n2[c]);
-                    (d <= 0.0).then(|| found(stress(), canonical(lift), None))
+                    let n2 = unstable_normal(&tangent, &e2)?;
+                    Some(found(stress(), canonical(Dim::of_two::<Vector>(n2)?), None))
                 }
             }
         })

@@ -305,6 +305,17 @@ fn tangent_of<const D: usize>(normal: &SVector<f64, D>) -> SVector<f64, D> {
     t
 }
 
+/// The arguments of [`insert`] that depend on the dimension: the model,
+/// the cracks, and the point, normal and initial traction.
+pub struct InsertArgs;
+
+impl crate::dim::Family for InsertArgs {
+    type Of<'a, const D: usize>
+        = (&'a Model<D>, &'a mut Cracks<D>, [SVector<f64, D>; 3])
+    where
+        Dim: Dimension<D>;
+}
+
 /// Adds a crack at `particle` with unit `normal` at `time`, its line
 /// through `point` (the particle's position, or its projection on the line
 /// of the crack it continues): enriches the particle and every particle
@@ -316,21 +327,21 @@ fn tangent_of<const D: usize>(normal: &SVector<f64, D>) -> SVector<f64, D> {
 /// `fracture_energy`) on the part of the line where the enrichment makes the
 /// displacement jump (the chords of the enriched supports) that collinear
 /// earlier cracks do not already cover.
-pub fn insert<const D: usize>(
-    model: &Model<D>,
-    cracks: &mut Cracks<D>,
+///
+/// 2D: generic code reaches it through [`Dimension::two`] with
+/// [`InsertArgs`].
+pub fn insert(
+    model: &Model<2>,
+    cracks: &mut Cracks<2>,
     particle: usize,
-    point: SVector<f64, D>,
-    normal: SVector<f64, D>,
+    point: SVector<f64, 2>,
+    normal: SVector<f64, 2>,
     time: f64,
     kind: CrackKind,
     strength: f64,
     fracture_energy: f64,
-    initial_traction: SVector<f64, D>,
-) where
-    Dim: Dimension<D>,
-{
-    assert!(D == 2, "crack segments are implemented in 2D");
+    initial_traction: SVector<f64, 2>,
+) {
     assert!(
         cracks.can_crack(particle),
         "a particle cracks once, and only while no crack cuts it"

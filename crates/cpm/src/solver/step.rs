@@ -15,7 +15,7 @@ use super::state::{Energy, State};
 use super::{deterministic_sum, deterministic_vector_sum};
 use crate::crack::enrichment::Enrichment;
 use crate::crack::initiation::{apply_rules, candidates, Candidate, Tips};
-use crate::crack::{insert, seed_notches};
+use crate::crack::{insert, seed_notches, InsertArgs};
 use crate::dim::{Dim, Dimension};
 use crate::material::damage::Mazars;
 use crate::model::Model;
@@ -1126,18 +1126,13 @@ where
                                 // have softened: start from the traction then.)
                                 let sc = fr.strength[i].min(traction.norm()).max(0.1 * fr.strength[i]);
                                 let t = traction * (sc / traction.norm().max(sc));
-                                insert(
-                                    model,
-                                    &mut s.cracks,
-                                    i,
-                                    point,
-                                    n,
-                                    s.time,
-                                    kind,
-                                    sc,
-                                    fr.fracture_energy[i],
-                                    t,
-                                );
+                                // Crack segments are 2D; a 3D model has no
+                                // fracture (the case reader refuses it).
+                                if let Some((model, cracks, [point, n, t])) =
+                                    Dim::two::<InsertArgs>((model, &mut s.cracks, [point, n, t]))
+                                {
+                                    insert(model, cracks, i, point, n, s.time, kind, sc, fr.fracture_energy[i], t);
+                                }
                             }
                         }
                         self.rebuild(&s.cracks);
