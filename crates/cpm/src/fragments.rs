@@ -698,6 +698,9 @@ mod cut_tests {
         assert!(!cut(at(0.5, 0.0), at(0.5, 0.2)));
         assert!(cut(at(0.5, 0.0), at(0.5, -0.2)));
         assert!(!cut(at(0.5, 1e-12), at(0.5, 0.2)));
+        // The band is 1e-9 of the piece's length (3.6e-9 here) either side.
+        assert!(cut(at(0.5, -3e-9), at(0.5, -0.2)), "within the band");
+        assert!(!cut(at(0.5, -5e-9), at(0.5, -0.2)), "beyond the band");
         assert!(
             cut(at(0.5, -1e-12), at(0.5, -0.2)),
             "within the band: on the normal's side"
