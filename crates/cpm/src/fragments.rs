@@ -645,14 +645,14 @@ mod fit_tests {
 mod cut_tests {
     use super::cuts;
 
-    /// A slanted piece from (1, 2) to (3, 5): tangent (2, 3), canonical
-    /// normal (3, -2) (its largest component positive).
+    /// A slanted piece from (1, 2) to (4, 6): tangent (3, 4), length 5,
+    /// canonical normal (4, -3) (its largest component positive).
     const A: [f64; 2] = [1.0, 2.0];
-    const B: [f64; 2] = [3.0, 5.0];
+    const B: [f64; 2] = [4.0, 6.0];
 
     /// The point at `s` along the piece, offset `d` along the unit normal.
     fn at(s: f64, d: f64) -> [f64; 2] {
-        let n = [3.0 / 13f64.sqrt(), -2.0 / 13f64.sqrt()];
+        let n = [0.8, -0.6];
         [A[0] + s * (B[0] - A[0]) + d * n[0], A[1] + s * (B[1] - A[1]) + d * n[1]]
     }
 
@@ -698,9 +698,9 @@ mod cut_tests {
         assert!(!cut(at(0.5, 0.0), at(0.5, 0.2)));
         assert!(cut(at(0.5, 0.0), at(0.5, -0.2)));
         assert!(!cut(at(0.5, 1e-12), at(0.5, 0.2)));
-        // The band is 1e-9 of the piece's length (3.6e-9 here) either side.
-        assert!(cut(at(0.5, -3e-9), at(0.5, -0.2)), "within the band");
-        assert!(!cut(at(0.5, -5e-9), at(0.5, -0.2)), "beyond the band");
+        // The band is 1e-9 of the piece's length (5e-9 here) either side.
+        assert!(cut(at(0.5, -4.7e-9), at(0.5, -0.2)), "within the band");
+        assert!(!cut(at(0.5, -5.3e-9), at(0.5, -0.2)), "beyond the band");
         assert!(
             cut(at(0.5, -1e-12), at(0.5, -0.2)),
             "within the band: on the normal's side"
