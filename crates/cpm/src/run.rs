@@ -53,7 +53,8 @@ pub struct Plan {
     pub schedule: Schedule,
     /// Steps to the end time.
     pub steps: u64,
-    /// Estimated memory of model and state (bytes).
+    /// Estimated memory of model and state (bytes); with fracture, the
+    /// peak of a run that fragments ([`FRACTURE_PEAK_PER_MODEL`]).
     pub memory_bytes: usize,
     /// Estimated wall time of the time loop on `threads` threads (s).
     pub estimated_seconds: f64,
@@ -86,10 +87,20 @@ pub const BYTES_PER_PARTICLE_CUBIC_AT_DILATION_2: f64 = 4400.0;
 /// particles: 1.9 quadrature cells per particle, 75 entries per point).
 pub const BYTES_PER_PARTICLE_FCC_AT_DILATION_2: f64 = 10700.0;
 
+/// Peak memory of a run that fragments over the model and state that
+/// [`plan`] counts: as the body cracks, nearly every particle is enriched,
+/// and the enriched rows (crack-major and point-major, and the copy a
+/// merge makes) come on top. Measured: the default model on a 1 282 739
+/// particle disc, cracked all through (54 358 cracks, 1.23 M more
+/// enrichments), peaked at 15.0 GB against the model's 5.45 GB.
+pub const FRACTURE_PEAK_PER_MODEL: f64 = 2.75;
+
 /// A rough size of a case before its model is built: particles from the
 /// body's area (volume) and the spacing, bytes from
 /// [`BYTES_PER_PARTICLE_AT_DILATION_2`] (in 3D
-/// [`BYTES_PER_PARTICLE_CUBIC_AT_DILATION_2`] or [`BYTES_PER_PARTICLE_FCC_AT_DILATION_2`]).
+/// [`BYTES_PER_PARTICLE_CUBIC_AT_DILATION_2`] or [`BYTES_PER_PARTICLE_FCC_AT_DILATION_2`]),
+/// times the quadrature points per cell (`cell_division` per direction)
+/// and, with fracture, [`FRACTURE_PEAK_PER_MODEL`].
 pub fn estimate_size(case: &Case) -> (f64, f64) {
     use crate::geometry::Lattice;
     let d = &case.discretization;
@@ -101,12 +112,22 @@ pub fn estimate_size(case: &Case) -> (f64, f64) {
         Lattice::FaceCentredCubic => s * s * s / 2f64.sqrt(),
     };
     let particles = case.measure() / per_particle;
+    let split = case.cell_division() as f64;
     let bytes = match d.lattice {
-        Lattice::Cubic => particles * BYTES_PER_PARTICLE_CUBIC_AT_DILATION_2 * (d.dilation / 2.0).powi(3),
-        Lattice::FaceCentredCubic => particles * BYTES_PER_PARTICLE_FCC_AT_DILATION_2 * (d.dilation / 2.0).powi(3),
-        _ => particles * BYTES_PER_PARTICLE_AT_DILATION_2 * (d.dilation / 2.0).powi(2),
+        Lattice::Cubic => {
+            particles * BYTES_PER_PARTICLE_CUBIC_AT_DILATION_2 * (d.dilation / 2.0).powi(3) * split.powi(3)
+        }
+        Lattice::FaceCentredCubic => {
+            particles * BYTES_PER_PARTICLE_FCC_AT_DILATION_2 * (d.dilation / 2.0).powi(3) * split.powi(3)
+        }
+        _ => particles * BYTES_PER_PARTICLE_AT_DILATION_2 * (d.dilation / 2.0).powi(2) * split.powi(2),
     };
-    (particles, bytes)
+    let peak = if case.fracture.is_some() {
+        FRACTURE_PEAK_PER_MODEL
+    } else {
+        1.0
+    };
+    (particles, bytes * peak)
 }
 
 /// Memory available to a new process (bytes), from `/proc/meminfo`; `None`
@@ -244,7 +265,13 @@ where
     let nnz = model.quadrature.rows.index.len();
     // Per entry: index 4 + grad 8 D, twice (two layouts), + N and kernel
     // 16; per particle 8 vectors and 4 scalars; per point 2 tensors and a scalar.
-    let memory_bytes = nnz * (2 * (4 + 8 * D) + 16) + n * (64 * D + 4 * 8) + nq * (16 * D * D + 8);
+    // With fracture, the peak of a run that fragments (FRACTURE_PEAK_PER_MODEL).
+    let model_bytes = nnz * (2 * (4 + 8 * D) + 16) + n * (64 * D + 4 * 8) + nq * (16 * D * D + 8);
+    let memory_bytes = if model.fracture.is_some() {
+        (model_bytes as f64 * FRACTURE_PEAK_PER_MODEL) as usize
+    } else {
+        model_bytes
+    };
     let snapshots = if case.output.interval > 0.0 {
         (case.time.end / case.output.interval).floor() as usize + 2
     } else {

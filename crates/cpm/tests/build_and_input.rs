@@ -130,3 +130,47 @@ fn the_case_reader_never_panics_on_mutated_input() {
         assert!(ok > 30 && ok < 1500, "{label}: {ok} of 3000 mutated cases valid");
     }
 }
+
+/// The guard's size of a case before building it (`run::estimate_size`)
+/// and `cpm check`'s count of the built model (`run::plan`) agree within
+/// a factor of 1.5 either way, for elastic cases (one point per cell) and
+/// for cases that crack (four points per cell, and the enriched rows of a
+/// body that fragments): a guard that knew the elastic plate's cost only
+/// let a fracture case through at a third of its model's size.
+#[test]
+fn the_memory_guard_and_the_built_model_agree_on_a_case_size() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let mut cases = vec![(
+        "default case".to_string(),
+        Case::default_case(&[]).unwrap_or_else(|e| panic!("{e}")),
+    )];
+    for name in [
+        "breathing-ring.toml",
+        "b8-kalthoff-winkler.toml",
+        "bar-wave.toml",
+        "breathing-shell.toml",
+    ] {
+        let path = root.join(name);
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        cases.push((
+            name.to_string(),
+            Case::from_text(name, &text, &[]).unwrap_or_else(|e| panic!("{e}")),
+        ));
+    }
+    for (name, case) in cases {
+        let (_, guessed) = cpm::run::estimate_size(&case);
+        let counted = if case.dimension == 3 {
+            let model = cpm::model::build_solid(&case).unwrap_or_else(|e| panic!("{e}"));
+            cpm::run::plan(&case, &model, 1).memory_bytes
+        } else {
+            let model = build(&case).unwrap_or_else(|e| panic!("{e}"));
+            cpm::run::plan(&case, &model, 1).memory_bytes
+        } as f64;
+        let ratio = guessed / counted;
+        println!("{name}: guessed {guessed:.3e} B, counted {counted:.3e} B, ratio {ratio:.2}");
+        assert!(
+            (1.0 / 1.5..=1.5).contains(&ratio),
+            "{name}: the guard guesses {guessed:.3e} B, the built model counts {counted:.3e} B"
+        );
+    }
+}
