@@ -1075,6 +1075,21 @@ fn check_warns_about_shocks_unresolved_cohesive_zones_stray_notches_and_unused_k
         &["check", ring, "--set", "discretization.spacing=0.0125e-3"],
         "the ring is 1.000e-4 m thick (8.0 spacings), thinner than the cohesive length 3.056e-4 m and longer than a crack segment (5.000e-5 m)",
     );
+    // At 3e5 /s the default ring's radial stretching reaches the strength
+    // before its faces' release waves meet (at 1e5 /s, above, it stays at
+    // 187 MPa); with a radius (hoop stretching alone) it is quiet.
+    warned(
+        &["check", "--set", "initial_velocity.strain_rate=3e5"],
+        "the radial stress at mid-thickness rises with the hoop stress, to about 2 (lambda + mu) strain_rate T / (2 c_d) = 5.621e8 Pa, above the strength 3.000e8 Pa",
+    );
+    let o = cpm(&[
+        "check",
+        "--set",
+        "initial_velocity.strain_rate=3e5",
+        "--set",
+        "initial_velocity.radius=7.958e-3",
+    ]);
+    assert!(!stderr(&o).contains("warning"), "hoop stretching alone: {}", stderr(&o));
     warned(
         &["check", "--set", "obscuration.enabled=false"],
         "`obscuration.speed_factor`, `obscuration.wave_speed` not used",

@@ -398,6 +398,34 @@ fn plane_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
             ));
         }
     }
+    // A radial initial velocity `v = eps_dot (X - center)` also stretches
+    // a ring across its thickness: until the release waves from its two
+    // faces meet at mid-thickness (T / (2 c_d)) the radial stress there
+    // rises with the hoop stress, at the biaxial rate 2 (lambda + mu)
+    // eps_dot (docs/fragmentation.md, "B7 at converged spacings").
+    if let (
+        crate::geometry::shape::Shape::Annulus {
+            inner_radius,
+            outer_radius,
+            ..
+        },
+        Some(crate::case::InitialVelocity::Radial {
+            strain_rate,
+            radius: None,
+            ..
+        }),
+    ) = (&model.shape, case.plane().map(|p| &p.initial_velocity))
+    {
+        let t = outer_radius - inner_radius;
+        let m = &model.material;
+        let release = t / (2.0 * m.dilatational_speed());
+        let radial = 2.0 * (m.lambda + m.mu) * strain_rate.abs() * release;
+        if radial > sigma {
+            warnings.push(format!(
+                "the radial initial velocity v = strain_rate (X - center) stretches the ring across its thickness too: until the release waves of its faces meet ({release:.3e} s) the radial stress at mid-thickness rises with the hoop stress, to about 2 (lambda + mu) strain_rate T / (2 c_d) = {radial:.3e} Pa, above the strength {sigma:.3e} Pa: cracks along the ring (normal to the radius) form once the spacing resolves the thickness, which the 1D references (ZMR, the cohesive chain) do not have; `initial_velocity.radius` (the ring's mean radius) gives hoop stretching alone"
+            ));
+        }
+    }
     // The jump between a prescribed velocity at the first step and the
     // initial velocity there starts a stress wave of rho c |dv|.
     let c = (e / case.material.density).sqrt();

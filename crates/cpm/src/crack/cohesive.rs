@@ -234,6 +234,10 @@ mod tests {
     use nalgebra::Vector2;
 
     fn law(kind: CohesiveLaw) -> Law {
+        law_with(kind, 1.0, 0.0)
+    }
+
+    fn law_with(kind: CohesiveLaw, beta: f64, contact_penalty: f64) -> Law {
         Law::new(
             &Cohesive {
                 law: kind,
@@ -241,8 +245,8 @@ mod tests {
                 strength_distribution: crate::stochastic::Distribution::Constant(3e6),
                 fracture_energy: 100.0,
                 fracture_energy_distribution: crate::stochastic::Distribution::Constant(100.0),
-                beta: 1.0,
-                contact_penalty: 0.0,
+                beta,
+                contact_penalty,
             },
             1e15,
         )
@@ -342,5 +346,116 @@ mod tests {
         let opened = Vector2::new(0.0, 2.0 * BORN_OPENING * open);
         assert!(!l.carries_born_traction(sigma, g, &opened, &n, 0.0));
         assert!(!l.carries_born_traction(sigma, g, &noise, &n, 2.0 * BORN_OPENING * open));
+    }
+
+    /// The effective opening and the traction in mixed mode with a
+    /// tangential weight `beta` other than 1 (with `beta = 1` the weight's
+    /// square, `beta * beta`, cannot be told from `beta / beta` or `beta`):
+    /// `delta = sqrt(beta^2 |j_t|^2 + <j_n>^2)` and
+    /// `t = T(delta) / delta (beta^2 j_t + <j_n> n)`, for both laws.
+    #[test]
+    fn mixed_mode_opening_and_traction_weigh_the_tangential_jump_by_beta_squared() {
+        for kind in [CohesiveLaw::Linear, CohesiveLaw::Exponential] {
+            let beta = 0.5;
+            let l = law_with(kind, beta, 0.0);
+            let (sigma, g) = (3e6, 100.0);
+            let n = Vector2::new(0.6, 0.8);
+            let tangent = Vector2::new(-0.8, 0.6);
+            let (jn, jt) = (0.1 * l.delta_open, 0.3 * l.delta_open);
+            let jump = n * jn + tangent * jt;
+            let delta = (beta * beta * jt * jt + jn * jn).sqrt();
+            assert!((l.effective_opening(&jump, &n) - delta).abs() < 1e-15 * l.delta_open);
+            let mut dmax = 0.0;
+            let t = l.traction(sigma, g, &jump, &n, &mut dmax);
+            assert_eq!(dmax, l.effective_opening(&jump, &n), "the history takes the opening");
+            let teff = l.envelope(sigma, g, delta);
+            let expected = (tangent * (beta * beta * jt) + n * jn) * (teff / delta);
+            assert!(
+                (t - expected).norm() < 1e-9 * sigma,
+                "{kind:?}: {t:?} against {expected:?}"
+            );
+            // The linear envelope at this opening, from its closed form.
+            if kind == CohesiveLaw::Linear {
+                assert!((teff - sigma * (1.0 - delta / l.delta_open)).abs() < 1e-6);
+            }
+            // A closing normal jump with the same tangential one: the tangential
+            // traction on the effective opening of the tangential part alone,
+            // and the penalty on the normal part.
+            let closing = n * (-jn) + tangent * jt;
+            let mut dmax2 = 0.0;
+            let t2 = l.traction(sigma, g, &closing, &n, &mut dmax2);
+            let d2 = beta * jt;
+            assert!((dmax2 - d2).abs() < 1e-15 * l.delta_open);
+            let expected2 = tangent * (beta * beta * jt * l.envelope(sigma, g, d2) / d2) + n * (-1e15 * jn);
+            assert!(
+                (t2 - expected2).norm() < 1e-9 * expected2.norm(),
+                "{kind:?}: {t2:?} against {expected2:?}"
+            );
+        }
+    }
+
+    /// A case's own contact penalty is the one used; zero takes the default.
+    #[test]
+    fn closing_is_penalised_by_the_case_penalty_or_the_default() {
+        let n = Vector2::new(0.0, 1.0);
+        let jump = n * (-2e-9);
+        for (given, used) in [(0.0, 1e15), (4e14, 4e14)] {
+            let l = law_with(CohesiveLaw::Linear, 1.0, given);
+            assert_eq!(l.penalty, used);
+            let mut dmax = 0.0;
+            let t = l.traction(3e6, 100.0, &jump, &n, &mut dmax);
+            assert!((t.y - used * -2e-9).abs() < 1e-9 * used * 2e-9, "{t:?}");
+            assert_eq!(t.x, 0.0);
+            assert_eq!(dmax, 0.0, "a closing jump does not open the crack");
+        }
+    }
+
+    /// Past full separation the traction is zero and the history keeps
+    /// growing with the opening (the largest opening is what the crack
+    /// pictures and the fragment links read); back at a smaller opening the
+    /// traction stays zero.
+    #[test]
+    fn a_fully_open_segment_carries_nothing_and_remembers_its_largest_opening() {
+        for kind in [CohesiveLaw::Linear, CohesiveLaw::Exponential] {
+            let l = law(kind);
+            let n = Vector2::new(1.0, 0.0);
+            let mut dmax = 0.0;
+            for (frac, expected_max) in [(0.5, 0.5), (1.5, 1.5), (3.0, 3.0), (0.2, 3.0)] {
+                let t = l.traction(3e6, 100.0, &(n * (frac * l.delta_open)), &n, &mut dmax);
+                assert!(
+                    (dmax - expected_max * l.delta_open).abs() < 1e-12 * l.delta_open,
+                    "{kind:?} at {frac}: {dmax}"
+                );
+                if frac > 1.0 || expected_max > 1.0 {
+                    assert_eq!(t, Vector2::zeros(), "{kind:?} at {frac}");
+                } else {
+                    assert!(t.x > 0.0);
+                }
+            }
+        }
+    }
+
+    /// `traction_since_birth`: the born traction while the segment has not
+    /// opened beyond [`BORN_OPENING`] (its history untouched), the law's
+    /// traction once it has, and the law's traction from then on even if
+    /// the jump falls back below it.
+    #[test]
+    fn the_traction_since_birth_is_the_born_one_until_the_segment_opens() {
+        let l = law(CohesiveLaw::Linear);
+        let (sigma, g) = (3e6, 100.0);
+        let n = Vector2::new(0.0, 1.0);
+        let born = Vector2::new(0.0, 2.5e6);
+        let mut dmax = 0.0;
+        let tiny = Vector2::new(3e-22, 1e-22);
+        assert_eq!(l.traction_since_birth(sigma, g, &tiny, &n, &mut dmax, &born), born);
+        assert_eq!(dmax, 0.0);
+        let opened = n * (0.1 * l.delta_open);
+        let t = l.traction_since_birth(sigma, g, &opened, &n, &mut dmax, &born);
+        let mut dmax_law = 0.0;
+        assert_eq!(t, l.traction(sigma, g, &opened, &n, &mut dmax_law));
+        assert_eq!(dmax, dmax_law);
+        let t_back = l.traction_since_birth(sigma, g, &tiny, &n, &mut dmax, &born);
+        assert!(t_back != born && t_back.norm() < 1e-6 * sigma, "{t_back:?}");
+        assert!(!l.carries_born_traction(sigma, g, &tiny, &n, dmax));
     }
 }

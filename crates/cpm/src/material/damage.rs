@@ -329,4 +329,110 @@ mod tests {
         let e = Matrix2::new(4e-4, 0.0, 0.0, 0.0);
         assert!(m.acoustic(&mat, &e, 4e-4, &nx).determinant() < 0.0);
     }
+
+    /// With a residual parameter `a < 1` the `(1 - a) eps0 / kappa` term
+    /// counts (with `a = 1` it vanishes): the damage against its closed
+    /// form, the slope against a central difference, and the cap.
+    #[test]
+    fn damage_with_a_residual_term_its_slope_and_its_cap() {
+        let m = Mazars {
+            a: 0.9,
+            b: 2000.0,
+            eps0: 1e-4,
+        };
+        for k in [1.2e-4f64, 5e-4, 2e-3] {
+            let closed = 1.0 - 0.1 * 1e-4 / k - 0.9 * (-2000.0 * (k - 1e-4)).exp();
+            assert!((m.damage(k) - closed).abs() < 1e-15, "damage at {k}");
+            let h = 1e-10;
+            let fd = (m.damage(k + h) - m.damage(k - h)) / (2.0 * h);
+            assert!(
+                (fd - m.slope(k)).abs() < 1e-6 * m.slope(k),
+                "slope at {k}: {fd} against {}",
+                m.slope(k)
+            );
+        }
+        // At the threshold itself: no damage and no slope.
+        assert_eq!(m.damage(1e-4), 0.0);
+        assert_eq!(m.slope(1e-4), 0.0);
+        // Far past it the damage is capped and the slope is zero.
+        assert_eq!(m.damage(1e4 * 1e-4), MAX_DAMAGE);
+        assert_eq!(m.slope(1e4 * 1e-4), 0.0);
+        assert!(m.slope(2e-3) > 0.0);
+    }
+
+    /// The derivative of the effective strain is its gradient: a central
+    /// difference along symmetric perturbations, with both principal
+    /// strains positive, one, and none (zero derivative).
+    #[test]
+    fn the_effective_strain_derivative_is_its_gradient() {
+        let m = law();
+        for e in [
+            Matrix2::new(3e-4, 1e-4, 1e-4, 2e-4),
+            Matrix2::new(1e-4, 2e-5, 2e-5, -3e-4),
+            Matrix2::new(-1e-4, 1e-5, 1e-5, -2e-4),
+        ] {
+            let (eff, d) = m.effective(&e);
+            for (i, j) in [(0, 0), (1, 1), (0, 1)] {
+                let mut de = Matrix2::zeros();
+                de[(i, j)] = 1.0;
+                de[(j, i)] = 1.0;
+                let h = 1e-9;
+                let fd = (m.equivalent(&(e + de * h)) - m.equivalent(&(e - de * h))) / (2.0 * h);
+                let analytic = d.component_mul(&de).sum();
+                assert!(
+                    (fd - analytic).abs() < 1e-6,
+                    "{e} along ({i}, {j}): {fd} against {analytic}"
+                );
+            }
+            if eff == 0.0 {
+                assert_eq!(d, Matrix2::zeros());
+            }
+        }
+    }
+
+    /// The tangent's parts: while loading (effective strain at or above the
+    /// history) the damaged moduli of the effective strain and the loading
+    /// term; unloading (history above it) the secant at the history and no
+    /// loading term; the acoustic tensor from them, as its formula says.
+    #[test]
+    fn the_tangent_loads_at_the_effective_strain_and_unloads_at_the_history() {
+        let mat = Elastic {
+            lambda: 0.5e9,
+            mu: 1e9,
+            density: 1.0,
+            youngs_modulus: 2.5e9,
+            poisson_ratio: 0.25,
+        };
+        let m = Mazars {
+            a: 0.9,
+            b: 2000.0,
+            eps0: 1e-4,
+        };
+        let e = Matrix2::new(3e-4, 5e-5, 5e-5, 1e-4);
+        let eff = m.effective(&e);
+        let loading = m.tangent(&mat, &e, eff, 0.5 * eff.0);
+        let d = m.damage(eff.0);
+        assert!(d > 0.1);
+        assert!((loading.along - (1.0 - d) * 1.5e9).abs() < 1e-6);
+        assert!((loading.diagonal - (1.0 - d) * 1e9).abs() < 1e-6);
+        let (sigma0, dd) = loading.loading.expect("loading");
+        assert_eq!(sigma0, mat.stress(&e));
+        assert_eq!(dd, eff.1 * m.slope(eff.0));
+        let n = nalgebra::Vector2::new(0.8, 0.6);
+        let q = (n * n.transpose()) * loading.along + Matrix2::identity() * loading.diagonal
+            - (sigma0 * n) * (dd * n).transpose();
+        assert!((loading.acoustic(&n) - q).norm() < 1e-6 * q.norm());
+        assert_eq!(m.acoustic(&mat, &e, 0.5 * eff.0, &n), loading.acoustic(&n));
+        // Unloading from a larger history.
+        let kappa = 2.0 * eff.0;
+        let unloading = m.tangent(&mat, &e, eff, kappa);
+        let dk = m.damage(kappa);
+        assert!(unloading.loading.is_none());
+        assert!((unloading.along - (1.0 - dk) * 1.5e9).abs() < 1e-6);
+        assert!((unloading.diagonal - (1.0 - dk) * 1e9).abs() < 1e-6);
+        // At the history itself it loads; at zero strain it does not.
+        assert!(m.tangent(&mat, &e, eff, eff.0).loading.is_some());
+        let zero = Matrix2::zeros();
+        assert!(m.tangent(&mat, &zero, m.effective(&zero), 0.0).loading.is_none());
+    }
 }
