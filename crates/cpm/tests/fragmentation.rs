@@ -564,23 +564,27 @@ fn a_thick_ring_counted_at_40_tc_converges_with_spacing_on_both_lattices() {
 
 /// B7 reduced: the paper's full model (the built-in default case: damage,
 /// stability cracks, cohesive law, obscuration at k = 0.38, Weibull strength
-/// and damage threshold) at 3e4 /s to 20 t_c, Weibull modulus 5 and 40, 3
-/// seeds each, at the study's 0.04 mm. The direction (the more heterogeneous
-/// material breaks into fewer fragments, as Mott expects) is asserted only
-/// where the data decide it: the 95 % intervals of the mean N must not
-/// overlap. The 10-seed study (docs/fragmentation.md) separates m = 5 from
-/// m = 40 at 3e4 /s (93.4 +- 4.5 against 132.6 +- 1.3) and at 3e5 /s, but
-/// not at 1e5 /s, where every interval overlaps (198.5 to 203.6): there the
-/// data cannot decide, so this test does not run at 1e5 /s.
+/// and damage threshold) at 3e4 /s to 20 t_c, hoop stretching alone (the
+/// converged study's load), Weibull modulus 5 and 40, 3 seeds each, at the
+/// default spacing, where the count at this rate has converged (103, 109,
+/// 104 at 0.025, 0.0175, 0.0125 mm; docs/fragmentation.md, "B7 at converged
+/// spacings"). The direction (the more heterogeneous material breaks into
+/// fewer fragments, as Mott expects) is asserted only where the data decide
+/// it: the 95 % intervals of the mean N must not overlap. The converged
+/// 10-seed study separates m = 5 from m = 40 at every rate; at 1e5 /s the
+/// coarse study (0.04 mm) could not, so this test runs at 3e4 /s, where the
+/// effect is largest.
 #[test]
 fn b7_reduced_the_more_heterogeneous_material_breaks_into_fewer_fragments() {
     let count = |m: u32, seed: u64| {
         let sets = [
             format!("seed={seed}"),
-            "discretization.spacing=0.04e-3".to_string(),
             "initial_velocity.strain_rate=3e4".to_string(),
+            "initial_velocity.radius=7.958e-3".to_string(),
             "time.end=7.333e-7".to_string(),
-            // The default's rise-rule step until 2 t_c at this rate.
+            // The default's rise rule at this rate (the same stress rise a
+            // step) until 2 t_c.
+            "time.dt=2.223e-10".to_string(),
             "time.dt_until=7.333e-8".to_string(),
             "output.interval=7.333e-8".to_string(),
             format!("cohesive.strength.modulus={m}"),
