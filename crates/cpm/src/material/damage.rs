@@ -287,6 +287,13 @@ mod tests {
             // the first principal direction (the same x = (n . v1)^2).
             let ns = nalgebra::Vector2::new(th_best.cos(), th_best.sin());
             let v1 = super::super::symmetric_eigen(&e).1.column(0).into_owned();
+            // Of the two mirror normals, the documented one: `+` on both
+            // principal directions (the choice sets the crack's direction).
+            let v2 = super::super::symmetric_eigen(&e).1.column(1).into_owned();
+            assert!(
+                n.dot(&v1) >= 0.0 && n.dot(&v2) >= 0.0,
+                "not the documented mirror: {n:?}"
+            );
             let mirror = v1 * (2.0 * ns.dot(&v1)) - ns;
             let angle = |u: &nalgebra::Vector2<f64>| u.dot(&n).abs().min(1.0).acos().to_degrees();
             // A flat minimum (the loading part vanishing) leaves the normal free.
