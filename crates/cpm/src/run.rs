@@ -376,19 +376,12 @@ fn plane_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
             "the cohesive length E G_f / sigma_c^2 = {cohesive_length:.3e} m is shorter than the particle spacing {h:.3e} m: a crack's cohesive zone is not resolved and the dissipation and fragment count depend on the spacing; refine [discretization] spacing below {cohesive_length:.3e} m"
         ));
     }
+    // The thickness of a ring, for the two warnings about rings below.
+    let thickness = <Dim as Dimension<2>>::annulus(&model.shape).map(|(_, inner, outer)| outer - inner);
     // A ring thinner than the cohesive length whose crack segments do not
     // span its thickness (docs/fragmentation.md, "Convergence of the
     // default case").
-    if let (
-        crate::geometry::shape::Shape::Annulus {
-            inner_radius,
-            outer_radius,
-            ..
-        },
-        Some(fr),
-    ) = (&model.shape, &model.fracture)
-    {
-        let t = outer_radius - inner_radius;
+    if let (Some(t), Some(fr)) = (thickness, &model.fracture) {
         let segment = 2.0 * fr.segment_half_length(model.particles.max_support());
         if fr.criterion.is_some() && !fr.grows_from_tips() && t < cohesive_length && t > segment {
             warnings.push(format!(
@@ -404,19 +397,14 @@ fn plane_warnings(case: &Case, model: &Model<2>) -> Vec<String> {
     // rises with the hoop stress, at the biaxial rate 2 (lambda + mu)
     // eps_dot (docs/fragmentation.md, "B7 at converged spacings").
     if let (
-        crate::geometry::shape::Shape::Annulus {
-            inner_radius,
-            outer_radius,
-            ..
-        },
+        Some(t),
         Some(crate::case::InitialVelocity::Radial {
             strain_rate,
             radius: None,
             ..
         }),
-    ) = (&model.shape, case.plane().map(|p| &p.initial_velocity))
+    ) = (thickness, case.plane().map(|p| &p.initial_velocity))
     {
-        let t = outer_radius - inner_radius;
         let m = &model.material;
         let release = t / (2.0 * m.dilatational_speed());
         let radial = 2.0 * (m.lambda + m.mu) * strain_rate.abs() * release;
