@@ -447,3 +447,355 @@ impl<const D: usize> Enrichment<D> {
         j
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{offsets_by_key, Enrichment, PointRows};
+    use crate::crack::{insert, CrackKind, Cracks};
+    use crate::mls::{self, MlsRow};
+    use crate::model::Model;
+    use nalgebra::{Matrix2, Vector2};
+
+    /// A 2 x 1 mm plate of the B3 material, 0.1 mm spacing.
+    const PLATE: &str = r#"
+name = "plate"
+[geometry]
+shape = "rectangle"
+width = 0.002
+height = 0.001
+[discretization]
+spacing = 1e-4
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.25
+plane = "stress"
+[cohesive]
+strength = 300e6
+fracture_energy = 100.0
+[initiation]
+criterion = "rankine"
+[time]
+end = 1e-7
+"#;
+    const DENSITY: f64 = 2750.0;
+
+    fn plate() -> Model<2> {
+        let case = crate::Case::from_text("plate.toml", PLATE, &[]).expect("a valid case");
+        crate::build(&case).expect("a model")
+    }
+
+    /// The particle nearest to `(x, y)` among those that can crack.
+    fn nearest_free(model: &Model<2>, cracks: &Cracks<2>, x: f64, y: f64) -> usize {
+        let p = Vector2::new(x, y);
+        (0..model.particles.len())
+            .filter(|&i| cracks.can_crack(i))
+            .min_by(|&a, &b| {
+                let d = |i: usize| (model.particles.position[i] - p).norm();
+                d(a).total_cmp(&d(b))
+            })
+            .expect("a free particle")
+    }
+
+    /// The corner of the plate's particles with the smallest coordinates.
+    fn origin(model: &Model<2>) -> Vector2<f64> {
+        model
+            .particles
+            .position
+            .iter()
+            .fold(Vector2::repeat(f64::INFINITY), |m, x| m.inf(x))
+    }
+
+    /// Cracks at the given offsets from the plate's origin (m) with normals
+    /// at the given angles (degrees), each through the free particle
+    /// nearest its place, inserted one after the other; after each, `each`
+    /// sees the cracks so far.
+    fn crack_plate(model: &Model<2>, at: &[(f64, f64, f64)], mut each: impl FnMut(&Cracks<2>)) -> Cracks<2> {
+        let o = origin(model);
+        let mut cracks = Cracks::<2>::new(model.particles.len());
+        for (k, &(x, y, deg)) in at.iter().enumerate() {
+            let i = nearest_free(model, &cracks, o.x + x, o.y + y);
+            let a = deg.to_radians();
+            insert(
+                model,
+                &mut cracks,
+                i,
+                model.particles.position[i],
+                Vector2::new(a.cos(), a.sin()),
+                k as f64,
+                CrackKind::Nucleation,
+                300e6,
+                100.0,
+                Vector2::zeros(),
+            );
+            each(&cracks);
+        }
+        cracks
+    }
+
+    /// A vertical crack pieced from three particles up one line, an
+    /// inclined one and a horizontal one apart from it.
+    const CRACKS: [(f64, f64, f64); 5] = [
+        (1.0e-3, 0.5e-3, 0.0),
+        (1.0e-3, 0.2e-3, 0.0),
+        (1.0e-3, 0.8e-3, 0.0),
+        (0.4e-3, 0.5e-3, 30.0),
+        (1.6e-3, 0.45e-3, 90.0),
+    ];
+
+    /// Sixteen cracks along the plate at scattered heights and angles.
+    fn scattered() -> Vec<(f64, f64, f64)> {
+        (0..16)
+            .map(|k| {
+                let k = k as f64;
+                (0.15e-3 + 0.11e-3 * k, 0.2e-3 + 0.6e-3 * (0.37 * k).fract(), 17.0 * k)
+            })
+            .collect()
+    }
+
+    /// A fresh MLS row at `x`: the shape-function value of each particle.
+    fn shape_values(model: &Model<2>, x: &Vector2<f64>) -> Vec<(usize, f64)> {
+        let mut cand = Vec::new();
+        model.cells.query(x, model.particles.max_support(), &mut cand);
+        let mut row = MlsRow::default();
+        mls::evaluate(
+            x,
+            &cand,
+            &model.particles.position,
+            &model.particles.support,
+            model.spacing,
+            &mut row,
+        )
+        .expect("an MLS row inside the plate");
+        row.neighbours
+            .iter()
+            .zip(&row.values)
+            .map(|(&j, &v)| (j as usize, v))
+            .collect()
+    }
+
+    fn shape_value(model: &Model<2>, x: &Vector2<f64>, particle: usize) -> f64 {
+        shape_values(model, x)
+            .into_iter()
+            .find(|&(j, _)| j == particle)
+            .map_or(0.0, |(_, v)| v)
+    }
+
+    /// The enriched field of one crack `c`, `N_i(X) psi_c(X) a` for its
+    /// particle `i` and a translation `a` of its degrees of freedom, seen
+    /// through the rows: its gradient at every quadrature point (`a psi
+    /// grad N_i` from the point's own shape-function row, away from the
+    /// crack's line), its jump at every cohesive point (`N_i(x)`
+    /// times the sign's jump across the point's line), and its momentum
+    /// coefficient `int rho psi N_i dV` (a sum over the points with fresh
+    /// shape functions).
+    #[test]
+    fn one_cracks_translation_has_the_gradient_jump_and_momentum_of_its_shape_function() {
+        let model = plate();
+        let cracks = crack_plate(&model, &CRACKS, |_| {});
+        let e = Enrichment::build(&model, &cracks);
+        let q = &model.quadrature;
+        let a = Vector2::new(2.0e-6, -0.7e-6);
+        let off_line = 1e-4 * model.spacing;
+        let (mut gradients, mut jumps, mut nonzero) = (0, 0, 0);
+        for (c, crack) in cracks.list.iter().enumerate() {
+            let i = crack.particle as usize;
+            let mut u = vec![Vector2::zeros(); cracks.list.len()];
+            u[c] = a;
+            let mut momentum = 0.0;
+            for qi in 0..q.len() {
+                let x = q.position[qi];
+                let psi = crack.psi(&x);
+                momentum += DENSITY * q.weight[qi] * psi * shape_value(&model, &x, i);
+                let h = e.gradient(&u, qi);
+                if (x - crack.point).dot(&crack.normal).abs() < off_line {
+                    continue;
+                }
+                // The point's stored gradient of N_i (the mean over its
+                // cell: smoothed, so not a difference of point values).
+                let grad = q
+                    .rows
+                    .range(qi)
+                    .find(|&r| q.rows.index[r] as usize == i)
+                    .map_or(Vector2::zeros(), |r| q.rows.grad[r]);
+                let expected: Matrix2<f64> = a * (psi * grad).transpose();
+                let scale = a.norm() / model.spacing;
+                assert!(
+                    (h - expected).norm() < 1e-5 * scale,
+                    "crack {c}, point {qi}: gradient {h} against {expected}"
+                );
+                gradients += 1;
+                nonzero += usize::from(expected.norm() > 1e-3 * scale);
+            }
+            assert!(
+                (e.momentum_mass[c] - momentum).abs() < 1e-9 * model.particles.mass[i],
+                "crack {c}: momentum coefficient {} against {momentum}",
+                e.momentum_mass[c]
+            );
+            for (p, pt) in cracks.points.iter().enumerate() {
+                let n = cracks.list[pt.crack as usize].normal;
+                let eps = 1e-6 * model.spacing;
+                let sign_jump = if crack.collinear(&pt.position, &n, 0.5 * model.spacing) {
+                    2.0 * crack.normal.dot(&n).signum()
+                } else {
+                    crack.psi(&(pt.position + n * eps)) - crack.psi(&(pt.position - n * eps))
+                };
+                let expected = a * (shape_value(&model, &pt.position, i) * sign_jump);
+                let j = e.jump(&u, p);
+                assert!(
+                    (j - expected).norm() < 1e-12 * a.norm(),
+                    "crack {c}, cohesive point {p}: jump {j} against {expected}"
+                );
+                jumps += usize::from(expected.norm() > 1e-3 * a.norm());
+            }
+        }
+        assert!(
+            nonzero > 100 && jumps > 20,
+            "the configuration tests little: {nonzero} nonzero gradients of {gradients}, {jumps} jumps"
+        );
+    }
+
+    /// Rows brought up to date one crack at a time equal rows built at
+    /// once, with the later cracks' entries both kept apart in `recent` and
+    /// merged into `point` along the way; a shorter crack list rebuilds
+    /// them; the bytes written are those of the block that changed.
+    #[test]
+    fn rows_updated_crack_by_crack_equal_rows_built_at_once() {
+        let model = plate();
+        let at = scattered();
+        let mut e = Enrichment::default();
+        let (mut kept_apart, mut merged) = (0, 0);
+        let mut previous = Vec::new();
+        let cracks = crack_plate(&model, &at, |cracks| {
+            e.update(&model, cracks);
+            let built = Enrichment::build(&model, cracks);
+            assert!(e == built, "after {} cracks", cracks.list.len());
+            assert_eq!(e.cracks, cracks.list.len());
+            if e.recent.is_empty() {
+                merged += 1;
+                assert_eq!(e.point_bytes_written(), e.point.bytes());
+            } else {
+                kept_apart += 1;
+                assert!(8 * e.recent.len() <= e.point.len(), "recent holds at most an eighth");
+                assert_eq!(e.point_bytes_written(), e.recent.bytes());
+            }
+            assert_eq!(e.point_bytes(), e.point.bytes() + e.recent.bytes());
+            for qi in 0..model.quadrature.len() {
+                let ids: Vec<u32> = e.point_entries(qi).map(|(c, _)| c).collect();
+                assert!(ids.windows(2).all(|w| w[0] < w[1]), "point {qi}: cracks {ids:?}");
+            }
+            previous.push(cracks.clone());
+        });
+        assert!(
+            kept_apart > 0 && merged > 1,
+            "both ways taken: {kept_apart} apart, {merged} merged"
+        );
+        assert_eq!(cracks.list.iter().filter(|c| c.is_primary()).count(), 16);
+        // Fewer cracks than the rows were built for: rebuilt from scratch.
+        let fewer = &previous[5];
+        e.update(&model, fewer);
+        assert!(e == Enrichment::build(&model, fewer));
+        assert_eq!(e.cracks, fewer.list.len());
+        // No cracks at all: no rows.
+        e.update(&model, &Cracks::new(model.particles.len()));
+        assert!(e == Enrichment::default());
+    }
+
+    /// Equality holds across the split of the point-major entries between
+    /// `point` and `recent`, and fails when any entry differs.
+    #[test]
+    fn equal_rows_are_equal_however_the_point_major_entries_are_split() {
+        let model = plate();
+        let mut e = Enrichment::default();
+        let mut split = None;
+        crack_plate(&model, &scattered(), |cracks| {
+            e.update(&model, cracks);
+            if !e.recent.is_empty() {
+                split = Some(e.clone());
+            }
+        });
+        let split = split.expect("an update that kept the later cracks apart");
+        let nq = model.quadrature.len();
+        let mut joined = split.clone();
+        joined.point = PointRows::merged(&split.point, &split.recent, nq);
+        joined.recent = PointRows::default();
+        assert!(split == joined);
+        assert!(joined == split);
+        let mut other = joined.clone();
+        let k = other.point.grad.len() - 1;
+        other.point.grad[k].x += 1.0;
+        assert!(split != other, "a point-major entry differs");
+        let mut other = split.clone();
+        other.jump_coef[0] *= 2.0;
+        assert!(split != other, "a jump coefficient differs");
+        let mut other = split.clone();
+        other.momentum_mass[0] += 1.0;
+        assert!(split != other, "a momentum coefficient differs");
+        let mut other = split.clone();
+        other.cracks += 1;
+        assert!(split != other, "the crack count differs");
+    }
+
+    /// The crack-major jump rows hold each cohesive point's entries of
+    /// that crack, in point order, with the point's weight times its jump
+    /// coefficient; the crack-major force rows hold each crack's points
+    /// with `psi V_q grad N`, and the point-major rows the same divided by
+    /// the point's weight.
+    #[test]
+    fn crack_major_rows_are_the_point_major_rows_regrouped() {
+        let model = plate();
+        let cracks = crack_plate(&model, &CRACKS, |_| {});
+        let e = Enrichment::build(&model, &cracks);
+        let nc = cracks.list.len();
+        assert_eq!(e.jump_by_crack_offsets.len(), nc + 1);
+        let mut by_point = Vec::new();
+        for p in 0..cracks.points.len() {
+            for k in e.jump_offsets[p] as usize..e.jump_offsets[p + 1] as usize {
+                by_point.push((e.jump_crack[k], p as u32, cracks.points[p].weight * e.jump_coef[k]));
+            }
+        }
+        let mut by_crack = Vec::new();
+        for c in 0..nc {
+            for k in e.jump_by_crack_offsets[c] as usize..e.jump_by_crack_offsets[c + 1] as usize {
+                by_crack.push((c as u32, e.jump_by_crack_point[k], e.jump_by_crack_coef[k]));
+            }
+        }
+        by_point.sort_by_key(|&(c, p, _)| (c, p));
+        assert!(by_point.len() > 50, "{} jump entries", by_point.len());
+        assert_eq!(by_crack, by_point);
+        let q = &model.quadrature;
+        let mut from_cracks = 0;
+        for c in 0..nc {
+            for k in e.crack_offsets[c] as usize..e.crack_offsets[c + 1] as usize {
+                let qi = e.crack_point[k] as usize;
+                let (_, g) = e
+                    .point_entries(qi)
+                    .find(|&(cc, _)| cc as usize == c)
+                    .expect("the point-major entry of a crack-major one");
+                assert!((g * q.weight[qi] - e.crack_grad[k]).norm() <= 1e-12 * e.crack_grad[k].norm());
+                from_cracks += 1;
+            }
+        }
+        let point_major: usize = (0..q.len()).map(|qi| e.point_entries(qi).count()).sum();
+        assert_eq!(from_cracks, point_major);
+    }
+
+    #[test]
+    fn offsets_by_key_and_empty_rows() {
+        assert_eq!(offsets_by_key(&[2, 0, 2, 3, 0, 2], 5), vec![0, 2, 2, 5, 6, 6]);
+        assert_eq!(offsets_by_key(&[], 2), vec![0, 0, 0]);
+        let rows = PointRows::<2>::default();
+        assert_eq!(rows.range(3), 0..0);
+        assert!(rows.is_empty());
+        assert_eq!((rows.len(), rows.bytes()), (0, 0));
+        let rows = PointRows::<2> {
+            offsets: vec![0, 0, 2, 3],
+            crack: vec![4, 7, 1],
+            grad: vec![Vector2::zeros(); 3],
+        };
+        assert_eq!((rows.range(0), rows.range(1), rows.range(2)), (0..0, 0..2, 2..3));
+        assert_eq!(rows.len(), 3);
+        assert!(!rows.is_empty());
+        assert_eq!(rows.bytes(), 4 * 4 + 3 * 4 + 3 * 16);
+    }
+}
