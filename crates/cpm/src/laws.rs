@@ -389,17 +389,29 @@ impl Comparison {
             mott,
             length: ring.map(|(ri, ro)| std::f64::consts::PI * (ri + ro)),
             simulated_mean_size: fragments.mean_arc_length.unwrap_or(fragments.mean_equivalent_diameter),
-            chain: match (ring, f.cohesive.law) {
-                (Some((ri, ro)), crate::crack::cohesive::CohesiveLaw::Linear) => {
-                    let length = std::f64::consts::PI * (ri + ro);
-                    let mut chain =
-                        crate::chain::Chain::new(p, length, f.cohesive.strength_distribution, case.seed, ro - ri);
-                    chain.zones = model.fracture.as_ref().and_then(|x| x.obscuration);
-                    chain.stretch = crate::chain::Stretch::Ring;
-                    chain_count(&chain, time)
-                }
-                _ => None,
-            },
+            chain: ring_chain(case, model).and_then(|chain| chain_count(&chain, time)),
         })
     }
+}
+
+/// The 1D cohesive chain beside a ring case (the case's problem at its
+/// strain rate, the ring's mean circumference, its strength distribution,
+/// seed and obscuration zones, freely expanding as a ring); `None` unless
+/// the case is a ring with fracture, the linear law and a strain-rate
+/// initial velocity.
+pub fn ring_chain<const D: usize>(case: &crate::Case, model: &crate::Model<D>) -> Option<crate::chain::Chain>
+where
+    crate::dim::Dim: crate::dim::Dimension<D>,
+{
+    let f = case.fracture.as_ref()?;
+    let p = Problem::of_case(case, case.strain_rate().filter(|r| *r > 0.0)?)?;
+    let (_, ri, ro) = <crate::dim::Dim as crate::dim::Dimension<D>>::annulus(&model.shape)?;
+    if f.cohesive.law != crate::crack::cohesive::CohesiveLaw::Linear {
+        return None;
+    }
+    let length = std::f64::consts::PI * (ri + ro);
+    let mut chain = crate::chain::Chain::new(p, length, f.cohesive.strength_distribution, case.seed, ro - ri);
+    chain.zones = model.fracture.as_ref().and_then(|x| x.obscuration);
+    chain.stretch = crate::chain::Stretch::Ring;
+    Some(chain)
 }

@@ -780,6 +780,46 @@ end = 1e-7
         assert_eq!(from_cracks, point_major);
     }
 
+    /// Merging puts each point's entries of the first rows before those of
+    /// the second, over more points than one parallel block holds (and
+    /// with points that have no entries in either).
+    #[test]
+    fn merged_rows_hold_each_points_entries_of_both_in_order() {
+        let nq = 3000;
+        let mut seed = 11u64;
+        let mut next = |k: u64| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) % k
+        };
+        let mut rows = |tag: f64| {
+            let counts: Vec<u32> = (0..nq).map(|_| next(4) as u32).collect();
+            let mut offsets = vec![0u32];
+            let (mut crack, mut grad) = (Vec::new(), Vec::new());
+            for (q, &n) in counts.iter().enumerate() {
+                for k in 0..n {
+                    crack.push(next(1000) as u32);
+                    grad.push(Vector2::new(q as f64, tag + k as f64));
+                }
+                offsets.push(crack.len() as u32);
+            }
+            PointRows::<2> { offsets, crack, grad }
+        };
+        let (a, b) = (rows(0.0), rows(100.0));
+        let m = PointRows::merged(&a, &b, nq);
+        assert_eq!(m.len(), a.len() + b.len());
+        for q in 0..nq {
+            let expected: Vec<(u32, Vector2<f64>)> = [&a, &b]
+                .iter()
+                .flat_map(|r| r.range(q).map(move |k| (r.crack[k], r.grad[k])))
+                .collect();
+            let got: Vec<(u32, Vector2<f64>)> = m.range(q).map(|k| (m.crack[k], m.grad[k])).collect();
+            assert_eq!(got, expected, "point {q}");
+        }
+        // With empty rows on either side, the other's entries.
+        assert_eq!(PointRows::merged(&PointRows::default(), &b, nq), b);
+        assert_eq!(PointRows::merged(&a, &PointRows::default(), nq), a);
+    }
+
     #[test]
     fn offsets_by_key_and_empty_rows() {
         assert_eq!(offsets_by_key(&[2, 0, 2, 3, 0, 2], 5), vec![0, 2, 2, 5, 6, 6]);
