@@ -581,6 +581,51 @@ end = 1e-7
             .map_or(0.0, |(_, v)| v)
     }
 
+    /// Checks the jump of crack `c`'s translation `a` at every cohesive
+    /// point: `N_i(x)` of a fresh MLS row times the sign's jump across the
+    /// point's line (2 with the line's orientation for a collinear
+    /// enrichment, else the sign's difference just above and below).
+    /// Returns the points with a nonzero jump and those whose row holds
+    /// the enrichment of another line passing within a spacing (a
+    /// crossing or near-parallel line).
+    fn jumps_of_one_crack(
+        model: &Model<2>,
+        cracks: &Cracks<2>,
+        e: &Enrichment<2>,
+        c: usize,
+        a: &Vector2<f64>,
+    ) -> (usize, usize) {
+        let crack = &cracks.list[c];
+        let i = crack.particle as usize;
+        let mut u = vec![Vector2::zeros(); cracks.list.len()];
+        u[c] = *a;
+        let (mut nonzero, mut crossing) = (0, 0);
+        let eps = 1e-6 * model.spacing;
+        for (p, pt) in cracks.points.iter().enumerate() {
+            let n = cracks.list[pt.crack as usize].normal;
+            let collinear = crack.collinear(&pt.position, &n, 0.5 * model.spacing);
+            let sign_jump = if collinear {
+                2.0 * crack.normal.dot(&n).signum()
+            } else {
+                crack.psi(&(pt.position + n * eps)) - crack.psi(&(pt.position - n * eps))
+            };
+            let expected = a * (shape_value(model, &pt.position, i) * sign_jump);
+            let j = e.jump(&u, p);
+            assert!(
+                (j - expected).norm() < 1e-12 * a.norm(),
+                "crack {c}, cohesive point {p}: jump {j} against {expected}"
+            );
+            let in_row = shape_value(model, &pt.position, i) != 0.0;
+            nonzero += usize::from(expected.norm() > 1e-3 * a.norm());
+            // A line through the row's particles that is not the point's
+            // own, within a spacing of the point (a difference of signs
+            // taken farther off would see it).
+            let near = ((pt.position - crack.point).dot(&crack.normal)).abs() < model.spacing;
+            crossing += usize::from(!collinear && in_row && near);
+        }
+        (nonzero, crossing)
+    }
+
     /// The enriched field of one crack `c`, `N_i(X) psi_c(X) a` for its
     /// particle `i` and a translation `a` of its degrees of freedom, seen
     /// through the rows: its gradient at every quadrature point (`a psi
@@ -632,26 +677,33 @@ end = 1e-7
                 "crack {c}: momentum coefficient {} against {momentum}",
                 e.momentum_mass[c]
             );
-            for (p, pt) in cracks.points.iter().enumerate() {
-                let n = cracks.list[pt.crack as usize].normal;
-                let eps = 1e-6 * model.spacing;
-                let sign_jump = if crack.collinear(&pt.position, &n, 0.5 * model.spacing) {
-                    2.0 * crack.normal.dot(&n).signum()
-                } else {
-                    crack.psi(&(pt.position + n * eps)) - crack.psi(&(pt.position - n * eps))
-                };
-                let expected = a * (shape_value(&model, &pt.position, i) * sign_jump);
-                let j = e.jump(&u, p);
-                assert!(
-                    (j - expected).norm() < 1e-12 * a.norm(),
-                    "crack {c}, cohesive point {p}: jump {j} against {expected}"
-                );
-                jumps += usize::from(expected.norm() > 1e-3 * a.norm());
-            }
+            jumps += jumps_of_one_crack(&model, &cracks, &e, c, &a).0;
         }
         assert!(
             nonzero > 100 && jumps > 20,
             "the configuration tests little: {nonzero} nonzero gradients of {gradients}, {jumps} jumps"
+        );
+    }
+
+    /// Among crossing and near-parallel cracks (the scattered sixteen),
+    /// each enrichment's jump at every cohesive point is still `N_i(x)`
+    /// times the sign's jump across the point's line, for the collinear
+    /// and for the crossing enrichments of a point's row.
+    #[test]
+    fn jumps_across_crossing_cracks_are_the_signs_jumps() {
+        let model = plate();
+        let cracks = crack_plate(&model, &scattered(), |_| {});
+        let e = Enrichment::build(&model, &cracks);
+        let a = Vector2::new(1.0e-6, 0.4e-6);
+        let (mut nonzero, mut crossing) = (0, 0);
+        for c in 0..cracks.list.len() {
+            let (n, x) = jumps_of_one_crack(&model, &cracks, &e, c, &a);
+            nonzero += n;
+            crossing += x;
+        }
+        assert!(
+            nonzero > 200 && crossing > 0,
+            "the configuration tests little: {nonzero} nonzero jumps, {crossing} rows with another line near"
         );
     }
 
@@ -670,6 +722,19 @@ end = 1e-7
             e.update(&model, cracks);
             let built = Enrichment::build(&model, cracks);
             assert!(e == built, "after {} cracks", cracks.list.len());
+            // An update with nothing new keeps the rows as they are, split
+            // and all (it does not rebuild them).
+            let entries = |e: &Enrichment<2>| {
+                (
+                    e.point.crack.clone(),
+                    e.point.grad.clone(),
+                    e.recent.crack.clone(),
+                    e.recent.grad.clone(),
+                )
+            };
+            let before = entries(&e);
+            e.update(&model, cracks);
+            assert!(entries(&e) == before, "a second update changed the rows");
             assert_eq!(e.cracks, cracks.list.len());
             if e.recent.is_empty() {
                 merged += 1;
