@@ -177,6 +177,38 @@ pub(crate) mod tests {
         }
     }
 
+    /// The chain beside a ring: the default case's ring gives one over its
+    /// mean circumference with the case's seed, strength distribution and
+    /// zones, stretched as a ring; another law or a shape that is not a
+    /// ring gives none.
+    #[test]
+    fn the_ring_chain_is_the_rings_and_only_a_rings() {
+        let case = crate::Case::default_case(&[]).expect("the default case");
+        let model = crate::build(&case).expect("its model");
+        let chain = ring_chain(&case, &model).expect("a ring with the linear law");
+        let (_, ri, ro) = <crate::dim::Dim as crate::dim::Dimension<2>>::annulus(&model.shape).expect("a ring");
+        assert!((chain.length - std::f64::consts::PI * (ri + ro)).abs() < 1e-15);
+        assert!((chain.area - (ro - ri)).abs() < 1e-18);
+        assert_eq!(chain.seed, case.seed);
+        let f = case.fracture.as_ref().expect("fracture");
+        assert_eq!(chain.strength, f.cohesive.strength_distribution);
+        assert_eq!(
+            chain.problem,
+            Problem::of_case(&case, case.strain_rate().expect("a rate")).expect("a problem")
+        );
+        assert!(chain.zones.is_some(), "the default case's obscuration zones");
+        assert_eq!(chain.stretch, crate::chain::Stretch::Ring);
+        let other = crate::Case::default_case(&["cohesive.law=exponential".into()]).expect("valid");
+        assert!(ring_chain(&other, &crate::build(&other).expect("model")).is_none());
+        let strip = crate::Case::from_text(
+            "strip.toml",
+            include_str!("../../../examples/b3-cohesive-strip.toml"),
+            &[],
+        )
+        .expect("the B3 strip");
+        assert!(ring_chain(&strip, &crate::build(&strip).expect("model")).is_none());
+    }
+
     #[test]
     fn gamma_matches_known_values() {
         assert!((gamma(1.0) - 1.0).abs() < 1e-13);
