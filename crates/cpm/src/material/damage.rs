@@ -286,10 +286,11 @@ mod tests {
             // Within a degree of the scan's normal or of its mirror about
             // the first principal direction (the same x = (n . v1)^2).
             let ns = nalgebra::Vector2::new(th_best.cos(), th_best.sin());
-            let v1 = super::super::symmetric_eigen(&e).1.column(0).into_owned();
+            let vecs = super::super::symmetric_eigen(&e).1;
+            let v1 = vecs.column(0).into_owned();
             // Of the two mirror normals, the documented one: `+` on both
             // principal directions (the choice sets the crack's direction).
-            let v2 = super::super::symmetric_eigen(&e).1.column(1).into_owned();
+            let v2 = vecs.column(1).into_owned();
             assert!(
                 n.dot(&v1) >= 0.0 && n.dot(&v2) >= 0.0,
                 "not the documented mirror: {n:?}"
