@@ -609,13 +609,14 @@ end = 1e-7
             } else {
                 crack.psi(&(pt.position + n * eps)) - crack.psi(&(pt.position - n * eps))
             };
-            let expected = a * (shape_value(model, &pt.position, i) * sign_jump);
+            let ni = shape_value(model, &pt.position, i);
+            let expected = a * (ni * sign_jump);
             let j = e.jump(&u, p);
             assert!(
                 (j - expected).norm() < 1e-12 * a.norm(),
                 "crack {c}, cohesive point {p}: jump {j} against {expected}"
             );
-            let in_row = shape_value(model, &pt.position, i) != 0.0;
+            let in_row = ni != 0.0;
             nonzero += usize::from(expected.norm() > 1e-3 * a.norm());
             // A line through the row's particles that is not the point's
             // own, within a spacing of the point (a difference of signs
