@@ -36,6 +36,14 @@ impl<const D: usize> Rows<D> {
     pub fn range(&self, r: usize) -> std::ops::Range<usize> {
         self.offsets[r]..self.offsets[r + 1]
     }
+
+    /// Row `r`'s indices and vectors, as slices of equal length (the
+    /// gathers iterate them together, with no bounds check per entry).
+    #[inline]
+    pub fn row(&self, r: usize) -> (&[u32], &[SVector<f64, D>]) {
+        let range = self.range(r);
+        (&self.index[range.clone()], &self.grad[range])
+    }
 }
 
 /// The quadrature points of the body and everything stored at them.

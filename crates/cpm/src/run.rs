@@ -264,9 +264,11 @@ where
     let nq = model.quadrature.len();
     let nnz = model.quadrature.rows.index.len();
     // Per entry: index 4 + grad 8 D, twice (two layouts), + N and kernel
-    // 16; per particle 8 vectors and 4 scalars; per point 2 tensors and a scalar.
+    // 16; per particle 8 vectors and 4 scalars, and the stress pass's
+    // force buffers; per point 2 tensors and a scalar.
     // With fracture, the peak of a run that fragments (FRACTURE_PEAK_PER_MODEL).
-    let model_bytes = nnz * (2 * (4 + 8 * D) + 16) + n * (64 * D + 4 * 8) + nq * (16 * D * D + 8);
+    let scatter = crate::solver::scatter::Scatter::<D>::bytes_per_particle();
+    let model_bytes = nnz * (2 * (4 + 8 * D) + 16) + n * (64 * D + 4 * 8 + scatter) + nq * (16 * D * D + 8);
     let memory_bytes = if model.fracture.is_some() {
         (model_bytes as f64 * FRACTURE_PEAK_PER_MODEL) as usize
     } else {

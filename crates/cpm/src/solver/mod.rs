@@ -2,6 +2,7 @@
 //! central-difference integrator.
 
 pub mod profile;
+pub mod scatter;
 pub mod state;
 pub mod step;
 pub mod timestep;

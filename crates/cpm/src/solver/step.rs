@@ -1,15 +1,20 @@
-//! One explicit step, in three gather passes (each writes only its own entries):
+//! One explicit step, in three passes:
 //!
 //! 1. kick + drift (per particle): `v += dt/2 a`, `u += dt v`, then prescribed velocities;
 //! 2. strain and stress (per quadrature point): `F = I + sum_I u_I (x) grad N_I`,
-//!    `E = (F^T F - I)/2`, `S = (1 - D) C : E`, `P = F S`;
-//! 3. internal force + kick (per particle): `f_I = -sum_q P_q V_q grad N_I(X_q)`,
+//!    `E = (F^T F - I)/2`, `S = (1 - D) C : E`, `P = F S`; on one rank each
+//!    point also adds its `P_q V_q grad N_I(X_q)` into its block's force
+//!    buffer (`super::scatter`), so that its row is read once per step;
+//! 3. internal force + kick (per particle): `f_I = -sum_q P_q V_q grad N_I(X_q)`
+//!    (from the buffer, or gathered where two blocks reach the particle),
 //!    `v += dt/2 f/m`, then loads and prescribed velocities.
 //!
-//! Results are bitwise identical for any thread count: no pass scatters,
+//! Results are bitwise identical for any thread count: each particle's
+//! force is summed in ascending point order whichever way it is computed,
 //! and every reduction runs over fixed chunks combined in order.
 
 use super::profile::{bytes_of, Profile, Stage};
+use super::scatter::Scatter;
 use super::state::Schedule;
 use super::state::{Energy, State};
 use super::{deterministic_sum, deterministic_vector_sum};
@@ -85,16 +90,15 @@ pub enum Kinematics {
 }
 
 /// Displacement gradient `H = sum_I u_I (x) grad N_I` at point `q`.
-#[inline]
+#[inline(always)]
 pub fn displacement_gradient<const D: usize>(model: &Model<D>, u: &[SVector<f64, D>], q: usize) -> SMatrix<f64, D, D>
 where
     Dim: Dimension<D>,
 {
-    let rows = &model.quadrature.rows;
+    let (index, grad) = model.quadrature.rows.row(q);
     let mut h = SMatrix::<f64, D, D>::zeros();
-    for e in rows.range(q) {
-        let ui = &u[rows.index[e] as usize];
-        let g = &rows.grad[e];
+    for (&i, g) in index.iter().zip(grad) {
+        let ui = &u[i as usize];
         for b in 0..D {
             for a in 0..D {
                 h[(a, b)] += ui[a] * g[b];
@@ -121,12 +125,44 @@ pub fn point_energy(weight: f64, damage: f64, scale: f64, density: f64) -> f64 {
     weight * (1.0 - damage) * scale * density
 }
 
-/// `Some(&mut x)` for each entry of an optional slice, `None` `n` times
-/// without one: lets one pass fill whichever outputs were asked for.
-fn optional_entries<T: Send>(slice: Option<&mut [T]>, n: usize) -> impl IndexedParallelIterator<Item = Option<&mut T>> {
+/// `Some(chunk)` for each `chunk`-long piece of an optional slice, `None`
+/// as many times (`pieces`) without one: lets one pass fill whichever
+/// outputs were asked for.
+fn optional_chunks<T: Send>(
+    slice: Option<&mut [T]>,
+    chunk: usize,
+    pieces: usize,
+) -> impl IndexedParallelIterator<Item = Option<&mut [T]>> {
     match slice {
-        Some(s) => rayon::iter::Either::Left(s.par_iter_mut().map(Some)),
-        None => rayon::iter::Either::Right((0..n).into_par_iter().map(|_| None)),
+        Some(s) => rayon::iter::Either::Left(s.par_chunks_mut(chunk).map(Some)),
+        None => rayon::iter::Either::Right((0..pieces).into_par_iter().map(|_| None)),
+    }
+}
+
+/// The blocks of a stress pass: points per block, and with a fused force
+/// scatter the first particle of each block's buffer and the buffers.
+type Blocks<'a, const D: usize> = (usize, Option<(&'a [usize], &'a mut [Vec<SVector<f64, D>>])>);
+
+/// The blocks of a pass over `n` points: the scatter's, or `MIN_LEN`
+/// points each without one.
+fn blocks_of<const D: usize>(scatter: Option<&mut Scatter<D>>) -> Blocks<'_, D> {
+    match scatter {
+        Some(sc) => (sc.chunk(), Some(sc.parts())),
+        None => (MIN_LEN, None),
+    }
+}
+
+/// Per block, `Some(buffer)` zeroed for its scatter, or `None` (`pieces` times).
+fn block_buffers<const D: usize>(
+    buffers: Option<&mut [Vec<SVector<f64, D>>]>,
+    pieces: usize,
+) -> impl IndexedParallelIterator<Item = Option<&mut Vec<SVector<f64, D>>>> {
+    match buffers {
+        Some(b) => rayon::iter::Either::Left(b.par_iter_mut().map(|b| {
+            b.fill(SVector::zeros());
+            Some(b)
+        })),
+        None => rayon::iter::Either::Right((0..pieces).into_par_iter().map(|_| None)),
     }
 }
 
@@ -165,56 +201,88 @@ pub fn stress_pass_on<const D: usize>(
 ) where
     Dim: Dimension<D>,
 {
+    let outputs = (pk1, cauchy, energy);
+    stress_pass_scattering(model, u, enriched, damage, outputs, kin, points, None);
+}
+
+/// The outputs of a stress pass: the stress, and where asked for the
+/// Cauchy stress and the point energies.
+type StressOutputs<'a, const D: usize> = (
+    &'a mut [SMatrix<f64, D, D>],
+    Option<&'a mut [SMatrix<f64, D, D>]>,
+    Option<&'a mut [f64]>,
+);
+
+/// [`stress_pass_on`], and with `scatter` (all points, `points` the whole
+/// range) each point's internal forces added into its block's buffer.
+fn stress_pass_scattering<const D: usize>(
+    model: &Model<D>,
+    u: &[SVector<f64, D>],
+    enriched: Enriched<'_, D>,
+    damage: &[f64],
+    (pk1, cauchy, energy): StressOutputs<'_, D>,
+    kin: Kinematics,
+    points: Range<usize>,
+    scatter: Option<&mut Scatter<D>>,
+) where
+    Dim: Dimension<D>,
+{
     let mat = model.material;
-    let weights = &model.quadrature.weight;
+    let quadrature = &model.quadrature;
+    let weights = &quadrature.weight;
     let (first, n) = (points.start, points.len());
+    debug_assert!(scatter.is_none() || points == (0..pk1.len()));
+    let (chunk, parts) = blocks_of(scatter);
+    let (starts, buffers) = parts.map_or((&[][..], None), |(s, b)| (s, Some(b)));
+    let pieces = n.div_ceil(chunk);
     pk1[points.clone()]
-        .par_iter_mut()
-        .zip(optional_entries(cauchy.map(|c| &mut c[points.clone()]), n))
-        .zip(optional_entries(energy.map(|e| &mut e[points.clone()]), n))
-        .with_min_len(MIN_LEN)
+        .par_chunks_mut(chunk)
+        .zip(optional_chunks(cauchy.map(|c| &mut c[points.clone()]), chunk, pieces))
+        .zip(optional_chunks(energy.map(|e| &mut e[points.clone()]), chunk, pieces))
+        .zip(block_buffers(buffers, pieces))
         .enumerate()
-        .for_each(|(k, ((p, c), en))| {
-            let q = first + k;
-            let mut h = displacement_gradient(model, u, q);
-            if let Some((e, ue)) = enriched {
-                h += e.gradient(ue, q);
-            }
-            let scale = model.stiffness_at(q);
-            let keep = (1.0 - damage[q]) * scale;
-            let f = match kin {
-                Kinematics::Finite => {
-                    let f = SMatrix::<f64, D, D>::identity() + h;
-                    let e = green_lagrange(&h);
-                    *p = f * mat.stress(&e) * keep;
-                    if let Some(en) = en {
-                        *en = point_energy(weights[q], damage[q], scale, mat.energy_density(&e));
+        .for_each(|(b, (((pk1, mut cauchy), mut energy), mut buffer))| {
+            for (j, p) in pk1.iter_mut().enumerate() {
+                let q = first + b * chunk + j;
+                let mut h = displacement_gradient(model, u, q);
+                if let Some((e, ue)) = enriched {
+                    h += e.gradient(ue, q);
+                }
+                let scale = model.stiffness_at(q);
+                let keep = (1.0 - damage[q]) * scale;
+                let f = match kin {
+                    Kinematics::Finite => {
+                        let f = SMatrix::<f64, D, D>::identity() + h;
+                        let e = green_lagrange(&h);
+                        *p = f * mat.stress(&e) * keep;
+                        if let Some(en) = energy.as_deref_mut() {
+                            en[j] = point_energy(weights[q], damage[q], scale, mat.energy_density(&e));
+                        }
+                        f
                     }
-                    f
+                    Kinematics::Linear => {
+                        *p = mat.stress(&((h + h.transpose()) * 0.5)) * keep;
+                        SMatrix::identity()
+                    }
+                };
+                if let Some(c) = cauchy.as_deref_mut() {
+                    c[j] = *p * f.transpose() / determinant(&f);
                 }
-                Kinematics::Linear => {
-                    *p = mat.stress(&((h + h.transpose()) * 0.5)) * keep;
-                    SMatrix::identity()
+                if let Some(buffer) = buffer.as_deref_mut() {
+                    super::scatter::add(buffer, starts[b], quadrature, q, p);
                 }
-            };
-            if let Some(c) = c {
-                *c = *p * f.transpose() / determinant(&f);
             }
         });
 }
 
-/// Internal force of particle `i`, `sum_q P_q V_q grad N_I(X_q)`.
+/// Internal force of particle `i`, `sum_q P_q V_q grad N_I(X_q)` (the
+/// particle-major gather).
 #[inline]
 pub fn internal_force<const D: usize>(model: &Model<D>, pk1: &[SMatrix<f64, D, D>], i: usize) -> SVector<f64, D>
 where
     Dim: Dimension<D>,
 {
-    let t = &model.quadrature.by_particle;
-    let mut f = SVector::<f64, D>::zeros();
-    for e in t.range(i) {
-        f += pk1[t.index[e] as usize] * t.grad[e];
-    }
-    f
+    super::scatter::gather(&model.quadrature, pk1, i)
 }
 
 /// Advances a State by explicit central differences, with the steps of a
@@ -271,6 +339,9 @@ where
     halo: Option<Halo>,
     /// The external work's terms of a step (prescribed components, loads).
     work_terms: Vec<f64>,
+    /// On one rank, the internal forces scattered by the stress pass (its
+    /// blocks, for the thread count it was built for).
+    scatter: Option<(usize, Scatter<D>)>,
 }
 
 /// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
@@ -369,6 +440,7 @@ where
             partition: Partition::whole(model),
             halo: None,
             work_terms: Vec::new(),
+            scatter: None,
         }
     }
 
@@ -609,6 +681,9 @@ where
             + bytes_of(&s.damage)
             + 2 * bytes_of(&self.work.pk1)
             + bytes_of(&model.stiffness);
+        if let Some((_, sc)) = &self.scatter {
+            b += 2 * sc.buffer_bytes() + bytes_of(&q.weight);
+        }
         if !s.cracks.list.is_empty() {
             let e = &self.enrichment;
             b += e.point_bytes() + bytes_of(&s.cracks.u);
@@ -652,75 +727,91 @@ where
         };
         let point_eps0 = model.fracture.as_ref().map_or(&[][..], |f| f.point_eps0.as_slice());
         let frozen = &self.frozen;
+        let scatter = self.scatter.as_mut().map(|(_, sc)| sc);
         let Some(law) = mazars else {
-            stress_pass_on(
+            let energies = self.keep_energies.then_some(self.point_energies.as_mut_slice());
+            let outputs = (self.work.pk1.as_mut_slice(), cauchy, energies);
+            stress_pass_scattering(
                 model,
                 &s.u,
                 enriched,
                 &s.damage,
-                &mut self.work.pk1,
-                cauchy,
-                self.keep_energies.then_some(self.point_energies.as_mut_slice()),
+                outputs,
                 Kinematics::Finite,
                 points,
+                scatter,
             );
             self.energy_of = self.keep_energies.then_some(s.time.to_bits());
             return;
         };
         let mat = model.material;
-        let weights = &model.quadrature.weight;
+        let quadrature = &model.quadrature;
+        let weights = &quadrature.weight;
         let u = &s.u;
-        // One pass: strain, damage update, stress, and (for the crack
-        // check) the Cauchy stress and the strain.
+        // One pass: strain, damage update, stress, (for the crack check)
+        // the Cauchy stress and the strain, and with the scatter the
+        // internal forces.
         let (want_cauchy, want_strain) = self.wants;
         let first = points.start;
         let r = points;
+        let (chunk, parts) = blocks_of(scatter);
+        let (starts, buffers) = parts.map_or((&[][..], None), |(s, b)| (s, Some(b)));
+        let pieces = r.len().div_ceil(chunk);
         self.work.pk1[r.clone()]
-            .par_iter_mut()
-            .zip(self.cauchy[r.clone()].par_iter_mut())
-            .zip(self.strain[r.clone()].par_iter_mut())
-            .zip(s.damage[r.clone()].par_iter_mut())
-            .zip(s.kappa[r.clone()].par_iter_mut())
-            .zip(s.damage_work[r.clone()].par_iter_mut())
-            .zip(s.damage_driving[r.clone()].par_iter_mut())
-            .zip(self.point_energies[r.clone()].par_iter_mut())
-            .with_min_len(MIN_LEN)
+            .par_chunks_mut(chunk)
+            .zip(self.cauchy[r.clone()].par_chunks_mut(chunk))
+            .zip(self.strain[r.clone()].par_chunks_mut(chunk))
+            .zip(s.damage[r.clone()].par_chunks_mut(chunk))
+            .zip(s.kappa[r.clone()].par_chunks_mut(chunk))
+            .zip(s.damage_work[r.clone()].par_chunks_mut(chunk))
+            .zip(s.damage_driving[r.clone()].par_chunks_mut(chunk))
+            .zip(self.point_energies[r.clone()].par_chunks_mut(chunk))
+            .zip(block_buffers(buffers, pieces))
             .enumerate()
-            .for_each(|(j, (((((((p, c), es), d), k), w), y_old), en))| {
-                let q = first + j;
-                let mut h = displacement_gradient(model, u, q);
-                if let Some((en, ue)) = enriched {
-                    h += en.gradient(ue, q);
-                }
-                let e = green_lagrange(&h);
-                let law = Mazars {
-                    eps0: point_eps0[q],
-                    ..law
-                };
-                let eff = law.equivalent(&e);
-                let scale = model.stiffness_at(q);
-                let density = mat.energy_density(&e);
-                let y = density * scale;
-                if eff > *k && !frozen[q] {
-                    *k = eff;
-                    let dn = law.damage(eff);
-                    if dn > *d {
-                        // Dissipation int Y dD, Y the undamaged energy density (trapezoidal).
-                        *w += weights[q] * 0.5 * (y + *y_old) * (dn - *d);
-                        *d = dn;
+            .for_each(
+                |(b, ((((((((pk1, cauchy), strain), damage), kappa), work), driving), energies), mut buffer))| {
+                    for j in 0..pk1.len() {
+                        let q = first + b * chunk + j;
+                        let mut h = displacement_gradient(model, u, q);
+                        if let Some((en, ue)) = enriched {
+                            h += en.gradient(ue, q);
+                        }
+                        let e = green_lagrange(&h);
+                        let law = Mazars {
+                            eps0: point_eps0[q],
+                            ..law
+                        };
+                        let eff = law.equivalent(&e);
+                        let scale = model.stiffness_at(q);
+                        let density = mat.energy_density(&e);
+                        let y = density * scale;
+                        let (d, k, w, y_old) = (&mut damage[j], &mut kappa[j], &mut work[j], &mut driving[j]);
+                        if eff > *k && !frozen[q] {
+                            *k = eff;
+                            let dn = law.damage(eff);
+                            if dn > *d {
+                                // Dissipation int Y dD, Y the undamaged energy density (trapezoidal).
+                                *w += weights[q] * 0.5 * (y + *y_old) * (dn - *d);
+                                *d = dn;
+                            }
+                        }
+                        *y_old = y;
+                        energies[j] = point_energy(weights[q], *d, scale, density);
+                        let f = SMatrix::<f64, D, D>::identity() + h;
+                        let p = f * mat.stress(&e) * ((1.0 - *d) * scale);
+                        pk1[j] = p;
+                        if want_cauchy {
+                            cauchy[j] = p * f.transpose() / determinant(&f);
+                        }
+                        if want_strain {
+                            strain[j] = e;
+                        }
+                        if let Some(buffer) = buffer.as_deref_mut() {
+                            super::scatter::add(buffer, starts[b], quadrature, q, &p);
+                        }
                     }
-                }
-                *y_old = y;
-                *en = point_energy(weights[q], *d, scale, density);
-                let f = SMatrix::<f64, D, D>::identity() + h;
-                *p = f * mat.stress(&e) * ((1.0 - *d) * scale);
-                if want_cauchy {
-                    *c = *p * f.transpose() / determinant(&f);
-                }
-                if want_strain {
-                    *es = e;
-                }
-            });
+                },
+            );
         self.energy_of = Some(s.time.to_bits());
     }
 
@@ -773,6 +864,16 @@ where
     {
         let model = self.model;
         self.halo_exchange(s, false);
+        if self.comm.size() == 1 {
+            // One block per worker: the forces do not depend on the blocks.
+            let blocks = rayon::current_num_threads();
+            if self.scatter.as_ref().is_none_or(|(b, _)| *b != blocks) {
+                let sc = Scatter::new(&model.quadrature, model.particles.len(), blocks);
+                self.scatter = Some((blocks, sc));
+            }
+        } else {
+            self.scatter = None;
+        }
         self.stresses(s, kick);
         let mass = &model.particles.mass;
         let half = if kick { 0.5 * self.dt } else { 0.0 };
@@ -780,6 +881,7 @@ where
         let pk1 = &self.work.pk1;
         let own = self.own_particles();
         let first = own.start;
+        let scatter = self.scatter.as_ref().map(|(_, sc)| sc);
         s.force[own.clone()]
             .par_iter_mut()
             .zip(s.v[own.clone()].par_iter_mut())
@@ -788,17 +890,25 @@ where
             .enumerate()
             .for_each(|(j, ((f, v), &m))| {
                 let i = first + j;
-                *f = -internal_force(model, pk1, i);
+                *f = -match scatter {
+                    Some(sc) => sc.force(&model.quadrature, pk1, i),
+                    None => internal_force(model, pk1, i),
+                };
                 *v += *f * (half / m);
             });
         let t = &model.quadrature.by_particle;
-        let bytes = bytes_of(&t.offsets)
-            + bytes_of(&t.index)
-            + bytes_of(&t.grad)
-            + bytes_of(pk1)
-            + 2 * bytes_of(&s.force)
-            + 2 * bytes_of(&s.v)
-            + bytes_of(mass);
+        let rows = match scatter {
+            // The buffers, the owners, and the rows of the shared particles.
+            Some(sc) => {
+                let shared = sc.shared_entries();
+                sc.buffer_bytes()
+                    + std::mem::size_of::<u32>() * mass.len()
+                    + shared * (std::mem::size_of::<u32>() + std::mem::size_of::<SVector<f64, D>>())
+                    + bytes_of(pk1) * shared / t.index.len().max(1)
+            }
+            None => bytes_of(&t.offsets) + bytes_of(&t.index) + bytes_of(&t.grad) + bytes_of(pk1),
+        };
+        let bytes = rows + 2 * bytes_of(&s.force) + 2 * bytes_of(&s.v) + bytes_of(mass);
         let bytes = share_of(bytes, self.own_particles().len(), mass.len());
         self.profile.add(Stage::Forces, since, bytes);
         if self.comm.size() > 1 && self.halo.is_none() {
