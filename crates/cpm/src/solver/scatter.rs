@@ -215,6 +215,20 @@ mod tests {
             let bits = |v: SVector<f64, D>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(got), bits(want), "particle {i}, {blocks} blocks");
         }
+        // Each buffer spans exactly the particles its block's rows reach.
+        for b in 0..sc.blocks() {
+            let entries = q.rows.offsets[b * chunk]..q.rows.offsets[((b + 1) * chunk).min(q.len())];
+            let reached = &q.rows.index[entries];
+            let lo = *reached.iter().min().expect("a point reaches a particle") as usize;
+            let hi = *reached.iter().max().expect("a point reaches a particle") as usize + 1;
+            assert_eq!(
+                (sc.first[b], sc.buffers[b].len()),
+                (lo, hi - lo),
+                "block {b} of {blocks}"
+            );
+        }
+        let held: usize = sc.buffers.iter().map(|b| b.len()).sum();
+        assert_eq!(sc.buffer_bytes(), held * std::mem::size_of::<SVector<f64, D>>());
         let shared = (0..n).filter(|&i| sc.owner[i] == SHARED).count();
         let entries: usize = (0..n)
             .filter(|&i| sc.owner[i] == SHARED)
@@ -222,6 +236,12 @@ mod tests {
             .sum();
         assert_eq!(sc.shared_entries(), entries);
         shared
+    }
+
+    #[test]
+    fn the_memory_estimate_counts_a_force_vector_and_an_owner_per_particle() {
+        assert_eq!(Scatter::<2>::bytes_per_particle(), 2 * 8 + 4);
+        assert_eq!(Scatter::<3>::bytes_per_particle(), 3 * 8 + 4);
     }
 
     #[test]
