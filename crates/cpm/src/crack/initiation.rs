@@ -787,6 +787,238 @@ mod tests {
         }
     }
 
+    mod rules {
+        use super::super::{apply_rules, Accepted, Candidate};
+        use crate::crack::{insert, CrackKind, Cracks};
+        use crate::model::Model;
+        use nalgebra::Vector2;
+
+        /// A 2 x 1 mm plate of the B3 material at 0.1 mm (support radius
+        /// 0.2 mm), Rankine, cracks from any particle (no tip rule, no zones).
+        fn plate() -> Model<2> {
+            let text = "name = \"plate\"\n[geometry]\nshape = \"rectangle\"\nwidth = 0.002\nheight = 0.001\n\
+                        [discretization]\nspacing = 1e-4\n[material]\ndensity = 2750.0\nyoungs_modulus = 275e9\n\
+                        poisson_ratio = 0.25\nplane = \"stress\"\n[cohesive]\nstrength = 300e6\nfracture_energy = 100.0\n\
+                        [initiation]\ncriterion = \"rankine\"\n[time]\nend = 1e-7\n";
+            let case = crate::Case::from_text("plate.toml", text, &[]).expect("a valid case");
+            crate::build(&case).expect("a model")
+        }
+
+        /// The particle nearest to `(x, y)` (m, from the plate's corner).
+        fn at(model: &Model<2>, x: f64, y: f64) -> usize {
+            let o = model
+                .particles
+                .position
+                .iter()
+                .fold(Vector2::repeat(f64::INFINITY), |m, p| m.inf(p));
+            let p = o + Vector2::new(x, y);
+            (0..model.particles.len())
+                .min_by(|&a, &b| {
+                    let d = |i: usize| (model.particles.position[i] - p).norm();
+                    d(a).total_cmp(&d(b))
+                })
+                .expect("a particle")
+        }
+
+        fn unit(deg: f64) -> Vector2<f64> {
+            let a = deg.to_radians();
+            Vector2::new(a.cos(), a.sin())
+        }
+
+        fn candidate(particle: usize, deg: f64) -> Candidate<2> {
+            Candidate {
+                particle,
+                normal: unit(deg),
+                traction: Vector2::new(1e8, 0.0),
+                from_tip: None,
+                fast_tip: None,
+            }
+        }
+
+        /// The plate with one crack of normal `x` (a vertical line) at
+        /// particle `a` (the plate's middle).
+        fn cracked(model: &Model<2>, a: usize) -> Cracks<2> {
+            let mut cracks = Cracks::<2>::new(model.particles.len());
+            let x = model.particles.position[a];
+            insert(
+                model,
+                &mut cracks,
+                a,
+                x,
+                unit(0.0),
+                0.0,
+                CrackKind::Nucleation,
+                300e6,
+                100.0,
+                Vector2::zeros(),
+            );
+            cracks
+        }
+
+        fn one(accepted: &[Accepted<2>]) -> Accepted<2> {
+            assert_eq!(accepted.len(), 1, "one accepted: {accepted:?}");
+            accepted[0]
+        }
+
+        #[test]
+        fn a_lone_candidate_nucleates_where_it_stands_with_its_own_normal() {
+            let model = plate();
+            let cracks = Cracks::<2>::new(model.particles.len());
+            let i = at(&model, 1e-3, 0.5e-3);
+            let (c, kind, point) = one(&apply_rules(&model, &cracks, vec![candidate(i, 20.0)], 0.0));
+            assert_eq!((c.particle, kind), (i, CrackKind::Nucleation));
+            assert_eq!(c.normal, unit(20.0));
+            assert_eq!(point, model.particles.position[i]);
+        }
+
+        #[test]
+        fn a_candidate_on_a_parallel_line_within_half_a_spacing_is_covered() {
+            let model = plate();
+            let a = at(&model, 1e-3, 0.5e-3);
+            let cracks = cracked(&model, a);
+            let (xa, h) = (model.particles.position[a], model.particles.support[a]);
+            // On the line one spacing up, and 10 degrees off it (cos 0.985).
+            let b = at(&model, 1e-3, 0.6e-3);
+            let xb = model.particles.position[b];
+            assert!((xb.x - xa.x).abs() < 0.5 * model.spacing && (xb - xa).norm() < h);
+            assert!(apply_rules(&model, &cracks, vec![candidate(b, 10.0)], 0.0).is_empty());
+            // Across the line (60 degrees: not parallel) it is not covered:
+            // a propagation at itself, with its own normal.
+            let (c, kind, point) = one(&apply_rules(&model, &cracks, vec![candidate(b, 60.0)], 0.0));
+            assert_eq!(
+                (c.particle, kind, c.normal, point),
+                (b, CrackKind::Propagation, unit(60.0), xb)
+            );
+        }
+
+        #[test]
+        fn a_candidate_a_spacing_off_a_parallel_line_is_snapped_onto_it() {
+            let model = plate();
+            let a = at(&model, 1e-3, 0.5e-3);
+            let cracks = cracked(&model, a);
+            let (xa, h) = (model.particles.position[a], model.particles.support[a]);
+            let c = at(&model, 1.1e-3, 0.6e-3);
+            let xc = model.particles.position[c];
+            let d = (xc.x - xa.x).abs();
+            assert!(
+                d > 0.5 * model.spacing && (xc - xa).norm() < h,
+                "the premise: d = {d:e}"
+            );
+            let (got, kind, point) = one(&apply_rules(&model, &cracks, vec![candidate(c, -15.0)], 0.0));
+            // The line's normal, its own point projected onto the line.
+            assert_eq!((got.particle, kind), (c, CrackKind::Propagation));
+            assert_eq!(got.normal, unit(0.0));
+            assert!(
+                (point.x - xa.x).abs() < 1e-15 && (point.y - xc.y).abs() < 1e-15,
+                "{point:?}"
+            );
+        }
+
+        #[test]
+        fn the_nearer_of_two_parallel_lines_is_the_one_snapped_to() {
+            let model = plate();
+            let cracks = Cracks::<2>::new(model.particles.len());
+            let h = model.particles.support[0];
+            // In one step p1 and p2 (beyond each other's support) nucleate
+            // lines with normals at 0 and -15 degrees; c, within both
+            // supports, is 1 spacing from p1's line and 0.71 from p2's (both
+            // parallel to its own normal within 20 degrees): it continues p2's.
+            let (p1, p2, c) = (
+                at(&model, 1e-3, 0.5e-3),
+                at(&model, 1.2e-3, 0.6e-3),
+                at(&model, 1.1e-3, 0.5e-3),
+            );
+            let x = |i: usize| model.particles.position[i];
+            let m = unit(-15.0);
+            let (d1, d2) = ((x(c).x - x(p1).x).abs(), (x(c) - x(p2)).dot(&m).abs());
+            assert!((x(p2) - x(p1)).norm() >= 1.1 * h && (x(c) - x(p1)).norm() < h && (x(c) - x(p2)).norm() < h);
+            assert!(0.5 * model.spacing < d2 && d2 < d1, "the premise: {d2:e} < {d1:e}");
+            for cands in [
+                vec![candidate(p1, 0.0), candidate(p2, -15.0), candidate(c, 0.0)],
+                vec![candidate(p2, -15.0), candidate(p1, 0.0), candidate(c, 0.0)],
+            ] {
+                let accepted = apply_rules(&model, &cracks, cands, 0.0);
+                assert_eq!(accepted.len(), 3, "{accepted:?}");
+                assert!(accepted[..2].iter().all(|a| a.1 == CrackKind::Nucleation));
+                let (got, kind, point) = accepted[2];
+                assert_eq!((got.particle, kind, got.normal), (c, CrackKind::Propagation, m));
+                assert!(
+                    (point - (x(c) - m * (x(c) - x(p2)).dot(&m))).norm() < 1e-15,
+                    "{point:?}"
+                );
+            }
+        }
+
+        #[test]
+        fn a_parallel_line_a_support_away_is_not_snapped_to() {
+            let model = plate();
+            let a = at(&model, 1e-3, 0.5e-3);
+            let mut cracks = Cracks::<2>::new(model.particles.len());
+            let (xa, m) = (model.particles.position[a], unit(10.0));
+            insert(
+                &model,
+                &mut cracks,
+                a,
+                xa,
+                m,
+                0.0,
+                CrackKind::Nucleation,
+                300e6,
+                100.0,
+                Vector2::zeros(),
+            );
+            // c's neighbour j is cut by a's line (so c continues it), but
+            // the line itself is farther from c than its support.
+            let (c, j) = (at(&model, 1.2e-3, 0.6e-3), at(&model, 1.1e-3, 0.6e-3));
+            let (xc, h) = (model.particles.position[c], model.particles.support[c]);
+            assert!(cracks.of_particle[j] != crate::crack::NONE && (model.particles.position[j] - xc).norm() < h);
+            assert!((xc - xa).dot(&m).abs() > 1.05 * h, "the premise");
+            let (got, kind, point) = one(&apply_rules(&model, &cracks, vec![candidate(c, 0.0)], 0.0));
+            assert_eq!(
+                (got.particle, kind, got.normal, point),
+                (c, CrackKind::Propagation, unit(0.0), xc)
+            );
+        }
+
+        #[test]
+        fn a_candidate_beyond_the_support_of_every_cracked_particle_nucleates() {
+            let model = plate();
+            let a = at(&model, 1e-3, 0.5e-3);
+            let cracks = cracked(&model, a);
+            let h = model.particles.support[a];
+            // Farther than two supports from the segment: no particle within
+            // its support is enriched.
+            let c = at(&model, 1.5e-3, 0.5e-3);
+            assert!((model.particles.position[c] - model.particles.position[a]).norm() >= 2.0 * h);
+            let (got, kind, point) = one(&apply_rules(&model, &cracks, vec![candidate(c, 0.0)], 0.0));
+            assert_eq!(
+                (got.particle, kind, point),
+                (c, CrackKind::Nucleation, model.particles.position[c])
+            );
+        }
+
+        #[test]
+        fn a_candidate_sees_the_lines_accepted_before_it_in_the_same_step() {
+            let model = plate();
+            let cracks = Cracks::<2>::new(model.particles.len());
+            let (p, q, r) = (
+                at(&model, 1e-3, 0.5e-3),
+                at(&model, 1e-3, 0.6e-3),
+                at(&model, 1.1e-3, 0.6e-3),
+            );
+            let cands = vec![candidate(p, 0.0), candidate(q, 5.0), candidate(r, 5.0)];
+            let accepted = apply_rules(&model, &cracks, cands, 0.0);
+            // p nucleates; q is on p's new line (covered); r, a spacing to
+            // the side, continues p's line.
+            assert_eq!(accepted.len(), 2, "{accepted:?}");
+            assert_eq!((accepted[0].0.particle, accepted[0].1), (p, CrackKind::Nucleation));
+            let (got, kind, point) = accepted[1];
+            let (xp, xr) = (model.particles.position[p], model.particles.position[r]);
+            assert_eq!((got.particle, kind, got.normal), (r, CrackKind::Propagation, unit(0.0)));
+            assert!((point.x - xp.x).abs() < 1e-15 && (point.y - xr.y).abs() < 1e-15);
+        }
+    }
+
     #[test]
     fn principal_value_and_direction() {
         let th: f64 = 0.3;
