@@ -981,6 +981,60 @@ mod tests {
         }
 
         #[test]
+        fn the_nonlocal_average_is_the_kernel_weighted_mean_of_the_points() {
+            use super::super::nonlocal_of;
+            use nalgebra::Matrix2;
+            let model = plate();
+            let i = at(&model, 1e-3, 0.5e-3);
+            // A uniform field is its own average (to round-off).
+            let t = Matrix2::new(3e8, -1e7, -1e7, 2e8);
+            let avg = nonlocal_of(&model, |_| t, i);
+            assert!((avg - t).norm() < 1e-12 * t.norm(), "{avg}");
+            // A field growing with the point index: the explicit weighted mean.
+            let (index, _) = model.quadrature.by_particle.row(i);
+            let range = model.quadrature.by_particle.range(i);
+            let w = &model.quadrature.kernel_by_particle[range];
+            let f = |q: usize| Matrix2::identity() * (q as f64);
+            let want = index.iter().zip(w).map(|(&q, &w)| q as f64 * w).sum::<f64>() / w.iter().sum::<f64>();
+            let got = nonlocal_of(&model, f, i);
+            assert!(
+                (got[(0, 0)] - want).abs() < 1e-12 * want && got[(0, 1)] == 0.0,
+                "{got} against {want}"
+            );
+        }
+
+        #[test]
+        fn a_normal_is_made_canonical_by_its_largest_component() {
+            use super::super::canonical;
+            for (n, want) in [
+                (Vector2::new(-0.8, 0.6), Vector2::new(0.8, -0.6)),
+                (Vector2::new(0.6, -0.8), Vector2::new(-0.6, 0.8)),
+                (Vector2::new(0.8, -0.6), Vector2::new(0.8, -0.6)),
+                (Vector2::new(-0.6, 0.8), Vector2::new(-0.6, 0.8)),
+            ] {
+                assert_eq!(canonical(n), want, "{n:?}");
+            }
+        }
+
+        #[test]
+        fn a_candidate_is_crowded_by_an_accepted_particle_within_its_support() {
+            use super::super::crowded;
+            let model = plate();
+            let c = candidate(at(&model, 1e-3, 0.5e-3), 0.0);
+            let h = model.particles.support[c.particle];
+            let near = candidate(at(&model, 1.1e-3, 0.6e-3), 0.0);
+            let far = candidate(at(&model, 1.3e-3, 0.5e-3), 0.0);
+            let x = |k: &Candidate<2>| model.particles.position[k.particle];
+            assert!((x(&near) - x(&c)).norm() < h && (x(&far) - x(&c)).norm() > h);
+            let accepted = |list: &[Candidate<2>]| -> Vec<Accepted<2>> {
+                list.iter().map(|k| (*k, CrackKind::Nucleation, x(k))).collect()
+            };
+            assert!(!crowded(&model, &accepted(&[]), &c));
+            assert!(!crowded(&model, &accepted(&[far]), &c));
+            assert!(crowded(&model, &accepted(&[far, near]), &c));
+        }
+
+        #[test]
         fn a_candidate_beyond_the_support_of_every_cracked_particle_nucleates() {
             let model = plate();
             let a = at(&model, 1e-3, 0.5e-3);
