@@ -456,54 +456,11 @@ mod tests {
     use crate::model::Model;
     use nalgebra::{Matrix2, Vector2};
 
-    /// A 2 x 1 mm plate of the B3 material, 0.1 mm spacing.
-    const PLATE: &str = r#"
-name = "plate"
-[geometry]
-shape = "rectangle"
-width = 0.002
-height = 0.001
-[discretization]
-spacing = 1e-4
-[material]
-density = 2750.0
-youngs_modulus = 275e9
-poisson_ratio = 0.25
-plane = "stress"
-[cohesive]
-strength = 300e6
-fracture_energy = 100.0
-[initiation]
-criterion = "rankine"
-[time]
-end = 1e-7
-"#;
-    const DENSITY: f64 = 2750.0;
-
-    fn plate() -> Model<2> {
-        let case = crate::Case::from_text("plate.toml", PLATE, &[]).expect("a valid case");
-        crate::build(&case).expect("a model")
-    }
+    use crate::crack::test_plate::{nearest, origin, plate, DENSITY};
 
     /// The particle nearest to `(x, y)` among those that can crack.
     fn nearest_free(model: &Model<2>, cracks: &Cracks<2>, x: f64, y: f64) -> usize {
-        let p = Vector2::new(x, y);
-        (0..model.particles.len())
-            .filter(|&i| cracks.can_crack(i))
-            .min_by(|&a, &b| {
-                let d = |i: usize| (model.particles.position[i] - p).norm();
-                d(a).total_cmp(&d(b))
-            })
-            .expect("a free particle")
-    }
-
-    /// The corner of the plate's particles with the smallest coordinates.
-    fn origin(model: &Model<2>) -> Vector2<f64> {
-        model
-            .particles
-            .position
-            .iter()
-            .fold(Vector2::repeat(f64::INFINITY), |m, x| m.inf(x))
+        nearest(model, Vector2::new(x, y), |i| cracks.can_crack(i))
     }
 
     /// Cracks at the given offsets from the plate's origin (m) with normals

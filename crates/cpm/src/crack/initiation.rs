@@ -793,31 +793,11 @@ mod tests {
         use crate::model::Model;
         use nalgebra::Vector2;
 
-        /// A 2 x 1 mm plate of the B3 material at 0.1 mm (support radius
-        /// 0.2 mm), Rankine, cracks from any particle (no tip rule, no zones).
-        fn plate() -> Model<2> {
-            let text = "name = \"plate\"\n[geometry]\nshape = \"rectangle\"\nwidth = 0.002\nheight = 0.001\n\
-                        [discretization]\nspacing = 1e-4\n[material]\ndensity = 2750.0\nyoungs_modulus = 275e9\n\
-                        poisson_ratio = 0.25\nplane = \"stress\"\n[cohesive]\nstrength = 300e6\nfracture_energy = 100.0\n\
-                        [initiation]\ncriterion = \"rankine\"\n[time]\nend = 1e-7\n";
-            let case = crate::Case::from_text("plate.toml", text, &[]).expect("a valid case");
-            crate::build(&case).expect("a model")
-        }
+        use crate::crack::test_plate::{nearest, origin, plate};
 
         /// The particle nearest to `(x, y)` (m, from the plate's corner).
         fn at(model: &Model<2>, x: f64, y: f64) -> usize {
-            let o = model
-                .particles
-                .position
-                .iter()
-                .fold(Vector2::repeat(f64::INFINITY), |m, p| m.inf(p));
-            let p = o + Vector2::new(x, y);
-            (0..model.particles.len())
-                .min_by(|&a, &b| {
-                    let d = |i: usize| (model.particles.position[i] - p).norm();
-                    d(a).total_cmp(&d(b))
-                })
-                .expect("a particle")
+            nearest(model, origin(model) + Vector2::new(x, y), |_| true)
         }
 
         fn unit(deg: f64) -> Vector2<f64> {

@@ -584,6 +584,65 @@ where
     }
 }
 
+/// The plate the crack modules' unit tests crack.
+#[cfg(test)]
+pub(crate) mod test_plate {
+    use crate::model::Model;
+    use nalgebra::Vector2;
+
+    /// Density of the plate's material (kg/m^3).
+    pub const DENSITY: f64 = 2750.0;
+
+    /// A 2 x 1 mm plate of the B3 material at 0.1 mm spacing (support
+    /// radius 0.2 mm), Rankine: cracks from any particle, no tip rule, no
+    /// zones.
+    pub fn plate() -> Model<2> {
+        let text = r#"
+name = "plate"
+[geometry]
+shape = "rectangle"
+width = 0.002
+height = 0.001
+[discretization]
+spacing = 1e-4
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.25
+plane = "stress"
+[cohesive]
+strength = 300e6
+fracture_energy = 100.0
+[initiation]
+criterion = "rankine"
+[time]
+end = 1e-7
+"#;
+        let case = crate::Case::from_text("plate.toml", text, &[]).expect("a valid case");
+        crate::build(&case).expect("a model")
+    }
+
+    /// The corner of the plate's particles with the smallest coordinates.
+    pub fn origin(model: &Model<2>) -> Vector2<f64> {
+        model
+            .particles
+            .position
+            .iter()
+            .fold(Vector2::repeat(f64::INFINITY), |m, x| m.inf(x))
+    }
+
+    /// The particle nearest to `p` among those `keep` takes.
+    pub fn nearest(model: &Model<2>, p: Vector2<f64>, keep: impl Fn(usize) -> bool) -> usize {
+        (0..model.particles.len())
+            .filter(|&i| keep(i))
+            .min_by(|&a, &b| {
+                let d = |i: usize| (model.particles.position[i] - p).norm();
+                d(a).total_cmp(&d(b))
+            })
+            .expect("a particle")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::{enrich, uncovered, Crack, CrackKind, Cracks};

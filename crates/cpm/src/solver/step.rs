@@ -139,16 +139,20 @@ fn optional_chunks<T: Send>(
     }
 }
 
-/// The blocks of a stress pass: points per block, and with a fused force
-/// scatter the first particle of each block's buffer and the buffers.
-type Blocks<'a, const D: usize> = (usize, Option<(&'a [usize], &'a mut [Vec<SVector<f64, D>>])>);
+/// The blocks of a stress pass: points per block, the first particle of
+/// each block's buffer, and the buffers (with a fused force scatter).
+type Blocks<'a, const D: usize> = (usize, &'a [usize], Option<&'a mut [Vec<SVector<f64, D>>]>);
 
-/// The blocks of a pass over `n` points: the scatter's, or `MIN_LEN`
-/// points each without one.
+/// The blocks of a pass: the scatter's, or `MIN_LEN` points each and no
+/// buffers without one.
 fn blocks_of<const D: usize>(scatter: Option<&mut Scatter<D>>) -> Blocks<'_, D> {
     match scatter {
-        Some(sc) => (sc.chunk(), Some(sc.parts())),
-        None => (MIN_LEN, None),
+        Some(sc) => {
+            let chunk = sc.chunk();
+            let (starts, buffers) = sc.parts();
+            (chunk, starts, Some(buffers))
+        }
+        None => (MIN_LEN, &[], None),
     }
 }
 
@@ -232,8 +236,7 @@ fn stress_pass_scattering<const D: usize>(
     let weights = &quadrature.weight;
     let (first, n) = (points.start, points.len());
     debug_assert!(scatter.is_none() || points == (0..pk1.len()));
-    let (chunk, parts) = blocks_of(scatter);
-    let (starts, buffers) = parts.map_or((&[][..], None), |(s, b)| (s, Some(b)));
+    let (chunk, starts, buffers) = blocks_of(scatter);
     let pieces = n.div_ceil(chunk);
     pk1[points.clone()]
         .par_chunks_mut(chunk)
@@ -754,8 +757,7 @@ where
         let (want_cauchy, want_strain) = self.wants;
         let first = points.start;
         let r = points;
-        let (chunk, parts) = blocks_of(scatter);
-        let (starts, buffers) = parts.map_or((&[][..], None), |(s, b)| (s, Some(b)));
+        let (chunk, starts, buffers) = blocks_of(scatter);
         let pieces = r.len().div_ceil(chunk);
         self.work.pk1[r.clone()]
             .par_chunks_mut(chunk)
