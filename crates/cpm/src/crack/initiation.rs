@@ -744,7 +744,9 @@ mod tests {
     use nalgebra::{Matrix2, Matrix3};
 
     /// Candidates travel between ranks as doubles and come back bit for
-    /// bit, with and without a tip and a fast tip.
+    /// bit, with and without a tip and a fast tip (a true meets flag
+    /// beside a zero tip and direction, a false one beside nonzero ones,
+    /// so that the flag read from a neighbouring slot is seen).
     #[test]
     fn a_candidate_round_trips_through_doubles() {
         use super::Candidate;
@@ -763,14 +765,14 @@ mod tests {
                 normal: v(-1.0, 0.0),
                 traction: v(0.1, 0.2),
                 from_tip: Some(v(1e-3, -2e-3)),
-                fast_tip: Some(((v(3.0, 4.0), v(0.0, 1.0)), true)),
+                fast_tip: Some(((v(0.0, 0.0), v(0.0, 0.0)), true)),
             },
             Candidate {
                 particle: 0,
                 normal: v(0.0, 1.0),
                 traction: v(-0.0, 5.0),
                 from_tip: Some(v(0.0, 0.0)),
-                fast_tip: Some(((v(-1.0, 2.0), v(1.0, 0.0)), false)),
+                fast_tip: Some(((v(-1.0, 2.0), v(0.6, -0.8)), false)),
             },
         ];
         for c in cases {
@@ -1031,6 +1033,33 @@ mod tests {
             );
         }
 
+        /// With obscuration zones (k = 0.38, bar speed 10 km/s: 0.76 mm at
+        /// 0.2 us) a nucleation inside the zone of an earlier one is
+        /// refused, one outside it is not, and a propagation inside it is
+        /// not (zones forbid nucleations only).
+        #[test]
+        fn a_zone_refuses_nucleations_only() {
+            let model = crate::crack::test_plate::plate_with(
+                "",
+                "criterion = \"rankine\"",
+                "[obscuration]\nspeed_factor = 0.38",
+            );
+            let a = at(&model, 0.6e-3, 0.5e-3);
+            let cracks = cracked(&model, a);
+            let t = 2e-7;
+            let inside = at(&model, 1.1e-3, 0.5e-3);
+            let outside = at(&model, 1.5e-3, 0.5e-3);
+            let beside = at(&model, 0.7e-3, 0.5e-3);
+            assert!(apply_rules(&model, &cracks, vec![candidate(inside, 0.0)], t).is_empty());
+            let (c, kind, _) = one(&apply_rules(&model, &cracks, vec![candidate(outside, 0.0)], t));
+            assert_eq!((c.particle, kind), (outside, CrackKind::Nucleation));
+            let (c, kind, _) = one(&apply_rules(&model, &cracks, vec![candidate(beside, 0.0)], t));
+            assert_eq!((c.particle, kind), (beside, CrackKind::Propagation));
+            // Before the zone has grown to it, the nucleation inside is taken.
+            let (c, kind, _) = one(&apply_rules(&model, &cracks, vec![candidate(inside, 0.0)], 1e-8));
+            assert_eq!((c.particle, kind), (inside, CrackKind::Nucleation));
+        }
+
         #[test]
         fn a_candidate_sees_the_lines_accepted_before_it_in_the_same_step() {
             let model = plate();
@@ -1050,6 +1079,641 @@ mod tests {
             let (xp, xr) = (model.particles.position[p], model.particles.position[r]);
             assert_eq!((got.particle, kind, got.normal), (r, CrackKind::Propagation, unit(0.0)));
             assert!((point.x - xp.x).abs() < 1e-15 && (point.y - xr.y).abs() < 1e-15);
+        }
+    }
+
+    /// The crack-tip rule's cracking rules and tip branching, on the
+    /// plate with `propagation = "tip"` and a branching speed: the
+    /// candidates carry their tip as `candidates` gives them.
+    mod tip_rule {
+        use super::super::{apply_rules, branch_pair, Accepted, Candidate};
+        use crate::crack::test_plate::{nearest, origin, plate_with};
+        use crate::crack::{CrackKind, Cracks};
+        use crate::model::{Branching, Model};
+        use nalgebra::Vector2;
+
+        fn model() -> Model<2> {
+            plate_with(
+                "",
+                "criterion = \"rankine\"\npropagation = \"tip\"\nbranching_speed = 0.5\nbranch_angles = [30.0, 40.0]",
+                "",
+            )
+        }
+
+        /// The particle `(i, j)` spacings from the one nearest the plate's
+        /// middle (1, 0.5 mm), and that particle's position.
+        fn lattice(model: &Model<2>, i: i32, j: i32) -> usize {
+            let x = origin(model) + Vector2::new(1e-3 + f64::from(i) * 1e-4, 0.5e-3 + f64::from(j) * 1e-4);
+            let p = nearest(model, x, |_| true);
+            assert!(
+                (model.particles.position[p] - x).norm() < 1e-9,
+                "a lattice particle at ({i}, {j})"
+            );
+            p
+        }
+
+        /// A candidate from the tip at `end` (towards +x) at particle `p`,
+        /// its normal stress `ratio` times its strength, its crack from
+        /// the tip through `p` (its normal canonical, as `candidates`
+        /// gives it); `fast` marks a fast tip, with whether it meets its
+        /// strength.
+        fn from_tip(model: &Model<2>, p: usize, end: Vector2<f64>, ratio: f64, fast: bool) -> Candidate<2> {
+            let x = model.particles.position[p];
+            let ray = (x - end).normalize();
+            let normal = super::super::canonical(Vector2::new(-ray.y, ray.x));
+            let strength = model.fracture.as_ref().expect("fracture").strength[p];
+            Candidate {
+                particle: p,
+                normal,
+                traction: normal * (ratio * strength),
+                from_tip: Some(end + ray * model.particles.support[p]),
+                fast_tip: fast.then_some(((end, Vector2::new(1.0, 0.0)), ratio >= 1.0)),
+            }
+        }
+
+        fn particles(accepted: &[Accepted<2>]) -> Vec<(usize, CrackKind)> {
+            accepted.iter().map(|a| (a.0.particle, a.1)).collect()
+        }
+
+        /// The continuations go first, the most overstressed (normal
+        /// stress over the particle's own strength) first, and crowd out
+        /// a later one within their support; a candidate that is not from
+        /// a tip comes after them (here covered by the accepted line).
+        #[test]
+        fn the_most_overstressed_continuation_goes_first() {
+            let mut model = model();
+            let end = model.particles.position[lattice(&model, 0, 0)];
+            let (a, b) = (lattice(&model, 1, 0), lattice(&model, 1, 1));
+            // a: 1.1 of 400 MPa (440 MPa); b: 1.3 of 200 MPa (260 MPa).
+            let strength = &mut model.fracture.as_mut().expect("fracture").strength;
+            (strength[a], strength[b]) = (400e6, 200e6);
+            let cracks = Cracks::<2>::new(model.particles.len());
+            let (ca, cb) = (
+                from_tip(&model, a, end, 1.1, false),
+                from_tip(&model, b, end, 1.3, false),
+            );
+            let accepted = apply_rules(&model, &cracks, vec![ca, cb], 0.0);
+            assert_eq!(particles(&accepted), vec![(b, CrackKind::Propagation)]);
+            assert_eq!(accepted[0].2, cb.from_tip.expect("from a tip"));
+            // A candidate on b's line, not from a tip, listed first: it
+            // comes after b, on b's line, and is covered.
+            let c = lattice(&model, 2, 2);
+            let on_line = Candidate {
+                from_tip: None,
+                ..from_tip(&model, c, end, 1.5, false)
+            };
+            let along = (model.particles.position[c] - cb.from_tip.expect("a point")).dot(&cb.normal);
+            assert!(along.abs() < 0.5 * model.spacing, "{along}");
+            let accepted = apply_rules(&model, &cracks, vec![on_line, cb], 0.0);
+            assert_eq!(particles(&accepted), vec![(b, CrackKind::Propagation)]);
+            // Under the tip rule a candidate away from any tip nucleates,
+            // even with a cracked neighbour (b, 0.14 mm off; no snapping,
+            // no propagation by neighbourhood).
+            let far = lattice(&model, 0, 2);
+            let alone = Candidate {
+                from_tip: None,
+                ..from_tip(&model, far, end, 1.5, false)
+            };
+            let accepted = apply_rules(&model, &cracks, vec![cb, alone], 0.0);
+            assert_eq!(
+                particles(&accepted),
+                vec![(b, CrackKind::Propagation), (far, CrackKind::Nucleation)]
+            );
+            assert_eq!(accepted[1].2, model.particles.position[far]);
+        }
+
+        /// A fast tip whose candidates do not meet their strength does
+        /// not crack; one that does splits into the symmetric pair at
+        /// +-33.7 degrees (the pair's own stress need only be tensile),
+        /// and no other candidate of that tip cracks in the same step.
+        #[test]
+        fn a_fast_tip_splits_into_a_symmetric_pair_once() {
+            let model = model();
+            let end = model.particles.position[lattice(&model, 0, 0)];
+            let cracks = Cracks::<2>::new(model.particles.len());
+            let (ahead, up, down) = (lattice(&model, 2, 0), lattice(&model, 3, 2), lattice(&model, 3, -2));
+            let weak = vec![from_tip(&model, ahead, end, 0.9, true)];
+            assert!(apply_rules(&model, &cracks, weak, 0.0).is_empty());
+            let cands = vec![
+                from_tip(&model, up, end, 0.7, true),
+                from_tip(&model, ahead, end, 1.2, true),
+                from_tip(&model, down, end, 0.6, true),
+            ];
+            let accepted = apply_rules(&model, &cracks, cands.clone(), 0.0);
+            assert_eq!(
+                particles(&accepted),
+                vec![(up, CrackKind::Propagation), (down, CrackKind::Propagation)]
+            );
+            assert_eq!(accepted[0].2, cands[0].from_tip.expect("a point"));
+            assert_eq!(accepted[1].2, cands[2].from_tip.expect("a point"));
+            // Without a partner below, the fast tip continues alone, and
+            // its other candidate (above, also over its strength, beyond
+            // its support) does not crack in this step.
+            let one_side = vec![
+                from_tip(&model, up, end, 1.1, true),
+                from_tip(&model, ahead, end, 1.2, true),
+            ];
+            let accepted = apply_rules(&model, &cracks, one_side, 0.0);
+            assert_eq!(particles(&accepted), vec![(ahead, CrackKind::Propagation)]);
+        }
+
+        /// Where tips split: the shared end of two continuations grown in
+        /// the same step, in order of time, then x, from the cracks; two
+        /// continuations of one tip in different steps are no split;
+        /// without branching in the model, none.
+        #[test]
+        fn branch_points_are_the_shared_ends_of_simultaneous_continuations() {
+            use crate::crack::insert;
+            let model = model();
+            let mut cracks = Cracks::<2>::new(model.particles.len());
+            let grow = |cracks: &mut Cracks<2>, tip: (i32, i32), to: (i32, i32), t: f64| {
+                let end = model.particles.position[lattice(&model, tip.0, tip.1)];
+                let p = lattice(&model, to.0, to.1);
+                let k = from_tip(&model, p, end, 1.0, false);
+                insert(
+                    &model,
+                    cracks,
+                    p,
+                    k.from_tip.expect("a point"),
+                    k.normal,
+                    t,
+                    CrackKind::Propagation,
+                    300e6,
+                    100.0,
+                    Vector2::zeros(),
+                );
+                end
+            };
+            // Two splits in one step, ordered by x: one towards -x (its
+            // tip the other end of its segments: the normals are
+            // canonical) and one towards +x; a split in an earlier step
+            // (listed first), and two continuations of one tip in
+            // different steps (no split).
+            let left = grow(&mut cracks, (-3, 0), (-6, 2), 2e-8);
+            grow(&mut cracks, (-3, 0), (-6, -2), 2e-8);
+            let right = grow(&mut cracks, (2, 0), (5, 2), 2e-8);
+            grow(&mut cracks, (2, 0), (5, -2), 2e-8);
+            let first = grow(&mut cracks, (6, 4), (9, 4), 1e-8);
+            grow(&mut cracks, (6, 4), (3, 4), 1e-8);
+            grow(&mut cracks, (6, -4), (9, -4), 1e-8);
+            grow(&mut cracks, (6, -4), (3, -4), 1.5e-8);
+            let got = super::super::branch_points(&model, &cracks);
+            assert_eq!(got.len(), 3, "{got:?}");
+            assert_eq!((got[0].1, got[1].1, got[2].1), (1e-8, 2e-8, 2e-8));
+            for (k, at) in [first, left, right].iter().enumerate() {
+                assert!((got[k].0 - at).norm() < 1e-12, "split {k}: {got:?}");
+            }
+            // The same cracks in a model without branching: none.
+            let plain = plate_with("", "criterion = \"rankine\"\npropagation = \"tip\"", "");
+            assert!(super::super::branch_points(&plain, &cracks).is_empty());
+        }
+
+        fn branching() -> Branching {
+            Branching {
+                speed: 1000.0,
+                min_angle: 30f64.to_radians(),
+                max_angle: 40f64.to_radians(),
+            }
+        }
+
+        /// Of the pairs in the band, the one with the best lower ratio
+        /// (normal stress over the particle's own strength); a candidate
+        /// outside the band (45 degrees) or compressive is never taken, nor
+        /// one of another tip; the sides are the tip's left and right.
+        #[test]
+        fn the_branch_pair_is_the_best_in_the_band() {
+            let mut model = model();
+            // (4, 3) half as strong: by stress alone it would lose.
+            let weak = lattice(&model, 4, 3);
+            model.fracture.as_mut().expect("fracture").strength[weak] = 150e6;
+            let end = model.particles.position[lattice(&model, 0, 0)];
+            let other = model.particles.position[lattice(&model, 0, 4)];
+            let dir = Vector2::new(1.0, 0.0);
+            let c = |i: i32, j: i32, ratio: f64| from_tip(&model, lattice(&model, i, j), end, ratio, true);
+            let (up1, up2, down1) = (c(3, 2, 0.9), c(4, 3, 1.1), c(3, -2, 1.0));
+            let steep = c(2, 2, 2.0);
+            let pressed = c(4, -3, -1.0);
+            let elsewhere = Candidate {
+                fast_tip: Some(((other, dir), true)),
+                ..c(4, -3, 3.0)
+            };
+            let cands = vec![steep, up1, pressed, up2, down1, elsewhere];
+            let (u, d) = branch_pair(&model, &cands, (end, dir), &branching(), &[]).expect("a pair");
+            assert_eq!((u.particle, d.particle), (up2.particle, down1.particle));
+            // With down1 compressive the compressive (4, -3) is no partner
+            // either, and the other tip's candidate is not this tip's.
+            let cands = vec![
+                steep,
+                up1,
+                pressed,
+                up2,
+                Candidate {
+                    traction: -down1.traction,
+                    ..down1
+                },
+                elsewhere,
+            ];
+            assert!(branch_pair(&model, &cands, (end, dir), &branching(), &[]).is_none());
+            // Mirrored (the tip towards -x): the sides swap, the same pair.
+            let back = -dir;
+            let mirror = |k: &Candidate<2>| Candidate {
+                fast_tip: Some(((end, back), true)),
+                ..*k
+            };
+            let cands: Vec<Candidate<2>> = [up1, up2, down1].iter().map(mirror).collect();
+            assert!(
+                branch_pair(&model, &cands, (end, back), &branching(), &[]).is_none(),
+                "behind the tip"
+            );
+            // A tip towards +y: (-2, 3) on its left, (2, 3) on its right.
+            let north = Vector2::new(0.0, 1.0);
+            let toward = |k: Candidate<2>| Candidate {
+                fast_tip: Some(((end, north), true)),
+                ..k
+            };
+            let (left, right) = (toward(c(-2, 3, 1.0)), toward(c(2, 3, 1.0)));
+            let (u, d) = branch_pair(&model, &[right, left], (end, north), &branching(), &[]).expect("a pair");
+            assert_eq!((u.particle, d.particle), (left.particle, right.particle));
+        }
+
+        /// A pair where one particle lies within a support of the other's
+        /// segment does not fit; a
+        /// candidate crowded by a particle accepted before is no branch.
+        #[test]
+        fn a_branch_pair_must_fit_and_not_be_crowded() {
+            let model = model();
+            let end = model.particles.position[lattice(&model, 0, 0)];
+            let dir = Vector2::new(1.0, 0.0);
+            let wide = Branching {
+                min_angle: 10f64.to_radians(),
+                max_angle: 80f64.to_radians(),
+                ..branching()
+            };
+            let c = |i: i32, j: i32, ratio: f64| from_tip(&model, lattice(&model, i, j), end, ratio, true);
+            // (2, 2) and (2, -2) at 45 degrees, 0.4 mm apart: they fit.
+            let (u, d) = branch_pair(&model, &[c(2, 2, 1.0), c(2, -2, 1.0)], (end, dir), &wide, &[]).expect("a pair");
+            assert_eq!(
+                (u.particle, d.particle),
+                (lattice(&model, 2, 2), lattice(&model, 2, -2))
+            );
+            // (3, 1) and (1, -1): 0.28 mm apart, but (1, -1) lies 0.13 mm
+            // (less than a support) from (3, 1)'s segment (the ray at 18.4
+            // degrees, 0.4 mm long): no fit.
+            assert!(branch_pair(&model, &[c(3, 1, 1.0), c(1, -1, 1.0)], (end, dir), &wide, &[]).is_none());
+            // (1, 3) and (1, -3) fit; crowded by an accepted particle next
+            // to (1, 3), the pair is refused.
+            let (up, down) = (c(1, 3, 1.0), c(1, -3, 1.0));
+            assert!(branch_pair(&model, &[up, down], (end, dir), &wide, &[]).is_some());
+            let next = c(1, 4, 1.0);
+            let accepted = [(next, CrackKind::Propagation, next.from_tip.expect("a point"))];
+            assert!(branch_pair(&model, &[up, down], (end, dir), &wide, &accepted).is_none());
+        }
+    }
+
+    /// Which particles meet the criterion, under uniform point fields.
+    mod candidates {
+        use super::super::{candidates, Tips};
+        use crate::crack::rules::Criterion;
+        use crate::crack::test_plate::{nearest, origin, plate, plate_with};
+        use crate::crack::Cracks;
+        use crate::model::Model;
+        use nalgebra::{Matrix2, Vector2};
+
+        fn middle(model: &Model<2>) -> usize {
+            nearest(model, origin(model) + Vector2::new(1e-3, 0.5e-3), |_| true)
+        }
+
+        /// Rankine: every particle of the range whose non-local principal
+        /// stress reaches its own strength, with the principal normal
+        /// (canonical) and its traction; a cracked one never.
+        #[test]
+        fn rankine_takes_the_particles_at_their_strength() {
+            let model = plate();
+            let n = model.particles.len();
+            let sigma = Matrix2::new(250e6, 0.0, 0.0, -50e6);
+            let mut strength = vec![300e6; n];
+            let (a, b, c) = (3, n / 2, n - 4);
+            (strength[a], strength[b], strength[c]) = (250e6, 240e6, 100e6);
+            let mut cracks = Cracks::<2>::new(n);
+            let mut kappa = vec![0.0; n];
+            let found = candidates(
+                &model,
+                Criterion::Rankine,
+                &strength,
+                |_| sigma,
+                &[],
+                &mut kappa,
+                &cracks,
+                None,
+                0..n,
+            );
+            let got: Vec<usize> = found.iter().map(|k| k.particle).collect();
+            assert_eq!(got, vec![a, b, c]);
+            for k in &found {
+                assert_eq!(k.normal, Vector2::new(1.0, 0.0));
+                assert!(
+                    (k.traction - Vector2::new(250e6, 0.0)).norm() < 1e-6 * 250e6,
+                    "{:?}",
+                    k.traction
+                );
+                assert!(k.from_tip.is_none() && k.fast_tip.is_none());
+            }
+            // Only the range asked for; a cracked particle is no candidate.
+            let found = candidates(
+                &model,
+                Criterion::Rankine,
+                &strength,
+                |_| sigma,
+                &[],
+                &mut kappa,
+                &cracks,
+                None,
+                4..n,
+            );
+            assert_eq!(found.iter().map(|k| k.particle).collect::<Vec<_>>(), vec![b, c]);
+            let x = model.particles.position[b];
+            crate::crack::insert(
+                &model,
+                &mut cracks,
+                b,
+                x,
+                Vector2::new(1.0, 0.0),
+                0.0,
+                crate::crack::CrackKind::Nucleation,
+                300e6,
+                100.0,
+                Vector2::zeros(),
+            );
+            let found = candidates(
+                &model,
+                Criterion::Rankine,
+                &strength,
+                |_| sigma,
+                &[],
+                &mut kappa,
+                &cracks,
+                None,
+                4..n,
+            );
+            assert_eq!(found.iter().map(|k| k.particle).collect::<Vec<_>>(), vec![c]);
+        }
+
+        /// Under the tip rule a particle ahead of a tip meets the
+        /// criterion by the normal stress across the ray from the tip
+        /// (here the x axis: the y stress), its crack from the tip through
+        /// it; ahead of a fast tip it is a candidate whatever its stress,
+        /// flagged whether it meets; beside a crack it is none, whatever
+        /// its principal stress.
+        #[test]
+        fn ahead_of_a_tip_the_stress_across_the_ray_decides() {
+            let model = plate_with(
+                "",
+                "criterion = \"rankine\"\npropagation = \"tip\"\nbranching_speed = 0.5",
+                "",
+            );
+            let n = model.particles.len();
+            let strength = vec![300e6; n];
+            let cracks = Cracks::<2>::new(n);
+            let mut kappa = vec![0.0; n];
+            let i = middle(&model);
+            let (x, h) = (model.particles.position[i], model.particles.support[i]);
+            let end = x - Vector2::new(0.15e-3, 0.0);
+            let mut tips = Tips::<2> {
+                ahead: vec![None; n],
+                beside: vec![false; n],
+                speed: vec![None; n],
+            };
+            tips.ahead[i] = Some((end, Vector2::new(1.0, 0.0)));
+            let run = |sigma: Matrix2<f64>, tips: &Tips<2>, kappa: &mut [f64]| {
+                candidates(
+                    &model,
+                    Criterion::Rankine,
+                    &strength,
+                    |_| sigma,
+                    &[],
+                    kappa,
+                    &cracks,
+                    Some(tips),
+                    i..i + 1,
+                )
+            };
+            let across = Matrix2::new(0.0, 0.0, 0.0, 320e6);
+            let along = Matrix2::new(320e6, 0.0, 0.0, 0.0);
+            let k = run(across, &tips, &mut kappa);
+            assert_eq!(k.len(), 1);
+            assert_eq!(k[0].normal, Vector2::new(0.0, 1.0));
+            assert_eq!(k[0].from_tip, Some(end + Vector2::new(h, 0.0)));
+            assert!((k[0].traction - Vector2::new(0.0, 320e6)).norm() < 1e-6 * 320e6);
+            assert!(k[0].fast_tip.is_none());
+            // Along the ray the Rankine stress is met, the tip's is not.
+            assert!(run(along, &tips, &mut kappa).is_empty());
+            // A fast tip (speed at the branching speed): a candidate either way.
+            let fast = model
+                .fracture
+                .as_ref()
+                .and_then(|f| f.branching)
+                .expect("branching")
+                .speed;
+            tips.speed[i] = Some(fast);
+            for (sigma, meets) in [(across, true), (along, false)] {
+                let k = run(sigma, &tips, &mut kappa);
+                assert_eq!(k.len(), 1);
+                assert_eq!(k[0].fast_tip, Some(((end, Vector2::new(1.0, 0.0)), meets)));
+                assert_eq!(k[0].from_tip, Some(end + Vector2::new(h, 0.0)));
+            }
+            tips.speed[i] = Some(0.99 * fast);
+            assert!(run(along, &tips, &mut kappa).is_empty(), "below the branching speed");
+            // Beside a crack, not ahead of a tip: none.
+            tips.ahead[i] = None;
+            assert_eq!(run(along, &tips, &mut kappa).len(), 1, "off the tips, Rankine");
+            tips.beside[i] = true;
+            assert!(run(along, &tips, &mut kappa).is_empty());
+        }
+
+        /// Stability (Mazars, eps0 = 1.09e-3): below the threshold no
+        /// candidate and the history takes the effective strain; loading
+        /// beyond it in uniaxial stress the particle loses stability with
+        /// a normal 20-35 degrees off the load, its traction the stress's;
+        /// unloading from a larger history it is stable, the history kept.
+        #[test]
+        fn stability_is_lost_loading_past_the_peak_only() {
+            let model = plate_with(
+                "",
+                "criterion = \"stability\"",
+                "[damage]\nmodel = \"mazars\"\nA = 1.0\nB = 3000.0\neps0 = 1.09e-3",
+            );
+            let n = model.particles.len();
+            let nq = model.quadrature.len();
+            let strength = vec![300e6; n];
+            let cracks = Cracks::<2>::new(n);
+            let i = middle(&model);
+            let uniaxial = |e: f64| Matrix2::new(e, 0.0, 0.0, -0.25 * e);
+            let sigma = Matrix2::new(100e6, 0.0, 0.0, 0.0);
+            let run = |e: f64, kappa: &mut [f64]| {
+                let strain = vec![uniaxial(e); nq];
+                candidates(
+                    &model,
+                    Criterion::Stability,
+                    &strength,
+                    |_| sigma,
+                    &strain,
+                    kappa,
+                    &cracks,
+                    None,
+                    i..i + 1,
+                )
+            };
+            let mut kappa = vec![0.0; n];
+            assert!(run(0.9e-3, &mut kappa).is_empty());
+            assert!((kappa[i] - 0.9e-3).abs() < 1e-15, "{}", kappa[i]);
+            assert_eq!(kappa[i + 1], 0.0, "only the range's histories");
+            let k = run(1.3e-3, &mut kappa);
+            assert_eq!(k.len(), 1, "unstable past the peak");
+            assert!((kappa[i] - 1.3e-3).abs() < 1e-15, "{}", kappa[i]);
+            let tilt = k[0].normal.x.abs().min(1.0).acos().to_degrees();
+            assert!(tilt > 20.0 && tilt < 35.0, "{tilt} degrees off the load");
+            assert!((k[0].traction - sigma * k[0].normal).norm() < 1e-6 * 100e6);
+            // Unloading to 1.2e-3 from 1.3e-3: the secant, stable.
+            assert!(run(1.2e-3, &mut kappa).is_empty());
+            assert!((kappa[i] - 1.3e-3).abs() < 1e-15, "{}", kappa[i]);
+            // The particle's own threshold (sampled eps0), not the case's:
+            // at 1.5e-3 the same loading to 1.3e-3 is below it.
+            let mut model = model;
+            model.fracture.as_mut().expect("fracture").eps0[i] = 1.5e-3;
+            let strain = vec![uniaxial(1.3e-3); nq];
+            let mut kappa = vec![0.0; n];
+            let k = candidates(
+                &model,
+                Criterion::Stability,
+                &strength,
+                |_| sigma,
+                &strain,
+                &mut kappa,
+                &cracks,
+                None,
+                i..i + 1,
+            );
+            assert!(k.is_empty(), "below the particle's own threshold");
+        }
+    }
+
+    /// The stability search: the least `det Q(n)` over the plane's normals.
+    mod stability {
+        use super::super::{min_det, unstable_normal, SCAN};
+        use crate::material::damage::Tangent;
+        use crate::solver::step::determinant;
+        use nalgebra::{Matrix2, Vector2};
+        use std::f64::consts::PI;
+
+        fn at(th: f64) -> Vector2<f64> {
+            Vector2::new(th.cos(), th.sin())
+        }
+
+        /// The least of `f` over `k` normals evenly spread over half a turn.
+        fn fine_scan<F: Fn(&Vector2<f64>) -> f64>(f: F, k: usize) -> (f64, Vector2<f64>) {
+            (0..k)
+                .map(|j| at(PI * j as f64 / k as f64))
+                .map(|n| (f(&n), n))
+                .fold((f64::INFINITY, Vector2::zeros()), |b, x| if x.0 < b.0 { x } else { b })
+        }
+
+        /// The angle between two normals as lines (n and -n alike), rad.
+        fn line_angle(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+            a.dot(b).abs().min(1.0).acos()
+        }
+
+        /// A minimum between two scanned angles is refined to it: the
+        /// normal within 1e-7 rad, the value below every scanned one.
+        /// Also next to the scan's ends (the bracket crosses 0 and pi).
+        #[test]
+        fn the_minimum_between_scan_angles_is_refined() {
+            for deg in [37.3_f64, 0.31, 179.6, 90.0 + 0.5 * 180.0 / SCAN as f64] {
+                let m = at(deg.to_radians());
+                // det(n) = 2 - 3 (n . m)^2: least (-1) at n = m, period pi.
+                let f = |n: &Vector2<f64>| 2.0 - 3.0 * n.dot(&m).powi(2);
+                let (v, n) = min_det(f);
+                assert!(line_angle(&n, &m) < 1e-7, "{deg} deg: found {n:?}");
+                assert!((v - f(&n)).abs() < 1e-15 && (v + 1.0).abs() < 1e-13, "{deg} deg: {v}");
+                let scanned = (0..SCAN)
+                    .map(|k| f(&at(PI * k as f64 / SCAN as f64)))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(v < scanned - 1e-6, "{deg} deg: {v} against the scan's {scanned}");
+            }
+        }
+
+        /// Where the refinement finds worse than the scan (a minimum on a
+        /// scanned angle too narrow for the bracketing search), the scan's
+        /// minimum is kept, with its normal.
+        #[test]
+        fn a_scanned_minimum_is_kept_where_the_refinement_misses_it() {
+            let th0 = PI * 10.0 / SCAN as f64;
+            let f = |n: &Vector2<f64>| {
+                let th = n.y.atan2(n.x);
+                if (th - th0).abs() < 1e-12 {
+                    -1.0
+                } else {
+                    0.5 + 0.1 * (th - th0).abs()
+                }
+            };
+            let (v, n) = min_det(f);
+            assert_eq!(v, -1.0);
+            assert!(line_angle(&n, &at(th0)) < 1e-14, "{n:?}");
+        }
+
+        /// An elastic (or unloading) tangent is stable: no normal.
+        #[test]
+        fn an_elastic_tangent_is_stable() {
+            let t = Tangent::<2> {
+                along: 2.0,
+                diagonal: 1.0,
+                loading: None,
+            };
+            assert_eq!(unstable_normal(&t, &Matrix2::new(1e-3, 2e-4, 2e-4, -3e-4)), None);
+        }
+
+        /// A loading tangent, coaxial with its strain at 23 degrees
+        /// (softening `s1` along it): stable below the critical softening
+        /// (between 2.5 and 2.7 here, from the closed form), unstable above
+        /// it with `det Q(n) <= 0` at the normal found, that of a fine scan
+        /// of `det Q` (either of the two mirror minimisers about the
+        /// principal direction, within 1e-4 rad), inclined about 30 degrees
+        /// to the principal direction, not along it.
+        #[test]
+        fn a_softening_tangent_loses_stability_at_the_scan_minimum() {
+            let phi = 23.0_f64.to_radians();
+            let (c, s) = (phi.cos(), phi.sin());
+            let r = Matrix2::new(c, -s, s, c);
+            let frame = |a: f64, b: f64| r * Matrix2::new(a, 0.0, 0.0, b) * r.transpose();
+            let e = frame(1e-3, -3e-4);
+            let v1 = at(phi);
+            for (s1, unstable) in [(2.0, false), (2.5, false), (2.7, true), (10.0, true)] {
+                let t = Tangent::<2> {
+                    along: 2.0,
+                    diagonal: 1.0,
+                    loading: Some((frame(s1, 0.3), frame(1.0, -0.2))),
+                };
+                let det = |n: &Vector2<f64>| determinant(&t.acoustic(n));
+                match unstable_normal(&t, &e) {
+                    None => assert!(!unstable, "{s1}: found stable"),
+                    Some(n) => {
+                        assert!(unstable, "{s1}: found unstable at {n:?}");
+                        let (fine, m) = fine_scan(det, 200_000);
+                        let mirror = v1 * (2.0 * m.dot(&v1)) - m;
+                        assert!(
+                            det(&n) <= 0.0 && det(&n) <= fine + 1e-9,
+                            "{s1}: {} against {fine}",
+                            det(&n)
+                        );
+                        let off = line_angle(&n, &m).min(line_angle(&n, &mirror));
+                        assert!(off < 1e-4, "{s1}: {n:?} against the fine scan's {m:?}");
+                        let tilt = line_angle(&n, &v1).to_degrees();
+                        assert!(
+                            tilt > 25.0 && tilt < 35.0,
+                            "{s1}: {tilt} degrees off the principal direction"
+                        );
+                    }
+                }
+            }
         }
     }
 

@@ -597,12 +597,21 @@ pub(crate) mod test_plate {
     /// radius 0.2 mm), Rankine: cracks from any particle, no tip rule, no
     /// zones.
     pub fn plate() -> Model<2> {
-        let text = r#"
+        plate_with("", "criterion = \"rankine\"", "")
+    }
+
+    /// The plate with other keys: `geometry` lines added to that table,
+    /// `initiation` the `[initiation]` table's lines (its criterion
+    /// included), `tables` (more tables) at the end.
+    pub fn plate_with(geometry: &str, initiation: &str, tables: &str) -> Model<2> {
+        let text = format!(
+            r#"
 name = "plate"
 [geometry]
 shape = "rectangle"
 width = 0.002
 height = 0.001
+{geometry}
 [discretization]
 spacing = 1e-4
 [material]
@@ -614,11 +623,13 @@ plane = "stress"
 strength = 300e6
 fracture_energy = 100.0
 [initiation]
-criterion = "rankine"
+{initiation}
 [time]
 end = 1e-7
-"#;
-        let case = crate::Case::from_text("plate.toml", text, &[]).expect("a valid case");
+{tables}
+"#
+        );
+        let case = crate::Case::from_text("plate.toml", &text, &[]).expect("a valid case");
         crate::build(&case).expect("a model")
     }
 
@@ -703,6 +714,227 @@ mod tests {
             assert_eq!(found, scan, "particle {i}");
         }
         assert_eq!(cracks.of_particle_list(3).count(), 0);
+    }
+
+    /// The sign enrichment: +1 on the normal's side of the line (and on
+    /// it), -1 on the other, whatever the point on the line.
+    #[test]
+    fn psi_is_the_side_of_the_line() {
+        let c = Crack {
+            particle: 0,
+            point: Vector2::new(1.0, 2.0),
+            normal: Vector2::new(0.6, 0.8),
+            time: 0.0,
+            kind: CrackKind::Nucleation,
+            extent: [0.0, 0.0],
+        };
+        let along = Vector2::new(-0.8, 0.6);
+        for s in [-3.0, 0.0, 5.0] {
+            let on = c.point + along * s;
+            assert_eq!(c.psi(&on), 1.0, "on the line at {s}");
+            assert_eq!(c.psi(&(on + c.normal * 1e-9)), 1.0);
+            assert_eq!(c.psi(&(on - c.normal * 1e-9)), -1.0);
+        }
+        // Far from the origin, on the side the normal points to.
+        assert_eq!(c.psi(&Vector2::new(1.7, 2.1)), 1.0);
+        assert_eq!(c.psi(&Vector2::new(0.3, 2.0)), -1.0);
+    }
+
+    /// Collinear: a normal within 20 degrees (|cos| above 0.94, either
+    /// sign) and a point closer than `tol` to the line, wherever along it.
+    #[test]
+    fn collinear_is_a_near_parallel_normal_near_the_line() {
+        let c = Crack {
+            particle: 0,
+            point: Vector2::new(1.0, 2.0),
+            normal: Vector2::new(1.0, 0.0),
+            time: 0.0,
+            kind: CrackKind::Nucleation,
+            extent: [0.0, 0.0],
+        };
+        let unit = |deg: f64| Vector2::new(deg.to_radians().cos(), deg.to_radians().sin());
+        let (tol, x) = (0.1, Vector2::new(1.05, -7.0));
+        assert!(c.collinear(&x, &unit(0.0), tol));
+        assert!(c.collinear(&x, &unit(195.0), tol), "the opposite normal");
+        assert!(c.collinear(&Vector2::new(0.95, 9.0), &unit(19.0), tol));
+        assert!(!c.collinear(&x, &unit(21.0), tol), "21 degrees off");
+        assert!(!c.collinear(&Vector2::new(1.15, 2.0), &unit(0.0), tol), "beyond tol");
+        assert!(
+            !c.collinear(&Vector2::new(0.85, 2.0), &unit(0.0), tol),
+            "beyond tol, behind"
+        );
+        assert!(!c.collinear(&Vector2::new(1.15, 2.0), &unit(90.0), tol));
+    }
+
+    /// A cohesive point's energies: it stores `w t . [[u]] / 2`, has
+    /// dissipated its work less that, is fully open at the law's opening
+    /// for its own strength and fracture energy (the linear law: `2 G /
+    /// sigma`); the cracks' recoverable energy is the points' sum. A point
+    /// read without `work` and `acted` (an older checkpoint) has done no
+    /// work and had acted.
+    #[test]
+    fn a_cohesive_points_energies_and_opening() {
+        use super::{cohesive::Law, CohesivePoint};
+        let p = CohesivePoint::<2> {
+            crack: 0,
+            position: Vector2::zeros(),
+            piece: [Vector2::zeros(); 2],
+            reach: [Vector2::zeros(); 2],
+            weight: 2e-5,
+            strength: 200e6,
+            fracture_energy: 50.0,
+            delta_max: 0.0,
+            jump: Vector2::new(1e-7, 3e-7),
+            traction: Vector2::new(4e7, 1e8),
+            work: 5e-3,
+            acted: false,
+        };
+        let stored = 0.5 * 2e-5 * (4e7 * 1e-7 + 1e8 * 3e-7);
+        assert!((p.recoverable() - stored).abs() < 1e-12 * stored);
+        assert!((p.dissipated() - (5e-3 - stored)).abs() < 1e-12 * 5e-3);
+        // The plate's linear law (300 MPa, 100 J/m^2: not the point's).
+        let law: Law = super::test_plate::plate().fracture.expect("fracture").law;
+        let open = 2.0 * 50.0 / 200e6;
+        assert!((p.open_at(&law) - open).abs() < 1e-12 * open);
+        assert!(!p.is_open(&law));
+        assert!(CohesivePoint { delta_max: open, ..p }.is_open(&law));
+        assert!(!CohesivePoint {
+            delta_max: 0.999 * open,
+            ..p
+        }
+        .is_open(&law));
+        let mut cracks = Cracks::<2>::new(1);
+        cracks.points = vec![p, CohesivePoint { weight: 1e-5, ..p }];
+        assert!((cracks.recoverable() - 1.5 * stored).abs() < 1e-12 * stored);
+        let mut json = serde_json::to_value(p).expect("json");
+        let fields = json.as_object_mut().expect("an object");
+        fields.remove("work");
+        fields.remove("acted");
+        let old: CohesivePoint<2> = serde_json::from_value(json).expect("an older point");
+        assert!(old.acted && old.work == 0.0);
+    }
+
+    /// Every particle's enrichments as offsets and ids, in list order;
+    /// the shown displacement and velocity add each enrichment's value
+    /// with the sign of the particle's own side.
+    #[test]
+    fn enrichments_by_particle_and_the_shown_fields() {
+        let mut cracks = Cracks::<2>::new(4);
+        let crack = |particle: u32, normal: Vector2<f64>| Crack {
+            particle,
+            point: Vector2::new(0.5, 0.0),
+            normal,
+            time: 0.0,
+            kind: CrackKind::Cut,
+            extent: [0.0, 0.0],
+        };
+        let (right, up) = (Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0));
+        for (p, n) in [(2u32, right), (0, right), (2, up), (1, right), (0, up), (2, right)] {
+            enrich(&mut cracks, p as usize, crack(p, n));
+        }
+        let (offsets, ids) = cracks.by_particle();
+        assert_eq!(offsets, vec![0, 2, 3, 6, 6]);
+        assert_eq!(ids, vec![1, 4, 3, 0, 2, 5]);
+        // Particles at x = 0, 1, 2, 3 on y = -1: particle 0 left of the
+        // vertical line, the others right of it, all below the horizontal.
+        let x: Vec<Vector2<f64>> = (0..4).map(|i| Vector2::new(f64::from(i), -1.0)).collect();
+        cracks.u = (0..6).map(|k| Vector2::new(f64::from(k + 1), 0.0)).collect();
+        cracks.v = (0..6).map(|k| Vector2::new(0.0, 10.0 * f64::from(k + 1))).collect();
+        let base = vec![Vector2::new(100.0, 100.0); 4];
+        let shown = cracks.displayed(&base, &x);
+        // 0: -u1 (left) - u4 (below); 1: +u3; 2: +u0 - u2 + u5; 3: none.
+        let expect = [100.0 - 2.0 - 5.0, 100.0 + 4.0, 100.0 + 1.0 - 3.0 + 6.0, 100.0];
+        for i in 0..4 {
+            assert_eq!(shown[i], Vector2::new(expect[i], 100.0), "particle {i}");
+        }
+        let shown_v = cracks.displayed_velocity(&base, &x);
+        for i in 0..4 {
+            assert_eq!(
+                shown_v[i],
+                Vector2::new(100.0, 10.0 * (expect[i] - 100.0) + 100.0),
+                "particle {i}"
+            );
+        }
+    }
+
+    /// The parts of an interval inside the body: sampled, each change
+    /// bisected to round-off; the interval's own ends kept where inside.
+    #[test]
+    fn inside_intervals_finds_the_parts_and_their_ends() {
+        use super::inside_intervals;
+        let two = |u: f64| (0.3..=0.7).contains(&u) || (0.9..=1.2).contains(&u);
+        let got = inside_intervals(&two, 0.0, 1.0, 0.25);
+        assert_eq!(got.len(), 2, "{got:?}");
+        for (g, e) in got.iter().zip([(0.3, 0.7), (0.9, 1.0)]) {
+            assert!((g.0 - e.0).abs() < 1e-12 && (g.1 - e.1).abs() < 1e-12, "{got:?}");
+        }
+        assert_eq!(got[1].1, 1.0);
+        let got = inside_intervals(&two, 0.5, 1.1, 0.05);
+        assert_eq!(got[0].0, 0.5);
+        assert!(
+            (got[0].1 - 0.7).abs() < 1e-12 && (got[1].0 - 0.9).abs() < 1e-12 && got[1].1 == 1.1,
+            "{got:?}"
+        );
+        assert!(inside_intervals(&two, 1.3, 2.0, 0.1).is_empty());
+        assert_eq!(inside_intervals(&|_| true, -1.0, 2.0, 0.5), vec![(-1.0, 2.0)]);
+        // A part narrower than the step between two samples is missed;
+        // one spanning a sample is found.
+        let narrow = |u: f64| (0.41..=0.44).contains(&u);
+        assert!(inside_intervals(&narrow, 0.0, 1.0, 0.1).is_empty());
+        let got = inside_intervals(&narrow, 0.0, 1.0, 0.02);
+        assert!(
+            got.len() == 1 && (got[0].0 - 0.41).abs() < 1e-12 && (got[0].1 - 0.44).abs() < 1e-12,
+            "{got:?}"
+        );
+    }
+
+    /// A notch enriches every particle whose support it cuts (closer than
+    /// the support radius to the notch line, its foot on the notch) with
+    /// the notch's line; a particle already enriched is not enriched
+    /// again by a second notch.
+    #[test]
+    fn a_notch_enriches_the_supports_it_cuts() {
+        use super::{seed_notches, test_plate::plate_with};
+        let model = plate_with(
+            "notches = [{ from = [0.0, 0.0005], to = [0.001, 0.0005] }, { from = [0.0005, 0.0], to = [0.0005, 0.0003] }]",
+            "criterion = \"rankine\"",
+            "",
+        );
+        let mut cracks = Cracks::<2>::new(model.particles.len());
+        seed_notches(&model, &mut cracks);
+        let o = super::test_plate::origin(&model);
+        let h = model.particles.support[0];
+        let mut first = 0;
+        for (i, x) in model.particles.position.iter().enumerate() {
+            let r = x - o;
+            let cut = (0.0..=1e-3).contains(&r.x) && (r.y - 5e-4).abs() < h;
+            let cut2 = (0.0..=3e-4).contains(&r.y) && (r.x - 5e-4).abs() < h;
+            let list: Vec<&Crack<2>> = cracks.of_particle_list(i).collect();
+            assert_eq!(list.len(), usize::from(cut || cut2), "particle {i} at {r:?}");
+            if let Some(c) = list.first() {
+                assert_eq!(c.kind, CrackKind::Notch);
+                if cut {
+                    first += 1;
+                    assert_eq!(
+                        (c.point - o, c.normal),
+                        (Vector2::new(0.0, 5e-4), Vector2::new(0.0, 1.0)),
+                        "{i}"
+                    );
+                } else {
+                    assert_eq!(c.point - o, Vector2::new(5e-4, 0.0), "{i}");
+                    assert!(
+                        (c.normal - Vector2::new(-1.0, 0.0)).norm() < 1e-15,
+                        "{i}: {:?}",
+                        c.normal
+                    );
+                }
+            }
+        }
+        // 11 columns x 5 rows: the rows at y = 0.3 and 0.7 mm, whose
+        // supports only touch the notch line (a support radius from it),
+        // are enriched too, by round-off (`insert` leaves such touching
+        // supports out; docs/validation.md).
+        assert_eq!(first, 11 * 5);
     }
 
     #[test]
