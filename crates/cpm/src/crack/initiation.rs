@@ -1360,6 +1360,11 @@ mod tests {
             // (less than a support) from (3, 1)'s segment (the ray at 18.4
             // degrees, 0.4 mm long): no fit.
             assert!(branch_pair(&model, &[c(3, 1, 1.0), c(1, -1, 1.0)], (end, dir), &wide, &[]).is_none());
+            // (2, -1) lies 0.16 mm from it, its foot 0.16 mm along the
+            // segment: no fit either.
+            assert!(branch_pair(&model, &[c(3, 1, 1.0), c(2, -1, 1.0)], (end, dir), &wide, &[]).is_none());
+            // A partner without normal stress is none.
+            assert!(branch_pair(&model, &[c(2, 2, 1.0), c(2, -2, 0.0)], (end, dir), &wide, &[]).is_none());
             // (1, 3) and (1, -3) fit; crowded by an accepted particle next
             // to (1, 3), the pair is refused.
             let (up, down) = (c(1, 3, 1.0), c(1, -3, 1.0));

@@ -806,6 +806,9 @@ mod tests {
         let mut cracks = Cracks::<2>::new(1);
         cracks.points = vec![p, CohesivePoint { weight: 1e-5, ..p }];
         assert!((cracks.recoverable() - 1.5 * stored).abs() < 1e-12 * stored);
+        assert_eq!(cracks.fully_open(&law), 0);
+        cracks.points.extend([CohesivePoint { delta_max: open, ..p }; 2]);
+        assert_eq!(cracks.fully_open(&law), 2);
         let mut json = serde_json::to_value(p).expect("json");
         let fields = json.as_object_mut().expect("an object");
         fields.remove("work");
@@ -901,6 +904,7 @@ mod tests {
             "",
         );
         let mut cracks = Cracks::<2>::new(model.particles.len());
+        assert!((0..model.particles.len()).all(|i| cracks.can_crack(i)));
         seed_notches(&model, &mut cracks);
         let o = super::test_plate::origin(&model);
         let h = model.particles.support[0];
@@ -911,6 +915,8 @@ mod tests {
             let cut2 = (0.0..=3e-4).contains(&r.y) && (r.x - 5e-4).abs() < h;
             let list: Vec<&Crack<2>> = cracks.of_particle_list(i).collect();
             assert_eq!(list.len(), usize::from(cut || cut2), "particle {i} at {r:?}");
+            // A particle a notch cuts (not its own crack) may not crack.
+            assert_eq!(cracks.can_crack(i), list.is_empty(), "particle {i}");
             if let Some(c) = list.first() {
                 assert_eq!(c.kind, CrackKind::Notch);
                 if cut {
@@ -935,6 +941,215 @@ mod tests {
         // are enriched too, by round-off (`insert` leaves such touching
         // supports out; docs/validation.md).
         assert_eq!(first, 11 * 5);
+    }
+
+    /// A crack enriches exactly the particles whose supports its segment
+    /// cuts (closer to the segment than their support radius; a support
+    /// that only touches it, as the rows a support above and below do
+    /// here, is left out), each with the crack's line; its cohesive points
+    /// cover the union of their chords in pieces of at most a spacing,
+    /// two Gauss points each; a collinear continuation adds points only
+    /// where the first crack's do not reach, and does not enrich again a
+    /// particle that holds its line (with room for more enrichments); a
+    /// particle with no room left is not enriched.
+    #[test]
+    fn a_crack_enriches_the_supports_it_cuts_and_integrates_their_chords() {
+        use super::{
+            insert,
+            test_plate::{nearest, origin, plate},
+        };
+        use crate::geometry::{shape::segment_distance, P2};
+        let mut model = plate();
+        model.fracture.as_mut().expect("fracture").enrichments = 3;
+        let n = model.particles.len();
+        let o = origin(&model);
+        let at = |x: f64, y: f64| nearest(&model, o + Vector2::new(x, y), |_| true);
+        let (pos, h) = (&model.particles.position, model.particles.support[0]);
+        let (a, b) = (at(1.0e-3, 0.5e-3), at(1.4e-3, 0.5e-3));
+        let (xa, xb) = (pos[a], pos[b]);
+        let normal = Vector2::new(0.0, 1.0);
+        let tangent = Vector2::new(-1.0, 0.0);
+        let traction = Vector2::new(0.0, 123.0);
+        let mut cracks = Cracks::<2>::new(n);
+        insert(
+            &model,
+            &mut cracks,
+            a,
+            xa,
+            normal,
+            1e-9,
+            CrackKind::Nucleation,
+            250e6,
+            80.0,
+            traction,
+        );
+        let p2 = |v: Vector2<f64>| P2::new(v.x, v.y);
+        let cut_by = |c: Vector2<f64>, j: usize| {
+            segment_distance(&p2(pos[j]), &p2(c - tangent * h), &p2(c + tangent * h)) < h * (1.0 - 1e-6)
+        };
+        let mut lo_hi = (f64::INFINITY, f64::NEG_INFINITY);
+        for j in 0..n {
+            let list: Vec<&Crack<2>> = cracks.of_particle_list(j).collect();
+            let expect = j == a || cut_by(xa, j);
+            assert_eq!(list.len(), usize::from(expect), "particle {j} at {:?}", pos[j] - o);
+            if let Some(c) = list.first() {
+                let kind = if j == a { CrackKind::Nucleation } else { CrackKind::Cut };
+                assert_eq!((c.point, c.normal, c.time, c.kind), (xa, normal, 1e-9, kind), "{j}");
+                let (s, d) = ((pos[j] - xa).dot(&tangent), (pos[j] - xa).dot(&normal).abs());
+                let half = (h * h - d * d).sqrt();
+                lo_hi = (lo_hi.0.min(s - half), lo_hi.1.max(s + half));
+            }
+        }
+        assert_eq!(cracks.own[a], 0);
+        assert!((0..n).filter(|&j| j != a).all(|j| cracks.own[j] == super::NONE));
+        // The rows 0.2 mm above and below only touch the segment.
+        let touching = at(1.0e-3, 0.7e-3);
+        assert!(cracks.can_crack(touching) && !cracks.can_crack(at(1.0e-3, 0.6e-3)));
+        // Chords: particles up to 0.3 mm along the line, a support each.
+        let ext = cracks.list[0].extent;
+        assert!(
+            (ext[0] - lo_hi.0).abs() < 1e-15 && (ext[1] - lo_hi.1).abs() < 1e-15,
+            "{ext:?}"
+        );
+        assert!(
+            (ext[0] + 0.5e-3).abs() < 1e-12 && (ext[1] - 0.5e-3).abs() < 1e-12,
+            "{ext:?}"
+        );
+        let points = cracks.points.clone();
+        assert_eq!(points.len(), 20);
+        let g = 0.5 / 3f64.sqrt();
+        for (k, p) in points.iter().enumerate() {
+            let (piece, second) = ((k / 2) as f64, k % 2 == 1);
+            let u = -0.5e-3 + 1e-4 * (piece + 0.5 + if second { g } else { -g });
+            assert!((p.position - (xa + tangent * u)).norm() < 1e-15, "point {k}");
+            assert!((p.weight - 0.5e-4).abs() < 1e-18, "point {k}");
+            let u0 = -0.5e-3 + 1e-4 * (piece + if second { 0.5 } else { 0.0 });
+            assert!((p.piece[0] - (xa + tangent * u0)).norm() < 1e-15, "point {k}");
+            assert!(
+                (p.piece[1] - (xa + tangent * (u0 + 0.5e-4))).norm() < 1e-15,
+                "point {k}"
+            );
+            assert_eq!(p.reach, p.piece, "inside the body: the piece");
+            assert_eq!(
+                (p.crack, p.strength, p.fracture_energy, p.traction),
+                (0, 250e6, 80.0, traction)
+            );
+            assert!(p.delta_max == 0.0 && p.work == 0.0 && !p.acted && p.jump == Vector2::zeros());
+        }
+        // The continuation, collinear, 0.4 mm on: its chords reach 0.5 mm
+        // either side of it, the first's cover up to 0.1 mm beyond it.
+        assert!(cracks.can_crack(b));
+        insert(
+            &model,
+            &mut cracks,
+            b,
+            xb,
+            normal,
+            2e-9,
+            CrackKind::Propagation,
+            250e6,
+            80.0,
+            traction,
+        );
+        let new: Vec<_> = cracks.points[20..].iter().collect();
+        // 0.4 mm in pieces of at most a spacing (here 5 of 0.08 mm: the
+        // length in spacings is 4 to round-off, and rounds up).
+        assert!(new.len() % 2 == 0 && new.len() >= 8, "{}", new.len());
+        assert!(new.iter().all(|p| p.weight <= 0.5e-4 * (1.0 + 1e-12)));
+        let weight: f64 = new.iter().map(|p| p.weight).sum();
+        assert!((weight - 0.4e-3).abs() < 1e-15, "{weight}");
+        let along = |p: &&super::CohesivePoint<2>| (p.position - xa).dot(&tangent);
+        assert!(new
+            .iter()
+            .all(|p| along(p) < -0.5e-3 && along(p) > -0.9e-3 && p.crack == cracks.own[b]));
+        for j in 0..n {
+            let count = cracks.of_particle_list(j).count();
+            let both = (j == a || cut_by(xa, j)) && (j == b || cut_by(xb, j));
+            let either = j == a || j == b || cut_by(xa, j) || cut_by(xb, j);
+            assert_eq!(
+                count,
+                usize::from(either),
+                "particle {j}: one enrichment of the line{}",
+                if both { " (cut by both)" } else { "" }
+            );
+        }
+        // A crossing crack at a third particle: those it cuts that hold a
+        // line get a second enrichment, up to the capacity; with the
+        // capacity at one, none.
+        let c = at(1.2e-3, 0.7e-3);
+        assert!(cracks.can_crack(c));
+        let vertical = Vector2::new(1.0, 0.0);
+        let mut full = cracks.clone();
+        insert(
+            &model,
+            &mut cracks,
+            c,
+            pos[c],
+            vertical,
+            3e-9,
+            CrackKind::Nucleation,
+            250e6,
+            80.0,
+            traction,
+        );
+        let twice = (0..n).filter(|&j| cracks.of_particle_list(j).count() == 2).count();
+        assert!(twice > 0);
+        model.fracture.as_mut().expect("fracture").enrichments = 1;
+        insert(
+            &model,
+            &mut full,
+            c,
+            model.particles.position[c],
+            vertical,
+            3e-9,
+            CrackKind::Nucleation,
+            250e6,
+            80.0,
+            traction,
+        );
+        assert!((0..n).all(|j| full.of_particle_list(j).count() <= 1));
+    }
+
+    /// Where the chords leave the body the cohesive points stop at its
+    /// boundary (found to round-off), and the piece at the boundary
+    /// reaches a spacing beyond it (to cut links along it); elsewhere a
+    /// piece's reach is the piece.
+    #[test]
+    fn cohesive_points_stop_at_the_boundary_and_reach_beyond_it() {
+        use super::{
+            insert,
+            test_plate::{nearest, origin, plate},
+        };
+        let model = plate();
+        let o = origin(&model);
+        let a = nearest(&model, o + Vector2::new(1.0e-3, 0.2e-3), |_| true);
+        let xa = model.particles.position[a];
+        let mut cracks = Cracks::<2>::new(model.particles.len());
+        insert(
+            &model,
+            &mut cracks,
+            a,
+            xa,
+            Vector2::new(1.0, 0.0),
+            0.0,
+            CrackKind::Nucleation,
+            300e6,
+            100.0,
+            Vector2::zeros(),
+        );
+        // Chords from y = -0.3 mm (below the plate) to 0.7 mm: the points
+        // cover 0 to 0.7 mm, in pieces of at most a spacing.
+        let p = &cracks.points;
+        assert!(p.len() % 2 == 0 && p.len() >= 14, "{}", p.len());
+        assert!(p.iter().all(|q| q.weight <= 0.5e-4 * (1.0 + 1e-9)));
+        let y = |v: Vector2<f64>| v.y - o.y;
+        assert!(y(p[0].piece[0]).abs() < 1e-12, "{}", y(p[0].piece[0]));
+        assert!((y(p[p.len() - 1].piece[1]) - 0.7e-3).abs() < 1e-12);
+        let total: f64 = p.iter().map(|q| q.weight).sum();
+        assert!((total - 0.7e-3).abs() < 1e-12, "{total}");
+        assert!((y(p[0].reach[0]) + 1e-4).abs() < 1e-12, "a spacing below the edge");
+        assert_eq!(p[0].reach[1], p[0].piece[1]);
+        assert!(p[1..].iter().all(|q| q.reach == q.piece));
     }
 
     #[test]
