@@ -1144,13 +1144,14 @@ mod tests {
             let mut model = model();
             let end = model.particles.position[lattice(&model, 0, 0)];
             let (a, b) = (lattice(&model, 1, 0), lattice(&model, 1, 1));
-            // a: 1.1 of 400 MPa (440 MPa); b: 1.3 of 200 MPa (260 MPa).
+            // a: 1.3 of 400 MPa (520 MPa); b: 1.4 of 200 MPa (280 MPa):
+            // b first by the ratio, a by the stress (or its remainder).
             let strength = &mut model.fracture.as_mut().expect("fracture").strength;
             (strength[a], strength[b]) = (400e6, 200e6);
             let cracks = Cracks::<2>::new(model.particles.len());
             let (ca, cb) = (
-                from_tip(&model, a, end, 1.1, false),
-                from_tip(&model, b, end, 1.3, false),
+                from_tip(&model, a, end, 1.3, false),
+                from_tip(&model, b, end, 1.4, false),
             );
             let accepted = apply_rules(&model, &cracks, vec![ca, cb], 0.0);
             assert_eq!(particles(&accepted), vec![(b, CrackKind::Propagation)]);
@@ -1424,18 +1425,21 @@ mod tests {
                 assert!(k.from_tip.is_none() && k.fast_tip.is_none());
             }
             // Only the range asked for; a cracked particle is no candidate.
-            let found = candidates(
-                &model,
-                Criterion::Rankine,
-                &strength,
-                |_| sigma,
-                &[],
-                &mut kappa,
-                &cracks,
-                None,
-                4..n,
-            );
-            assert_eq!(found.iter().map(|k| k.particle).collect::<Vec<_>>(), vec![b, c]);
+            let from_four = |cracks: &Cracks<2>, kappa: &mut [f64]| -> Vec<usize> {
+                let found = candidates(
+                    &model,
+                    Criterion::Rankine,
+                    &strength,
+                    |_| sigma,
+                    &[],
+                    kappa,
+                    cracks,
+                    None,
+                    4..n,
+                );
+                found.iter().map(|k| k.particle).collect()
+            };
+            assert_eq!(from_four(&cracks, &mut kappa), vec![b, c]);
             let x = model.particles.position[b];
             crate::crack::insert(
                 &model,
@@ -1449,18 +1453,7 @@ mod tests {
                 100.0,
                 Vector2::zeros(),
             );
-            let found = candidates(
-                &model,
-                Criterion::Rankine,
-                &strength,
-                |_| sigma,
-                &[],
-                &mut kappa,
-                &cracks,
-                None,
-                4..n,
-            );
-            assert_eq!(found.iter().map(|k| k.particle).collect::<Vec<_>>(), vec![c]);
+            assert_eq!(from_four(&cracks, &mut kappa), vec![c]);
         }
 
         /// Under the tip rule a particle ahead of a tip meets the

@@ -1079,34 +1079,26 @@ mod tests {
         let c = at(1.2e-3, 0.7e-3);
         assert!(cracks.can_crack(c));
         let vertical = Vector2::new(1.0, 0.0);
-        let mut full = cracks.clone();
-        insert(
-            &model,
-            &mut cracks,
-            c,
-            pos[c],
-            vertical,
-            3e-9,
-            CrackKind::Nucleation,
-            250e6,
-            80.0,
-            traction,
-        );
-        let twice = (0..n).filter(|&j| cracks.of_particle_list(j).count() == 2).count();
-        assert!(twice > 0);
+        let cross = |model: &crate::model::Model<2>, mut cracks: Cracks<2>| {
+            let x = model.particles.position[c];
+            insert(
+                model,
+                &mut cracks,
+                c,
+                x,
+                vertical,
+                3e-9,
+                CrackKind::Nucleation,
+                250e6,
+                80.0,
+                traction,
+            );
+            cracks
+        };
+        let crossed = cross(&model, cracks.clone());
+        assert!((0..n).any(|j| crossed.of_particle_list(j).count() == 2));
         model.fracture.as_mut().expect("fracture").enrichments = 1;
-        insert(
-            &model,
-            &mut full,
-            c,
-            model.particles.position[c],
-            vertical,
-            3e-9,
-            CrackKind::Nucleation,
-            250e6,
-            80.0,
-            traction,
-        );
+        let full = cross(&model, cracks);
         assert!((0..n).all(|j| full.of_particle_list(j).count() <= 1));
     }
 
