@@ -438,14 +438,11 @@ fn notched_glass(cfl: f64) -> (f64, cpm::output::summary::CrackSummary, f64, usi
 /// traction: 2.4e-3 J/m of spurious dissipation and a balance error of
 /// 1.5e-2 (the "1.2e-2 to 2.9e-2": the same offset over the
 /// changing energies). Now the error is the explicit step's own, second
-/// order in the step at the cohesive law's kink: measured 5.2e-4, 1.2e-4,
-/// 3.0e-5 at cfl 0.4 (the default with fracture), 0.2, 0.1. Asserted: the
-/// error below 1e-3 at the default step and 4e-5 at cfl 0.1, falling at
-/// least 8-fold; the dissipation split into fully and partly open parts
-/// sums to the total to round-off; the strip splits in two.
-/// Mutation-checked: with the work counted from a zero jump the error at
-/// the default step is 1.5e-3 (fails); with the born traction in the first
-/// increment it is 4.4e-5 at cfl 0.1 (fails the 4e-5 bound).
+/// order in the step at the cohesive law's kink (figures at the asserts
+/// below). Asserted: the error below 1e-5 at the default step (cfl 0.4)
+/// and 1e-6 at cfl 0.1, falling at least 8-fold; the dissipation split
+/// into fully and partly open parts sums to the total to round-off; the
+/// strip splits in two.
 #[test]
 fn a_notched_strip_under_a_sudden_pull_balances_its_energy_and_splits_its_dissipation_exactly() {
     let (coarse, c, total, pieces) = notched_glass(0.4);

@@ -384,9 +384,7 @@ pub fn insert(
         }
         let r = model.particles.position[j] - x;
         let along = r.dot(&tangent).clamp(-hs, hs);
-        // A support that only touches the segment (one support radius
-        // away, to round-off) is not cut: its shape function vanishes there.
-        if (r - tangent * along).norm() < model.particles.support[j] * (1.0 - 1e-9) {
+        if cuts_support((r - tangent * along).norm(), model.particles.support[j]) {
             enrich(
                 cracks,
                 j,
@@ -528,6 +526,15 @@ fn inside_intervals(inside: &dyn Fn(f64) -> bool, a: f64, b: f64, step: f64) -> 
     out.into_iter().filter(|(p, q)| q > p).collect()
 }
 
+/// Whether a line at `distance` from a particle cuts its support of
+/// radius `support`. A support that only touches the line (one support
+/// radius away, to round-off) is not cut: its shape function vanishes
+/// there, and an enrichment by the sign would repeat its standard degree
+/// of freedom (the same function, a stiffer spurious mode).
+fn cuts_support(distance: f64, support: f64) -> bool {
+    distance < support * (1.0 - 1e-9)
+}
+
 fn enrich<const D: usize>(cracks: &mut Cracks<D>, particle: usize, c: Crack<D>) {
     if cracks.of_particle[particle] == NONE {
         cracks.of_particle[particle] = cracks.list.len() as u32;
@@ -566,7 +573,7 @@ where
             }
             let r = model.particles.position[i] - from;
             let along = r.dot(&t);
-            if along >= 0.0 && along <= len && r.dot(&n).abs() < model.particles.support[i] {
+            if along >= 0.0 && along <= len && cuts_support(r.dot(&n).abs(), model.particles.support[i]) {
                 enrich(
                     cracks,
                     i,
@@ -889,6 +896,13 @@ mod tests {
             got.len() == 1 && (got[0].0 - 0.41).abs() < 1e-12 && (got[0].1 - 0.44).abs() < 1e-12,
             "{got:?}"
         );
+        // The samples span the interval's length, wherever it lies.
+        let below = |u: f64| (-0.59..=-0.56).contains(&u);
+        let got = inside_intervals(&below, -1.0, 0.0, 0.02);
+        assert!(
+            got.len() == 1 && (got[0].0 + 0.59).abs() < 1e-12 && (got[0].1 + 0.56).abs() < 1e-12,
+            "{got:?}"
+        );
     }
 
     /// A notch enriches every particle whose support it cuts (closer than
@@ -911,8 +925,8 @@ mod tests {
         let mut first = 0;
         for (i, x) in model.particles.position.iter().enumerate() {
             let r = x - o;
-            let cut = (0.0..=1e-3).contains(&r.x) && (r.y - 5e-4).abs() < h;
-            let cut2 = (0.0..=3e-4).contains(&r.y) && (r.x - 5e-4).abs() < h;
+            let cut = (0.0..=1e-3).contains(&r.x) && (r.y - 5e-4).abs() < 0.99 * h;
+            let cut2 = (0.0..=3e-4).contains(&r.y) && (r.x - 5e-4).abs() < 0.99 * h;
             let list: Vec<&Crack<2>> = cracks.of_particle_list(i).collect();
             assert_eq!(list.len(), usize::from(cut || cut2), "particle {i} at {r:?}");
             // A particle a notch cuts (not its own crack) may not crack.
@@ -936,11 +950,10 @@ mod tests {
                 }
             }
         }
-        // 11 columns x 5 rows: the rows at y = 0.3 and 0.7 mm, whose
-        // supports only touch the notch line (a support radius from it),
-        // are enriched too, by round-off (`insert` leaves such touching
-        // supports out; docs/validation.md).
-        assert_eq!(first, 11 * 5);
+        // 11 columns x 3 rows: the rows at y = 0.3 and 0.7 mm, whose
+        // supports only touch the notch line (a support radius from it,
+        // to round-off), are left out, as `insert` leaves them out.
+        assert_eq!(first, 11 * 3);
     }
 
     /// A crack enriches exactly the particles whose supports its segment
@@ -1142,6 +1155,95 @@ mod tests {
         assert!((y(p[0].reach[0]) + 1e-4).abs() < 1e-12, "a spacing below the edge");
         assert_eq!(p[0].reach[1], p[0].piece[1]);
         assert!(p[1..].iter().all(|q| q.reach == q.piece));
+        // The same at the top edge (y = 1 mm), the other end of a chord
+        // from 0.3 to 1.3 mm.
+        let b = nearest(&model, o + Vector2::new(1.5e-3, 0.8e-3), |_| true);
+        let xb = model.particles.position[b];
+        let n = cracks.points.len();
+        insert(
+            &model,
+            &mut cracks,
+            b,
+            xb,
+            Vector2::new(1.0, 0.0),
+            0.0,
+            CrackKind::Nucleation,
+            300e6,
+            100.0,
+            Vector2::zeros(),
+        );
+        let p = &cracks.points[n..];
+        let last = p.len() - 1;
+        assert!(p.len() % 2 == 0 && p.len() >= 14, "{}", p.len());
+        assert!((y(p[0].piece[0]) - 0.3e-3).abs() < 1e-12 && (y(p[last].piece[1]) - 1e-3).abs() < 1e-12);
+        let total: f64 = p.iter().map(|q| q.weight).sum();
+        assert!((total - 0.7e-3).abs() < 1e-12, "{total}");
+        assert!((y(p[last].reach[1]) - 1.1e-3).abs() < 1e-12, "a spacing above the edge");
+        assert_eq!(p[last].reach[0], p[last].piece[0]);
+        assert!(p[..last].iter().all(|q| q.reach == q.piece));
+    }
+
+    /// A continuation towards the first crack's start (the -tangent side)
+    /// keeps only the part of its chord beyond the first's extent: crack
+    /// A at x = 1.4 mm spans 0.9-1.9 mm, B at 1.0 mm spans 0.5-1.5 mm and
+    /// gets points on 0.5-0.9 mm only.
+    #[test]
+    fn a_continuation_behind_a_crack_keeps_what_it_does_not_cover() {
+        use super::{
+            insert,
+            test_plate::{nearest, origin, plate},
+        };
+        let model = plate();
+        let o = origin(&model);
+        let at = |x: f64| nearest(&model, o + Vector2::new(x, 0.5e-3), |_| true);
+        let (a, b) = (at(1.4e-3), at(1.0e-3));
+        let pos = &model.particles.position;
+        let n = Vector2::new(0.0, 1.0);
+        let t = Vector2::zeros();
+        let mut cracks = Cracks::<2>::new(model.particles.len());
+        insert(
+            &model,
+            &mut cracks,
+            a,
+            pos[a],
+            n,
+            0.0,
+            CrackKind::Nucleation,
+            1e8,
+            10.0,
+            t,
+        );
+        let first = cracks.points.len();
+        insert(
+            &model,
+            &mut cracks,
+            b,
+            pos[b],
+            n,
+            0.0,
+            CrackKind::Propagation,
+            1e8,
+            10.0,
+            t,
+        );
+        let new = &cracks.points[first..];
+        let weight: f64 = new.iter().map(|p| p.weight).sum();
+        assert!((weight - 0.4e-3).abs() < 1e-15, "{weight}");
+        let x = |p: &super::CohesivePoint<2>| p.position.x - o.x;
+        assert!(
+            new.iter().all(|p| x(p) > 0.5e-3 && x(p) < 0.9e-3),
+            "{:?}",
+            new.iter().map(x).collect::<Vec<_>>()
+        );
+    }
+
+    /// A plane point lifted to 3D lies in the plane z = 0.
+    #[test]
+    fn lift_puts_a_plane_point_at_z_zero() {
+        use super::lift;
+        use nalgebra::Vector3;
+        assert_eq!(lift::<3>(Vector2::new(1.0, 2.0)), Vector3::new(1.0, 2.0, 0.0));
+        assert_eq!(lift::<2>(Vector2::new(1.0, 2.0)), Vector2::new(1.0, 2.0));
     }
 
     #[test]
@@ -1153,5 +1255,94 @@ mod tests {
             vec![(-1.0, -0.5), (0.0, 0.5)]
         );
         assert!(uncovered(-1.0, 1.0, vec![(-2.0, 2.0)]).is_empty());
+    }
+
+    /// A crack whose line lies between two rows: its extent is the union
+    /// of its enriched particles' chords, `s +- sqrt(h^2 - d^2)`, so it
+    /// reaches `0.3 + sqrt(0.2^2 - 0.05^2)` mm either side (the rows 0.05
+    /// mm off the line hold the farthest chords), not a whole support
+    /// beyond the last particle.
+    #[test]
+    fn a_crack_between_rows_spans_its_supports_chords() {
+        use super::{
+            insert,
+            test_plate::{nearest, origin, plate},
+        };
+        let model = plate();
+        let o = origin(&model);
+        let a = nearest(&model, o + Vector2::new(1.0e-3, 0.5e-3), |_| true);
+        let x = model.particles.position[a] + Vector2::new(0.0, 0.05e-3);
+        let h = model.particles.support[0];
+        let mut cracks = Cracks::<2>::new(model.particles.len());
+        let t = Vector2::zeros();
+        insert(
+            &model,
+            &mut cracks,
+            a,
+            x,
+            Vector2::new(0.0, 1.0),
+            0.0,
+            CrackKind::Nucleation,
+            1e8,
+            10.0,
+            t,
+        );
+        let half = 0.3e-3 + (h * h - 0.05e-3 * 0.05e-3).sqrt();
+        let ext = cracks.list[0].extent;
+        assert!(
+            (ext[0] + half).abs() < 1e-12 && (ext[1] - half).abs() < 1e-12,
+            "{ext:?}, expected +-{half}"
+        );
+        let weight: f64 = cracks.points.iter().map(|p| p.weight).sum();
+        assert!((weight - 2.0 * half).abs() < 1e-15, "{weight}");
+    }
+
+    /// Two parallel cracks two spacings apart are different lines (the
+    /// collinearity tolerance is half a spacing): the row between them,
+    /// cut by both, holds both enrichments, and the second crack keeps all
+    /// its cohesive points (the first covers none of its chord).
+    #[test]
+    fn a_parallel_crack_two_spacings_away_is_another_line() {
+        use super::{
+            insert,
+            test_plate::{nearest, origin, plate},
+        };
+        let mut model = plate();
+        model.fracture.as_mut().expect("fracture").enrichments = 3;
+        let o = origin(&model);
+        let at = |y: f64| nearest(&model, o + Vector2::new(1.0e-3, y), |_| true);
+        let (a, b, mid) = (at(0.4e-3), at(0.6e-3), at(0.5e-3));
+        let pos = &model.particles.position;
+        let n = Vector2::new(0.0, 1.0);
+        let t = Vector2::zeros();
+        let mut cracks = Cracks::<2>::new(model.particles.len());
+        insert(
+            &model,
+            &mut cracks,
+            a,
+            pos[a],
+            n,
+            0.0,
+            CrackKind::Nucleation,
+            1e8,
+            10.0,
+            t,
+        );
+        let first = cracks.points.len();
+        assert!(cracks.can_crack(b), "a support away: only touched by the first");
+        insert(
+            &model,
+            &mut cracks,
+            b,
+            pos[b],
+            n,
+            0.0,
+            CrackKind::Nucleation,
+            1e8,
+            10.0,
+            t,
+        );
+        assert_eq!(cracks.of_particle_list(mid).count(), 2);
+        assert_eq!(cracks.points.len(), 2 * first);
     }
 }
