@@ -1237,6 +1237,53 @@ mod tests {
         );
     }
 
+    /// A covering crack is found however far its particle lies from the
+    /// new crack, within the bound: crack A of the particle at x = 0.4 mm
+    /// with its point at 1.0 mm (three supports on, as a tip's
+    /// continuation may be) spans 0.2-1.5 mm; B at 1.9 mm, 1.5 mm from A's
+    /// particle, spans 1.4-2.0 mm (the body's edge) and keeps 1.5-2.0 mm.
+    #[test]
+    fn a_covering_crack_is_found_three_supports_from_its_particle() {
+        use super::{
+            insert,
+            test_plate::{nearest, origin, plate},
+        };
+        let model = plate();
+        let o = origin(&model);
+        let at = |x: f64| nearest(&model, o + Vector2::new(x, 0.5e-3), |_| true);
+        let (a, b) = (at(0.4e-3), at(1.9e-3));
+        let pos = &model.particles.position;
+        let n = Vector2::new(0.0, 1.0);
+        let t = Vector2::zeros();
+        let mut cracks = Cracks::<2>::new(model.particles.len());
+        let xa = pos[a] + Vector2::new(0.6e-3, 0.0);
+        insert(&model, &mut cracks, a, xa, n, 0.0, CrackKind::Propagation, 1e8, 10.0, t);
+        let first = cracks.points.len();
+        let x = |p: &super::CohesivePoint<2>| p.position.x - o.x;
+        let span = |p: &[super::CohesivePoint<2>]| p.iter().map(|p| p.weight).sum::<f64>();
+        assert!(
+            (span(&cracks.points) - 1.3e-3).abs() < 1e-15,
+            "{}",
+            span(&cracks.points)
+        );
+        assert!(cracks.can_crack(b));
+        insert(
+            &model,
+            &mut cracks,
+            b,
+            pos[b],
+            n,
+            0.0,
+            CrackKind::Propagation,
+            1e8,
+            10.0,
+            t,
+        );
+        let new = &cracks.points[first..];
+        assert!((span(new) - 0.5e-3).abs() < 1e-15, "{}", span(new));
+        assert!(new.iter().all(|p| x(p) > 1.5e-3 && x(p) < 2.0e-3));
+    }
+
     /// A plane point lifted to 3D lies in the plane z = 0.
     #[test]
     fn lift_puts_a_plane_point_at_z_zero() {
