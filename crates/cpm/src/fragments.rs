@@ -713,3 +713,365 @@ mod cut_tests {
         assert!(!cut(at(0.2, 0.0), at(0.7, 0.0)));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{angular_span, identify, median, Fragment, Fragmentation, Labels, SizeFits, BROKEN_DAMAGE};
+    use crate::crack::test_plate::{nearest, origin, plate, plate_with};
+    use crate::crack::{insert, seed_notches, CrackKind};
+    use crate::solver::State;
+    use nalgebra::Vector2;
+    use std::f64::consts::{PI, TAU};
+
+    /// The angular span is the full turn less the largest gap between
+    /// neighbouring angles, the gap across -pi / pi included.
+    #[test]
+    fn angular_span_is_the_turn_less_the_largest_gap() {
+        assert_eq!(angular_span(vec![]), 0.0);
+        assert_eq!(angular_span(vec![1.0]), 0.0);
+        assert!((angular_span(vec![0.5, 0.1]) - 0.4).abs() < 1e-15);
+        assert!((angular_span(vec![0.1, 0.5, 0.3, -0.2]) - 0.7).abs() < 1e-15);
+        // Across the cut at pi: 3.0 and -3.0 are 2 pi - 6 apart.
+        assert!((angular_span(vec![3.0, -3.0]) - (TAU - 6.0)).abs() < 1e-15);
+        assert!((angular_span(vec![-3.0, 3.0, 2.9]) - (TAU - 5.9)).abs() < 1e-14);
+        // Spread around the turn: four quarter gaps, the span three quarters.
+        let q = [-PI, -0.5 * PI, 0.0, 0.5 * PI];
+        assert!((angular_span(q.to_vec()) - 1.5 * PI).abs() < 1e-14);
+    }
+
+    /// The median of an odd sample is its middle value, of an even one
+    /// the mean of its middle two, whatever the order; 0 for none.
+    #[test]
+    fn median_of_odd_even_and_empty_samples() {
+        assert_eq!(median(&[]), 0.0);
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median(&[5.0]), 5.0);
+        assert_eq!(median(&[9.0, 1.0]), 5.0);
+    }
+
+    /// The fits of a small sample: Rayleigh's sigma from the second
+    /// moment, the Weibull shape solving its likelihood equation and the
+    /// scale from it, each KS distance the largest gap between the fitted
+    /// and the empirical distribution at the sample's points (both sides
+    /// of each step); sizes that are not positive and finite are left out.
+    #[test]
+    fn size_fits_of_a_small_sample() {
+        assert!(SizeFits::of(&[1.0, 2.0, 0.0, -1.0, f64::NAN, f64::INFINITY]).is_none());
+        let xs = [3.0e-4, 1.0e-4, 2.0e-4, 5.0e-4, 0.0, -1.0];
+        let f = SizeFits::of(&xs).expect("four sizes");
+        let kept = [1.0e-4, 2.0e-4, 3.0e-4, 5.0e-4];
+        let n = kept.len() as f64;
+        let sigma = (kept.iter().map(|x| x * x).sum::<f64>() / (2.0 * n)).sqrt();
+        assert!((f.rayleigh_sigma - sigma).abs() < 1e-15 * sigma, "{f:?}");
+        let k = f.weibull_shape;
+        let (sxk, sxkl) = kept
+            .iter()
+            .fold((0.0, 0.0), |(a, b), x: &f64| (a + x.powf(k), b + x.powf(k) * x.ln()));
+        let mean_ln = kept.iter().map(|x| x.ln()).sum::<f64>() / n;
+        let residual = sxkl / sxk - 1.0 / k - mean_ln;
+        assert!(
+            residual.abs() < 1e-9,
+            "the likelihood equation: {residual:e} at k = {k}"
+        );
+        assert!(
+            (f.weibull_scale - (sxk / n).powf(1.0 / k)).abs() < 1e-12 * f.weibull_scale,
+            "{f:?}"
+        );
+        // The CDFs: at sigma, 1 - e^(-1/2); at the scale, 1 - e^(-1).
+        assert!((f.rayleigh(sigma) - (1.0 - (-0.5f64).exp())).abs() < 1e-15);
+        assert!((f.weibull(f.weibull_scale) - (1.0 - (-1.0f64).exp())).abs() < 1e-15);
+        assert!((f.weibull(0.5 * f.weibull_scale) - (1.0 - (-(0.5f64.powf(k))).exp())).abs() < 1e-15);
+        let ks = |cdf: &dyn Fn(f64) -> f64| {
+            let mut d = 0.0f64;
+            for (i, &x) in kept.iter().enumerate() {
+                d = d
+                    .max((cdf(x) - i as f64 / n).abs())
+                    .max((cdf(x) - (i + 1) as f64 / n).abs());
+            }
+            d
+        };
+        assert!((f.rayleigh_ks - ks(&|s| f.rayleigh(s))).abs() < 1e-15, "{f:?}");
+        assert!((f.weibull_ks - ks(&|s| f.weibull(s))).abs() < 1e-15, "{f:?}");
+        assert!(f.rayleigh_ks > 0.0 && f.weibull_ks > 0.0);
+    }
+
+    fn fragment(id: usize, particles: usize, mass: f64, size: f64, arc: Option<f64>) -> Fragment {
+        Fragment {
+            id,
+            particles,
+            mass,
+            area: 0.0,
+            centroid: [0.0; 2],
+            velocity: [0.0; 2],
+            kinetic: 0.0,
+            size,
+            arc_length: arc,
+        }
+    }
+
+    /// The summary counts every piece, measures those with at least
+    /// `min_particles` (sizes in id order, their mean and median, their
+    /// masses), gives the largest piece's share of all the mass, and fits
+    /// the arc lengths where there are arcs, else the sizes.
+    #[test]
+    fn the_summary_counts_measures_and_fits_the_pieces_kept() {
+        let pieces = Fragmentation {
+            fragments: vec![
+                fragment(0, 10, 4.0, 3e-4, None),
+                fragment(1, 2, 1.0, 1e-4, None),
+                fragment(2, 5, 2.0, 1e-4, None),
+                fragment(3, 7, 3.0, 2e-4, None),
+            ],
+            of_particle: vec![],
+        };
+        let s = pieces.summary(5);
+        assert_eq!((s.count, s.count_min_particles), (4, 3));
+        assert_eq!(s.sizes, vec![3e-4, 1e-4, 2e-4]);
+        assert_eq!(s.masses, vec![4.0, 2.0, 3.0]);
+        assert!((s.mean_equivalent_diameter - 2e-4).abs() < 1e-18);
+        assert_eq!(s.median_equivalent_diameter, 2e-4);
+        assert_eq!(s.largest_mass_fraction, 0.4);
+        assert_eq!(s.size_fits, SizeFits::of(&[3e-4, 1e-4, 2e-4]));
+        assert!(s.size_fits.is_some());
+        assert!(s.mean_arc_length.is_none() && s.median_arc_length.is_none() && s.arc_lengths.is_none());
+        // Two kept: no fits; none kept: zeros.
+        assert!(pieces.summary(7).size_fits.is_none());
+        let none = pieces.summary(11);
+        assert_eq!((none.count, none.count_min_particles), (4, 0));
+        assert_eq!(
+            (none.mean_equivalent_diameter, none.median_equivalent_diameter),
+            (0.0, 0.0)
+        );
+        // With arcs, the fits are of the arc lengths.
+        let ring = Fragmentation {
+            fragments: vec![
+                fragment(0, 10, 1.0, 3e-4, Some(1e-3)),
+                fragment(1, 10, 1.0, 1e-4, Some(2e-3)),
+                fragment(2, 10, 2.0, 1e-4, Some(6e-3)),
+            ],
+            of_particle: vec![],
+        };
+        let r = ring.summary(1);
+        assert_eq!(r.arc_lengths, Some(vec![1e-3, 2e-3, 6e-3]));
+        assert!((r.mean_arc_length.expect("arcs") - 3e-3).abs() < 1e-18);
+        assert_eq!(r.median_arc_length, Some(2e-3));
+        assert_eq!(r.size_fits, SizeFits::of(&[1e-3, 2e-3, 6e-3]));
+        assert_eq!(r.largest_mass_fraction, 0.5);
+        let empty = Fragmentation {
+            fragments: vec![],
+            of_particle: vec![],
+        };
+        assert_eq!(empty.summary(1).largest_mass_fraction, 0.0);
+    }
+
+    /// `fragments.csv`: a header and a row per fragment, the arc length
+    /// left empty where there is none.
+    #[test]
+    fn the_csv_has_a_row_per_fragment() {
+        let mut a = fragment(0, 3, 2.0, 1.5e-4, None);
+        a.area = 1e-8;
+        a.centroid = [1e-3, -2e-3];
+        a.velocity = [0.5, -0.25];
+        a.kinetic = 0.3125;
+        let b = fragment(1, 1, 1.0, 1e-4, Some(2e-3));
+        let csv = Fragmentation {
+            fragments: vec![a, b],
+            of_particle: vec![],
+        }
+        .csv(1.5e-6);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            lines,
+            vec![
+                "time,id,particles,mass,area,centroid_x,centroid_y,velocity_x,velocity_y,kinetic,size,arc_length",
+                "1.500000000e-6,0,3,2.000000000e0,1.000000000e-8,1.000000000e-3,-2.000000000e-3,5.000000000e-1,-2.500000000e-1,3.125000000e-1,1.500000000e-4,",
+                "1.500000000e-6,1,1,1.000000000e0,0.000000000e0,0.000000000e0,0.000000000e0,0.000000000e0,0.000000000e0,0.000000000e0,1.000000000e-4,2.000000000e-3",
+            ]
+        );
+    }
+
+    /// An uncracked plate is one fragment: all its particles, mass and
+    /// area, the centroid of its displaced particles, its momentum and
+    /// kinetic energy, its equivalent diameter, no arc length (not an
+    /// annulus).
+    #[test]
+    fn an_uncracked_plate_is_one_fragment() {
+        let model = plate();
+        let mut state = State::initial(&model);
+        let n = model.particles.len();
+        for i in 0..n {
+            state.v[i] = Vector2::new(1.0 + i as f64 * 1e-3, -2.0);
+            state.u[i] = Vector2::new(1e-6, 0.0);
+        }
+        let f = identify(&model, &state);
+        assert_eq!(f.fragments.len(), 1);
+        assert!(f.of_particle.iter().all(|&k| k == 0) && f.of_particle.len() == n);
+        let p = &f.fragments[0];
+        let m = &model.particles.mass;
+        let mass: f64 = m.iter().sum();
+        let area: f64 = model.particles.volume.iter().sum();
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-30);
+        assert!(
+            p.id == 0 && p.particles == n && close(p.mass, mass) && close(p.area, area),
+            "{p:?}"
+        );
+        let cx: f64 = (0..n)
+            .map(|i| m[i] * (model.particles.position[i].x + 1e-6))
+            .sum::<f64>()
+            / mass;
+        let cy: f64 = (0..n).map(|i| m[i] * model.particles.position[i].y).sum::<f64>() / mass;
+        assert!(close(p.centroid[0], cx) && close(p.centroid[1], cy), "{p:?}");
+        let vx: f64 = (0..n).map(|i| m[i] * state.v[i].x).sum::<f64>() / mass;
+        assert!(close(p.velocity[0], vx) && close(p.velocity[1], -2.0), "{p:?}");
+        let ke: f64 = (0..n).map(|i| 0.5 * m[i] * state.v[i].norm_squared()).sum();
+        assert!(close(p.kinetic, ke), "{p:?}");
+        assert!(
+            close(p.size, (4.0 * area / PI).sqrt()) && p.arc_length.is_none(),
+            "{p:?}"
+        );
+    }
+
+    /// Three cracks along x = 1 mm, fully open, cut the plate in two; the
+    /// labels updated as the pieces open equal a labelling from scratch at
+    /// each stage; the halves' masses and kinetic energies add up to the
+    /// plate's; the fragments are numbered by their smallest particle.
+    #[test]
+    fn open_cracks_across_the_plate_make_two_fragments() {
+        let model = plate();
+        let o = origin(&model);
+        let mut state = State::initial(&model);
+        let n = model.particles.len();
+        for i in 0..n {
+            let x = model.particles.position[i].x - o.x;
+            state.v[i] = Vector2::new(if x > 1e-3 { 1.0 } else { -1.0 }, 0.5);
+        }
+        let law = model.fracture.as_ref().expect("fracture").law.clone();
+        let mut labels = Labels::new(&model);
+        assert_eq!(labels.update(&model, &state), 1);
+        for y in [0.2e-3, 0.6e-3, 1.0e-3] {
+            let p = nearest(&model, o + Vector2::new(1.0e-3, y), |_| true);
+            assert!(state.cracks.can_crack(p));
+            let x = model.particles.position[p];
+            let t = Vector2::zeros();
+            insert(
+                &model,
+                &mut state.cracks,
+                p,
+                x,
+                Vector2::new(1.0, 0.0),
+                0.0,
+                CrackKind::Nucleation,
+                3e8,
+                100.0,
+                t,
+            );
+        }
+        // Shut: one fragment.
+        assert_eq!(labels.update(&model, &state), 1);
+        let open = |state: &mut State<2>, lo: f64, hi: f64| {
+            for p in state.cracks.points.iter_mut() {
+                let y = p.position.y - o.y;
+                if (lo..hi).contains(&y) {
+                    p.delta_max = 2.0 * p.open_at(&law);
+                }
+            }
+        };
+        // Open below y = 0.8 mm: still joined above.
+        open(&mut state, -1.0, 0.8e-3);
+        assert_eq!(labels.update(&model, &state), 1);
+        assert_eq!(labels.of_particle(), identify(&model, &state).of_particle.as_slice());
+        open(&mut state, 0.8e-3, 1.0);
+        assert_eq!(labels.update(&model, &state), 2);
+        let f = labels.fragmentation(&model, &state);
+        assert_eq!(f, identify(&model, &state));
+        let x = |i: usize| model.particles.position[i].x - o.x;
+        for i in 0..n {
+            if x(i) < 0.95e-3 || x(i) > 1.05e-3 {
+                assert_eq!(
+                    f.of_particle[i],
+                    usize::from(x(i) > 1e-3),
+                    "particle {i} at x = {}",
+                    x(i)
+                );
+            }
+        }
+        let mass: f64 = model.particles.mass.iter().sum();
+        let ke: f64 = (0..n)
+            .map(|i| 0.5 * model.particles.mass[i] * state.v[i].norm_squared())
+            .sum();
+        let (m0, m1) = (f.fragments[0].mass, f.fragments[1].mass);
+        assert!(
+            ((m0 + m1) - mass).abs() < 1e-12 * mass && (m0 - m1).abs() < 1e-12 * mass,
+            "{m0} {m1}"
+        );
+        let k: f64 = f.fragments.iter().map(|p| p.kinetic).sum();
+        assert!((k - ke).abs() < 1e-12 * ke, "{k} {ke}");
+        // Each enriched particle (the columns within a support of the
+        // line) lends half its mass to the far side: the halves move at
+        // less than their particles' 1 m/s, apart.
+        let (v0, v1) = (f.fragments[0].velocity[0], f.fragments[1].velocity[0]);
+        assert!(v0 < -0.5 && v1 > 0.5 && (v0 + v1).abs() < 0.2, "{v0} {v1}");
+    }
+
+    /// A notch cuts the links across it and a spacing beyond its ends:
+    /// a notch from below the plate to y = 0.55 mm at x = 1.05 mm cuts the
+    /// horizontal links across it up to y = 0.6 mm, not above 0.65 mm; a
+    /// notch through the whole height makes two fragments.
+    #[test]
+    fn a_notch_cuts_the_links_across_it_and_a_spacing_beyond() {
+        let part = plate_with(
+            "notches = [{ from = [0.00105, -0.00005], to = [0.00105, 0.00055] }]",
+            "criterion = \"rankine\"",
+            "",
+        );
+        let o = origin(&part);
+        let mut state = State::initial(&part);
+        seed_notches(&part, &mut state.cracks);
+        let mut labels = Labels::new(&part);
+        assert_eq!(labels.update(&part, &state), 1);
+        let mut rows = 0;
+        for row in 0..=10 {
+            let y = row as f64 * 1e-4;
+            let i = nearest(&part, o + Vector2::new(1.0e-3, y), |_| true);
+            let j = nearest(&part, o + Vector2::new(1.1e-3, y), |_| true);
+            let (a, b) = (i.min(j), i.max(j));
+            let l = (labels.offsets[a] as usize..labels.offsets[a + 1] as usize)
+                .find(|&l| labels.partners[l] as usize == b)
+                .expect("a link");
+            assert_eq!(labels.cut[l], y < 0.65e-3, "the link across at y = {y}");
+            rows += usize::from(labels.cut[l]);
+        }
+        assert_eq!(rows, 7);
+        let through = plate_with(
+            "notches = [{ from = [0.00105, -0.00005], to = [0.00105, 0.00105] }]",
+            "criterion = \"rankine\"",
+            "",
+        );
+        let mut state = State::initial(&through);
+        assert_eq!(identify(&through, &state).fragments.len(), 1, "no notch seeded, no cut");
+        seed_notches(&through, &mut state.cracks);
+        assert_eq!(identify(&through, &state).fragments.len(), 2);
+    }
+
+    /// Links between two broken particles (every point at least
+    /// `BROKEN_DAMAGE`) are cut: all broken, every particle is a fragment;
+    /// one broken, or all just below, the plate holds.
+    #[test]
+    fn links_between_broken_particles_are_cut() {
+        let model = plate();
+        let n = model.particles.len();
+        let mut state = State::initial(&model);
+        state.damage.iter_mut().for_each(|d| *d = BROKEN_DAMAGE);
+        assert_eq!(identify(&model, &state).fragments.len(), n);
+        state.damage.iter_mut().for_each(|d| *d = 0.99 * BROKEN_DAMAGE);
+        assert_eq!(identify(&model, &state).fragments.len(), 1);
+        // One particle broken: its links to unbroken ones hold.
+        let t = &model.quadrature.by_particle;
+        let mut one = State::initial(&model);
+        for k in t.range(n / 2) {
+            one.damage[t.index[k] as usize] = 1.0;
+        }
+        assert_eq!(identify(&model, &one).fragments.len(), 1);
+    }
+}
