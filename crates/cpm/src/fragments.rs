@@ -1020,29 +1020,31 @@ mod tests {
     /// notch through the whole height makes two fragments.
     #[test]
     fn a_notch_cuts_the_links_across_it_and_a_spacing_beyond() {
-        let part = plate_with(
-            "notches = [{ from = [0.00105, -0.00005], to = [0.00105, 0.00055] }]",
-            "criterion = \"rankine\"",
-            "",
-        );
-        let o = origin(&part);
-        let mut state = State::initial(&part);
-        seed_notches(&part, &mut state.cracks);
-        let mut labels = Labels::new(&part);
-        assert_eq!(labels.update(&part, &state), 1);
-        let mut rows = 0;
-        for row in 0..=10 {
-            let y = row as f64 * 1e-4;
-            let i = nearest(&part, o + Vector2::new(1.0e-3, y), |_| true);
-            let j = nearest(&part, o + Vector2::new(1.1e-3, y), |_| true);
-            let (a, b) = (i.min(j), i.max(j));
-            let l = (labels.offsets[a] as usize..labels.offsets[a + 1] as usize)
-                .find(|&l| labels.partners[l] as usize == b)
-                .expect("a link");
-            assert_eq!(labels.cut[l], y < 0.65e-3, "the link across at y = {y}");
-            rows += usize::from(labels.cut[l]);
+        // Either way round: the notch's ends are alike.
+        for line in [
+            "from = [0.00105, -0.00005], to = [0.00105, 0.00055]",
+            "from = [0.00105, 0.00055], to = [0.00105, -0.00005]",
+        ] {
+            let part = plate_with(&format!("notches = [{{ {line} }}]"), "criterion = \"rankine\"", "");
+            let o = origin(&part);
+            let mut state = State::initial(&part);
+            seed_notches(&part, &mut state.cracks);
+            let mut labels = Labels::new(&part);
+            assert_eq!(labels.update(&part, &state), 1);
+            let mut rows = 0;
+            for row in 0..=10 {
+                let y = row as f64 * 1e-4;
+                let i = nearest(&part, o + Vector2::new(1.0e-3, y), |_| true);
+                let j = nearest(&part, o + Vector2::new(1.1e-3, y), |_| true);
+                let (a, b) = (i.min(j), i.max(j));
+                let l = (labels.offsets[a] as usize..labels.offsets[a + 1] as usize)
+                    .find(|&l| labels.partners[l] as usize == b)
+                    .expect("a link");
+                assert_eq!(labels.cut[l], y < 0.65e-3, "{line}: the link across at y = {y}");
+                rows += usize::from(labels.cut[l]);
+            }
+            assert_eq!(rows, 7, "{line}");
         }
-        assert_eq!(rows, 7);
         let through = plate_with(
             "notches = [{ from = [0.00105, -0.00005], to = [0.00105, 0.00105] }]",
             "criterion = \"rankine\"",
