@@ -946,7 +946,7 @@ mod tests {
             let x = model.particles.position[i].x - o.x;
             state.v[i] = Vector2::new(if x > 1e-3 { 1.0 } else { -1.0 }, 0.5);
         }
-        let law = model.fracture.as_ref().expect("fracture").law.clone();
+        let law = model.fracture.as_ref().expect("fracture").law;
         let mut labels = Labels::new(&model);
         assert_eq!(labels.update(&model, &state), 1);
         for y in [0.2e-3, 0.6e-3, 1.0e-3] {
