@@ -1008,10 +1008,35 @@ mod tests {
         let k: f64 = f.fragments.iter().map(|p| p.kinetic).sum();
         assert!((k - ke).abs() < 1e-12 * ke, "{k} {ke}");
         // Each enriched particle (the columns within a support of the
-        // line) lends half its mass to the far side: the halves move at
-        // less than their particles' 1 m/s, apart.
-        let (v0, v1) = (f.fragments[0].velocity[0], f.fragments[1].velocity[0]);
-        assert!(v0 < -0.5 && v1 > 0.5 && (v0 + v1).abs() < 0.2, "{v0} {v1}");
+        // line) lends half its mass, with its velocity, to the far side
+        // (the enriched degrees of freedom are at rest here).
+        let mut p = [[0.0; 2]; 2];
+        for i in 0..n {
+            let m = model.particles.mass[i];
+            let share = if state.cracks.of_particle_list(i).count() > 0 {
+                [0.5, 0.5]
+            } else if x(i) > 1e-3 {
+                [0.0, 1.0]
+            } else {
+                [1.0, 0.0]
+            };
+            for side in 0..2 {
+                for k in 0..2 {
+                    p[side][k] += share[side] * m * state.v[i][k];
+                }
+            }
+        }
+        for side in 0..2 {
+            let f = &f.fragments[side];
+            for k in 0..2 {
+                let v = p[side][k] / f.mass;
+                assert!(
+                    (f.velocity[k] - v).abs() < 1e-12,
+                    "fragment {side}: {:?}, expected {v} along {k}",
+                    f.velocity
+                );
+            }
+        }
     }
 
     /// A notch cuts the links across it and a spacing beyond its ends:
