@@ -640,6 +640,30 @@ end = 1e-7
         crate::build(&case).expect("a model")
     }
 
+    /// Inserts a crack of `particle` at `point` with `normal`, strength
+    /// 100 MPa, 10 J/m^2 and no born traction, at t = 0.
+    pub fn crack_at(
+        model: &Model<2>,
+        cracks: &mut super::Cracks<2>,
+        particle: usize,
+        point: Vector2<f64>,
+        normal: Vector2<f64>,
+        kind: super::CrackKind,
+    ) {
+        super::insert(
+            model,
+            cracks,
+            particle,
+            point,
+            normal,
+            0.0,
+            kind,
+            1e8,
+            10.0,
+            Vector2::zeros(),
+        );
+    }
+
     /// The corner of the plate's particles with the smallest coordinates.
     pub fn origin(model: &Model<2>) -> Vector2<f64> {
         model
@@ -1189,43 +1213,17 @@ mod tests {
     /// gets points on 0.5-0.9 mm only.
     #[test]
     fn a_continuation_behind_a_crack_keeps_what_it_does_not_cover() {
-        use super::{
-            insert,
-            test_plate::{nearest, origin, plate},
-        };
+        use super::test_plate::{crack_at, nearest, origin, plate};
         let model = plate();
         let o = origin(&model);
         let at = |x: f64| nearest(&model, o + Vector2::new(x, 0.5e-3), |_| true);
         let (a, b) = (at(1.4e-3), at(1.0e-3));
         let pos = &model.particles.position;
         let n = Vector2::new(0.0, 1.0);
-        let t = Vector2::zeros();
         let mut cracks = Cracks::<2>::new(model.particles.len());
-        insert(
-            &model,
-            &mut cracks,
-            a,
-            pos[a],
-            n,
-            0.0,
-            CrackKind::Nucleation,
-            1e8,
-            10.0,
-            t,
-        );
+        crack_at(&model, &mut cracks, a, pos[a], n, CrackKind::Nucleation);
         let first = cracks.points.len();
-        insert(
-            &model,
-            &mut cracks,
-            b,
-            pos[b],
-            n,
-            0.0,
-            CrackKind::Propagation,
-            1e8,
-            10.0,
-            t,
-        );
+        crack_at(&model, &mut cracks, b, pos[b], n, CrackKind::Propagation);
         let new = &cracks.points[first..];
         let weight: f64 = new.iter().map(|p| p.weight).sum();
         assert!((weight - 0.4e-3).abs() < 1e-15, "{weight}");
@@ -1244,20 +1242,16 @@ mod tests {
     /// particle, spans 1.4-2.0 mm (the body's edge) and keeps 1.5-2.0 mm.
     #[test]
     fn a_covering_crack_is_found_three_supports_from_its_particle() {
-        use super::{
-            insert,
-            test_plate::{nearest, origin, plate},
-        };
+        use super::test_plate::{crack_at, nearest, origin, plate};
         let model = plate();
         let o = origin(&model);
         let at = |x: f64| nearest(&model, o + Vector2::new(x, 0.5e-3), |_| true);
         let (a, b) = (at(0.4e-3), at(1.9e-3));
         let pos = &model.particles.position;
         let n = Vector2::new(0.0, 1.0);
-        let t = Vector2::zeros();
         let mut cracks = Cracks::<2>::new(model.particles.len());
         let xa = pos[a] + Vector2::new(0.6e-3, 0.0);
-        insert(&model, &mut cracks, a, xa, n, 0.0, CrackKind::Propagation, 1e8, 10.0, t);
+        crack_at(&model, &mut cracks, a, xa, n, CrackKind::Propagation);
         let first = cracks.points.len();
         let x = |p: &super::CohesivePoint<2>| p.position.x - o.x;
         let span = |p: &[super::CohesivePoint<2>]| p.iter().map(|p| p.weight).sum::<f64>();
@@ -1267,18 +1261,7 @@ mod tests {
             span(&cracks.points)
         );
         assert!(cracks.can_crack(b));
-        insert(
-            &model,
-            &mut cracks,
-            b,
-            pos[b],
-            n,
-            0.0,
-            CrackKind::Propagation,
-            1e8,
-            10.0,
-            t,
-        );
+        crack_at(&model, &mut cracks, b, pos[b], n, CrackKind::Propagation);
         let new = &cracks.points[first..];
         assert!((span(new) - 0.5e-3).abs() < 1e-15, "{}", span(new));
         assert!(new.iter().all(|p| x(p) > 1.5e-3 && x(p) < 2.0e-3));
@@ -1311,29 +1294,14 @@ mod tests {
     /// beyond the last particle.
     #[test]
     fn a_crack_between_rows_spans_its_supports_chords() {
-        use super::{
-            insert,
-            test_plate::{nearest, origin, plate},
-        };
+        use super::test_plate::{crack_at, nearest, origin, plate};
         let model = plate();
         let o = origin(&model);
         let a = nearest(&model, o + Vector2::new(1.0e-3, 0.5e-3), |_| true);
         let x = model.particles.position[a] + Vector2::new(0.0, 0.05e-3);
         let h = model.particles.support[0];
         let mut cracks = Cracks::<2>::new(model.particles.len());
-        let t = Vector2::zeros();
-        insert(
-            &model,
-            &mut cracks,
-            a,
-            x,
-            Vector2::new(0.0, 1.0),
-            0.0,
-            CrackKind::Nucleation,
-            1e8,
-            10.0,
-            t,
-        );
+        crack_at(&model, &mut cracks, a, x, Vector2::new(0.0, 1.0), CrackKind::Nucleation);
         let half = 0.3e-3 + (h * h - 0.05e-3 * 0.05e-3).sqrt();
         let ext = cracks.list[0].extent;
         assert!(
@@ -1350,10 +1318,7 @@ mod tests {
     /// its cohesive points (the first covers none of its chord).
     #[test]
     fn a_parallel_crack_two_spacings_away_is_another_line() {
-        use super::{
-            insert,
-            test_plate::{nearest, origin, plate},
-        };
+        use super::test_plate::{crack_at, nearest, origin, plate};
         let mut model = plate();
         model.fracture.as_mut().expect("fracture").enrichments = 3;
         let o = origin(&model);
@@ -1361,34 +1326,11 @@ mod tests {
         let (a, b, mid) = (at(0.4e-3), at(0.6e-3), at(0.5e-3));
         let pos = &model.particles.position;
         let n = Vector2::new(0.0, 1.0);
-        let t = Vector2::zeros();
         let mut cracks = Cracks::<2>::new(model.particles.len());
-        insert(
-            &model,
-            &mut cracks,
-            a,
-            pos[a],
-            n,
-            0.0,
-            CrackKind::Nucleation,
-            1e8,
-            10.0,
-            t,
-        );
+        crack_at(&model, &mut cracks, a, pos[a], n, CrackKind::Nucleation);
         let first = cracks.points.len();
         assert!(cracks.can_crack(b), "a support away: only touched by the first");
-        insert(
-            &model,
-            &mut cracks,
-            b,
-            pos[b],
-            n,
-            0.0,
-            CrackKind::Nucleation,
-            1e8,
-            10.0,
-            t,
-        );
+        crack_at(&model, &mut cracks, b, pos[b], n, CrackKind::Nucleation);
         assert_eq!(cracks.of_particle_list(mid).count(), 2);
         assert_eq!(cracks.points.len(), 2 * first);
     }
