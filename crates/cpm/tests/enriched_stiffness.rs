@@ -82,7 +82,10 @@ fn spectrum(text: &str) -> Vec<f64> {
             k[(2 * i + 1, col)] = f.y;
         }
         for c in 0..nc {
-            let f = e.gathered_force(&model.quadrature, &pk1, c);
+            let mut f = SVector::<f64, 2>::zeros();
+            for j in e.crack_offsets[c] as usize..e.crack_offsets[c + 1] as usize {
+                f += pk1[e.crack_point[j] as usize] * e.crack_grad[j];
+            }
             k[(2 * (n + c), col)] = f.x;
             k[(2 * (n + c) + 1, col)] = f.y;
         }

@@ -198,8 +198,8 @@ fn stored_energies_and_updated_enrichment_rows_match_a_recomputation() {
 
 /// The enrichment's transposed rows hold, in order, what the rows they are
 /// gathered in place of hold: each point's enriched gradients are the
-/// crack-major entries at that point in crack order (without the point's
-/// weight, bitwise), and each crack's cohesive factors are the jump entries
+/// crack-major entries at that point in crack order (divided by the
+/// point's weight), and each crack's cohesive factors are the jump entries
 /// of that crack in point order (times the point's weight). Those orders
 /// make the parallel gathers bitwise the serial scatters they replaced.
 fn transposes_agree(
@@ -208,19 +208,19 @@ fn transposes_agree(
     e: &cpm::crack::enrichment::Enrichment<2>,
     tag: &str,
 ) {
-    let (nq, quadrature) = (model.quadrature.len(), &model.quadrature);
+    let nq = model.quadrature.len();
     let mut point_rows = vec![Vec::new(); nq];
     for c in 0..cracks.list.len() {
-        for (q, g) in e.crack_entries(quadrature, c) {
-            point_rows[q].push((c as u32, g.map(f64::to_bits)));
+        for k in e.crack_offsets[c] as usize..e.crack_offsets[c + 1] as usize {
+            let q = e.crack_point[k] as usize;
+            point_rows[q].push((
+                c as u32,
+                (e.crack_grad[k] / model.quadrature.weight[q]).map(f64::to_bits),
+            ));
         }
     }
     for (q, row) in point_rows.iter().enumerate() {
-        let w = quadrature.weight[q];
-        let held: Vec<_> = e
-            .point_entries(quadrature, q)
-            .map(|(c, g)| (c, (g * w).map(f64::to_bits)))
-            .collect();
+        let held: Vec<_> = e.point_entries(q).map(|(c, g)| (c, g.map(f64::to_bits))).collect();
         assert_eq!(&held, row, "{tag}: point {q}'s enriched row");
     }
     let mut crack_rows = vec![Vec::new(); cracks.list.len()];

@@ -1,19 +1,10 @@
 //! The enrichment rows: derived from the cracks and the model's stored
 //! shape-function rows, rebuilt whenever a crack appears (never saved).
 //!
-//! An enrichment `c` of particle `I` adds `psi_c(X) N_I(X) u~_c` to the
-//! displacement, `psi_c = +-1` the side of its line. Its gradient at a
-//! quadrature point is `psi_c(X_q) grad N_I(X_q)`, the standard row's entry
-//! with a sign, so the rows store where that entry is and the sign, not a
-//! copy of the gradient:
-//!
-//! - point-major: for each quadrature point, the enrichments of its
-//!   particles (ascending), each with its sign and the index of its
-//!   particle's entry in the point's standard row (strain gather, and the
-//!   enriched forces scattered by the stress pass);
-//! - crack-major: for each enrichment, the sign at each point of its
-//!   particle's particle-major row (the enriched force gathered where it
-//!   is not scattered);
+//! - point-major: for each quadrature point, the cracks of its particles
+//!   with `psi_c(X_q) grad N_I(X_q)` (strain gather);
+//! - crack-major: for each crack, its points with `psi_c(X_q) V_q grad N_I(X_q)`
+//!   (enriched force gather);
 //! - cohesive rows: for each cohesive point, the jump coefficients
 //!   `N_J(x) (psi_J(x + e n) - psi_J(x - e n))` so that `[[u]] = sum c_J u~_J`.
 
@@ -21,20 +12,8 @@ use super::Cracks;
 use crate::dim::{Dim, Dimension};
 use crate::mls::{self, MlsRow};
 use crate::model::Model;
-use crate::quadrature::Quadrature;
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 use rayon::prelude::*;
-
-/// The bit of a point-major entry's code that marks `psi = -1`; the other
-/// bits are the enrichment's index.
-pub const NEGATIVE: u32 = 1 << 31;
-
-/// The enrichment and the sign `psi` (`+-1.0`) of a point-major code.
-#[inline(always)]
-pub fn decode(code: u32) -> (usize, f64) {
-    let psi = if code & NEGATIVE == 0 { 1.0 } else { -1.0 };
-    ((code & !NEGATIVE) as usize, psi)
-}
 
 /// Derived enrichment rows.
 #[derive(Debug, Clone, Default)]
@@ -42,20 +21,19 @@ pub struct Enrichment<const D: usize> {
     /// Number of cracks these rows were built for.
     pub cracks: usize,
     /// Point-major rows of the earlier cracks.
-    pub point: PointRows,
+    pub point: PointRows<D>,
     /// Point-major rows of the later cracks: a point's entries are those
     /// of `point` then those of `recent` (cracks ascending). New cracks
     /// are merged into `recent` alone until it holds an eighth of
     /// `point`'s entries, then both into `point`: an insertion copies a
     /// small part of the rows, not all of them.
-    pub recent: PointRows,
-    /// Crack-major offsets (`len = cracks + 1`): enrichment `c`'s entries
-    /// are its particle's particle-major row, in that row's order.
+    pub recent: PointRows<D>,
+    /// Crack-major offsets (`len = cracks + 1`).
     pub crack_offsets: Vec<u32>,
-    /// Particle of each enrichment.
-    pub crack_particle: Vec<u32>,
-    /// `psi_c(X_q)` (`+-1`) of each crack-major entry.
-    pub crack_psi: Vec<i8>,
+    /// Point of each crack-major entry.
+    pub crack_point: Vec<u32>,
+    /// `psi V_q grad N` of each crack-major entry.
+    pub crack_grad: Vec<SVector<f64, D>>,
     /// Cohesive-point offsets (`len = cohesive points + 1`).
     pub jump_offsets: Vec<u32>,
     /// Crack of each jump entry.
@@ -92,12 +70,12 @@ impl<const D: usize> PartialEq for Enrichment<D> {
     fn eq(&self, o: &Self) -> bool {
         let points = self.point.offsets.len().max(self.recent.offsets.len());
         let point_major = points == o.point.offsets.len().max(o.recent.offsets.len())
-            && (0..points.saturating_sub(1)).all(|q| self.point_codes(q).eq(o.point_codes(q)));
+            && (0..points.saturating_sub(1)).all(|q| self.point_entries(q).eq(o.point_entries(q)));
         point_major
             && self.cracks == o.cracks
             && self.crack_offsets == o.crack_offsets
-            && self.crack_particle == o.crack_particle
-            && self.crack_psi == o.crack_psi
+            && self.crack_point == o.crack_point
+            && self.crack_grad == o.crack_grad
             && self.jump_offsets == o.jump_offsets
             && self.jump_crack == o.jump_crack
             && self.jump_coef == o.jump_coef
@@ -114,22 +92,16 @@ impl<const D: usize> PartialEq for Enrichment<D> {
 /// Enrichment entries grouped by quadrature point, cracks ascending within
 /// a point.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct PointRows {
+pub struct PointRows<const D: usize> {
     /// Offsets (`len = points + 1`), empty when there are no entries.
     pub offsets: Vec<u32>,
-    /// Enrichment of each entry, with [`NEGATIVE`] set where its sign at
-    /// the point is `-1`.
-    pub code: Vec<u32>,
-    /// Of each entry, the index of the enrichment's particle in the
-    /// point's standard row (into the quadrature's `rows`): its
-    /// `grad N_I(X_q)`.
-    pub entry: Vec<u32>,
+    /// Crack of each entry.
+    pub crack: Vec<u32>,
+    /// `psi grad N` of each entry.
+    pub grad: Vec<SVector<f64, D>>,
 }
 
-/// A point-major entry before sorting: its point, code and standard entry.
-type Unsorted = (u32, u32, u32);
-
-impl PointRows {
+impl<const D: usize> PointRows<D> {
     /// Entries of point `q`.
     #[inline]
     pub fn range(&self, q: usize) -> std::ops::Range<usize> {
@@ -142,35 +114,46 @@ impl PointRows {
 
     /// Number of entries.
     pub fn len(&self) -> usize {
-        self.code.len()
+        self.crack.len()
     }
 
     /// Whether there are no entries.
     pub fn is_empty(&self) -> bool {
-        self.code.is_empty()
+        self.crack.is_empty()
     }
 
     /// Bytes the rows hold.
     pub fn bytes(&self) -> usize {
         std::mem::size_of_val(self.offsets.as_slice())
-            + std::mem::size_of_val(self.code.as_slice())
-            + std::mem::size_of_val(self.entry.as_slice())
+            + std::mem::size_of_val(self.crack.as_slice())
+            + std::mem::size_of_val(self.grad.as_slice())
     }
 
-    /// The rows of `entries` (in crack order), each point's entries in
-    /// that order (a counting sort), over `nq` points.
-    fn of_entries(entries: &[Unsorted], nq: usize) -> Self {
-        let points: Vec<u32> = entries.iter().map(|e| e.0).collect();
-        let offsets = offsets_by_key(&points, nq);
-        let (mut code, mut entry) = (vec![0u32; entries.len()], vec![0u32; entries.len()]);
+    /// The rows of the crack-major entries of `cracks` (each point's
+    /// entries in crack order: a counting sort), over `nq` points.
+    fn of_cracks(
+        e_offsets: &[u32],
+        e_point: &[u32],
+        e_grad: &[SVector<f64, D>],
+        cracks: std::ops::Range<usize>,
+        q: &crate::quadrature::Quadrature<D>,
+    ) -> Self {
+        let nq = q.len();
+        let (first, last) = (e_offsets[cracks.start] as usize, e_offsets[cracks.end] as usize);
+        let offsets = offsets_by_key(&e_point[first..last], nq);
+        let added = last - first;
+        let (mut crack, mut grad) = (vec![0u32; added], vec![SVector::<f64, D>::zeros(); added]);
         let mut fill = offsets.clone();
-        for &(qi, c, e) in entries {
-            let at = fill[qi as usize] as usize;
-            code[at] = c;
-            entry[at] = e;
-            fill[qi as usize] += 1;
+        for c in cracks {
+            for k in e_offsets[c] as usize..e_offsets[c + 1] as usize {
+                let qi = e_point[k] as usize;
+                let at = fill[qi] as usize;
+                crack[at] = c as u32;
+                grad[at] = e_grad[k] / q.weight[qi];
+                fill[qi] += 1;
+            }
         }
-        PointRows { offsets, code, entry }
+        PointRows { offsets, crack, grad }
     }
 
     /// Each point's entries of `a` then those of `b`, over `nq` points.
@@ -181,37 +164,37 @@ impl PointRows {
             .map(|i| a.offsets.get(i).copied().unwrap_or(0) + b.offsets.get(i).copied().unwrap_or(0))
             .collect();
         let total = offsets[nq] as usize;
-        let mut code_out = vec![0u32; total];
-        let mut entry_out = vec![0u32; total];
+        let mut crack_out = vec![0u32; total];
+        let mut grad_out = vec![SVector::<f64, D>::zeros(); total];
         // Disjoint output blocks of BLOCK points each.
         const BLOCK: usize = 1024;
         let mut blocks = Vec::with_capacity(nq.div_ceil(BLOCK));
-        let (mut rest_c, mut rest_e) = (code_out.as_mut_slice(), entry_out.as_mut_slice());
+        let (mut rest_c, mut rest_g) = (crack_out.as_mut_slice(), grad_out.as_mut_slice());
         for start in (0..nq).step_by(BLOCK) {
             let end = (start + BLOCK).min(nq);
             let len = (offsets[end] - offsets[start]) as usize;
             let (hc, tc) = std::mem::take(&mut rest_c).split_at_mut(len);
-            let (he, te) = std::mem::take(&mut rest_e).split_at_mut(len);
-            blocks.push((start..end, hc, he));
+            let (hg, tg) = std::mem::take(&mut rest_g).split_at_mut(len);
+            blocks.push((start..end, hc, hg));
             rest_c = tc;
-            rest_e = te;
+            rest_g = tg;
         }
-        blocks.into_par_iter().for_each(|(points, out_c, out_e)| {
+        blocks.into_par_iter().for_each(|(points, out_c, out_g)| {
             let mut at = 0;
             for p in points {
                 for rows in [a, b] {
                     let r = rows.range(p);
                     let len = r.len();
-                    out_c[at..at + len].copy_from_slice(&rows.code[r.clone()]);
-                    out_e[at..at + len].copy_from_slice(&rows.entry[r]);
+                    out_c[at..at + len].copy_from_slice(&rows.crack[r.clone()]);
+                    out_g[at..at + len].copy_from_slice(&rows.grad[r]);
                     at += len;
                 }
             }
         });
         PointRows {
             offsets,
-            code: code_out,
-            entry: entry_out,
+            crack: crack_out,
+            grad: grad_out,
         }
     }
 }
@@ -260,43 +243,31 @@ impl<const D: usize> Enrichment<D> {
         }
         let q = &model.quadrature;
         let t = &q.by_particle;
-        // Crack-major: the signs along the particle's particle-major row;
-        // point-major: the same entries with the particle's place in each
-        // point's standard row.
+        // Crack-major: the particle's particle-major row with signs.
         if self.crack_offsets.is_empty() {
             self.crack_offsets.push(0);
         }
-        assert!(
-            nc < NEGATIVE as usize,
-            "{nc} enrichments: more than a point-major code holds"
-        );
-        let mut fresh = Vec::new();
-        for (c, crack) in cracks.list.iter().enumerate().skip(self.cracks) {
-            let i = crack.particle as usize;
+        for c in &cracks.list[self.cracks..] {
+            let i = c.particle as usize;
             let mut psi_volume = 0.0;
             for k in t.range(i) {
                 let qi = t.index[k];
-                let psi = crack.psi(&q.position[qi as usize]);
-                let at = q
-                    .rows
-                    .range(qi as usize)
-                    .find(|&r| q.rows.index[r] as usize == i)
-                    .expect("the particle-major rows are the transpose of the point-major rows");
-                psi_volume += psi * q.weight[qi as usize] * q.values[at];
-                let negative = psi < 0.0;
-                self.crack_psi.push(if negative { -1 } else { 1 });
-                let code = c as u32 | if negative { NEGATIVE } else { 0 };
-                fresh.push((qi, code, at as u32));
+                let psi = c.psi(&q.position[qi as usize]);
+                self.crack_point.push(qi);
+                self.crack_grad.push(t.grad[k] * psi);
+                let row = q.rows.range(qi as usize);
+                if let Some(at) = row.clone().find(|&r| q.rows.index[r] as usize == i) {
+                    psi_volume += psi * q.weight[qi as usize] * q.values[at];
+                }
             }
-            self.crack_offsets.push(self.crack_psi.len() as u32);
-            self.crack_particle.push(i as u32);
+            self.crack_offsets.push(self.crack_point.len() as u32);
             // Row-sum masses: m_I = rho V_I, so rho = m_I / V_I.
             self.momentum_mass
                 .push(psi_volume * model.particles.mass[i] / model.particles.volume[i]);
         }
         let old = self.cracks;
         self.cracks = nc;
-        self.merge_point_major(&fresh, q.len());
+        self.merge_point_major(q, old);
         // Shape-function rows of the new cohesive points (the points do not move).
         if self.mls_offsets.is_empty() {
             self.mls_offsets.push(0);
@@ -411,13 +382,20 @@ impl<const D: usize> Enrichment<D> {
         self.jump_by_crack_offsets = by_crack;
     }
 
-    /// Point-major rows: the entries of the cracks appended since the last
-    /// update (`fresh`, in crack order) go into `recent` (after its own),
-    /// and `recent` into `point` once it holds an eighth of `point`'s
-    /// entries. Either way each point's entries, `point`'s then
-    /// `recent`'s, are those of a counting sort of all entries by point.
-    fn merge_point_major(&mut self, fresh: &[Unsorted], nq: usize) {
-        let fresh = PointRows::of_entries(fresh, nq);
+    /// Point-major rows: the entries of the cracks from `old` on, which
+    /// only were appended, go into `recent` (after its own), and `recent`
+    /// into `point` once it holds an eighth of `point`'s entries. Either
+    /// way each point's entries, `point`'s then `recent`'s, are those of a
+    /// counting sort of all entries by point, bitwise.
+    fn merge_point_major(&mut self, q: &crate::quadrature::Quadrature<D>, old: usize) {
+        let nq = q.len();
+        let fresh = PointRows::of_cracks(
+            &self.crack_offsets,
+            &self.crack_point,
+            &self.crack_grad,
+            old..self.cracks,
+            q,
+        );
         self.recent = PointRows::merged(&self.recent, &fresh, nq);
         if 8 * self.recent.len() > self.point.len() {
             self.point = PointRows::merged(&self.point, &self.recent, nq);
@@ -425,51 +403,11 @@ impl<const D: usize> Enrichment<D> {
         }
     }
 
-    /// Point-major codes of point `q` (cracks ascending, with their signs)
-    /// and the standard entries they scale.
-    pub fn point_codes(&self, q: usize) -> impl Iterator<Item = (u32, u32)> + '_ {
+    /// Point-major entries of point `q`: cracks ascending, with `psi grad N`.
+    pub fn point_entries(&self, q: usize) -> impl Iterator<Item = (u32, &SVector<f64, D>)> + '_ {
         [&self.point, &self.recent]
             .into_iter()
-            .flat_map(move |rows| rows.range(q).map(move |k| (rows.code[k], rows.entry[k])))
-    }
-
-    /// Point-major entries of point `q`: cracks ascending, with
-    /// `psi grad N` (the standard row's gradient with the sign).
-    pub fn point_entries<'a>(
-        &'a self,
-        quadrature: &'a Quadrature<D>,
-        q: usize,
-    ) -> impl Iterator<Item = (u32, SVector<f64, D>)> + 'a {
-        self.point_codes(q).map(move |(code, entry)| {
-            let (c, psi) = decode(code);
-            (c as u32, quadrature.rows.grad[entry as usize] * psi)
-        })
-    }
-
-    /// Crack-major entries of enrichment `c`: each point of its particle's
-    /// particle-major row with `psi V_q grad N_I(X_q)`.
-    pub fn crack_entries<'a>(
-        &'a self,
-        quadrature: &'a Quadrature<D>,
-        c: usize,
-    ) -> impl Iterator<Item = (usize, SVector<f64, D>)> + 'a {
-        let t = &quadrature.by_particle;
-        let signs = &self.crack_psi[self.crack_offsets[c] as usize..self.crack_offsets[c + 1] as usize];
-        t.range(self.crack_particle[c] as usize)
-            .zip(signs)
-            .map(move |(k, &psi)| (t.index[k] as usize, t.grad[k] * f64::from(psi)))
-    }
-
-    /// `sum_q P_q psi_c V_q grad N_I(X_q)` of enrichment `c` (its particle
-    /// `I`), gathered over the crack-major entries in their order: the
-    /// enriched internal force with the opposite sign.
-    #[inline]
-    pub fn gathered_force(&self, quadrature: &Quadrature<D>, pk1: &[SMatrix<f64, D, D>], c: usize) -> SVector<f64, D> {
-        let mut acc = SVector::<f64, D>::zeros();
-        for (q, g) in self.crack_entries(quadrature, c) {
-            acc += pk1[q] * g;
-        }
-        acc
+            .flat_map(move |rows| rows.range(q).map(move |k| (rows.crack[k], &rows.grad[k])))
     }
 
     /// Bytes the point-major rows hold.
@@ -487,17 +425,13 @@ impl<const D: usize> Enrichment<D> {
         }
     }
 
-    /// Enriched part of the displacement gradient at point `q`,
-    /// `sum_c u~_c (x) psi_c grad N_I` with `grad N_I` from the point's
-    /// standard row in `quadrature`.
+    /// Enriched part of the displacement gradient at point `q`.
     #[inline]
-    pub fn gradient(&self, quadrature: &Quadrature<D>, u: &[SVector<f64, D>], q: usize) -> SMatrix<f64, D, D> {
-        let mut h = SMatrix::<f64, D, D>::zeros();
-        let grad = &quadrature.rows.grad;
+    pub fn gradient(&self, u: &[SVector<f64, D>], q: usize) -> nalgebra::SMatrix<f64, D, D> {
+        let mut h = nalgebra::SMatrix::<f64, D, D>::zeros();
         for rows in [&self.point, &self.recent] {
             for k in rows.range(q) {
-                let (c, psi) = decode(rows.code[k]);
-                h += u[c] * (grad[rows.entry[k] as usize] * psi).transpose();
+                h += u[rows.crack[k] as usize] * rows.grad[k].transpose();
             }
         }
         h
@@ -516,7 +450,7 @@ impl<const D: usize> Enrichment<D> {
 
 #[cfg(test)]
 mod tests {
-    use super::{decode, offsets_by_key, Enrichment, PointRows, NEGATIVE};
+    use super::{offsets_by_key, Enrichment, PointRows};
     use crate::crack::{insert, CrackKind, Cracks};
     use crate::mls::{self, MlsRow};
     use crate::model::Model;
@@ -676,7 +610,7 @@ mod tests {
                 let x = q.position[qi];
                 let psi = crack.psi(&x);
                 momentum += DENSITY * q.weight[qi] * psi * shape_value(&model, &x, i);
-                let h = e.gradient(q, &u, qi);
+                let h = e.gradient(&u, qi);
                 if (x - crack.point).dot(&crack.normal).abs() < off_line {
                     continue;
                 }
@@ -750,10 +684,10 @@ mod tests {
             // and all (it does not rebuild them).
             let entries = |e: &Enrichment<2>| {
                 (
-                    e.point.code.clone(),
-                    e.point.entry.clone(),
-                    e.recent.code.clone(),
-                    e.recent.entry.clone(),
+                    e.point.crack.clone(),
+                    e.point.grad.clone(),
+                    e.recent.crack.clone(),
+                    e.recent.grad.clone(),
                 )
             };
             let before = entries(&e);
@@ -770,7 +704,7 @@ mod tests {
             }
             assert_eq!(e.point_bytes(), e.point.bytes() + e.recent.bytes());
             for qi in 0..model.quadrature.len() {
-                let ids: Vec<u32> = e.point_codes(qi).map(|(code, _)| code & !NEGATIVE).collect();
+                let ids: Vec<u32> = e.point_entries(qi).map(|(c, _)| c).collect();
                 assert!(ids.windows(2).all(|w| w[0] < w[1]), "point {qi}: cracks {ids:?}");
             }
             previous.push(cracks.clone());
@@ -811,18 +745,9 @@ mod tests {
         assert!(split == joined);
         assert!(joined == split);
         let mut other = joined.clone();
-        let k = other.point.entry.len() - 1;
-        other.point.entry[k] += 1;
-        assert!(split != other, "a point-major entry's standard entry differs");
-        let mut other = joined.clone();
-        other.point.code[k] ^= NEGATIVE;
-        assert!(split != other, "a point-major entry's sign differs");
-        let mut other = split.clone();
-        other.crack_psi[0] = -other.crack_psi[0];
-        assert!(split != other, "a crack-major sign differs");
-        let mut other = split.clone();
-        other.crack_particle[0] += 1;
-        assert!(split != other, "an enrichment's particle differs");
+        let k = other.point.grad.len() - 1;
+        other.point.grad[k].x += 1.0;
+        assert!(split != other, "a point-major entry differs");
         let mut other = split.clone();
         other.jump_coef[0] *= 2.0;
         assert!(split != other, "a jump coefficient differs");
@@ -837,9 +762,8 @@ mod tests {
     /// The crack-major jump rows hold each cohesive point's entries of
     /// that crack, in point order, with the point's weight times its jump
     /// coefficient; the crack-major force rows hold each crack's points
-    /// (its particle's) with `psi V_q grad N`, `psi` the crack's side of
-    /// the point, and the point-major rows the same without the weight,
-    /// bitwise (`psi = +-1`), and no other entries.
+    /// with `psi V_q grad N`, and the point-major rows the same divided by
+    /// the point's weight.
     #[test]
     fn crack_major_rows_are_the_point_major_rows_regrouped() {
         let model = plate();
@@ -864,38 +788,18 @@ mod tests {
         assert_eq!(by_crack, by_point);
         let q = &model.quadrature;
         let mut from_cracks = 0;
-        let mut negative = 0;
-        for (c, crack) in cracks.list.iter().enumerate() {
-            let i = crack.particle as usize;
-            assert_eq!(e.crack_particle[c] as usize, i);
-            let points: Vec<usize> = q.by_particle.row(i).0.iter().map(|&p| p as usize).collect();
-            let entries: Vec<(usize, Vector2<f64>)> = e.crack_entries(q, c).collect();
-            assert_eq!(entries.iter().map(|&(p, _)| p).collect::<Vec<_>>(), points, "crack {c}");
-            for (k, (qi, g)) in entries.into_iter().enumerate() {
-                let psi = crack.psi(&q.position[qi]);
-                assert_eq!(g, q.by_particle.grad[q.by_particle.range(i).start + k] * psi);
-                let (_, pg) = e
-                    .point_entries(q, qi)
+        for c in 0..nc {
+            for k in e.crack_offsets[c] as usize..e.crack_offsets[c + 1] as usize {
+                let qi = e.crack_point[k] as usize;
+                let (_, g) = e
+                    .point_entries(qi)
                     .find(|&(cc, _)| cc as usize == c)
                     .expect("the point-major entry of a crack-major one");
-                assert_eq!(pg * q.weight[qi], g, "crack {c}, point {qi}");
-                negative += usize::from(psi < 0.0);
+                assert!((g * q.weight[qi] - e.crack_grad[k]).norm() <= 1e-12 * e.crack_grad[k].norm());
                 from_cracks += 1;
             }
         }
-        assert!(
-            negative > 0 && negative < from_cracks,
-            "{negative} of {from_cracks} on the negative side"
-        );
-        // Each point-major entry names its crack's particle in the point's row.
-        for qi in 0..q.len() {
-            for (code, entry) in e.point_codes(qi) {
-                let (c, _) = decode(code);
-                assert!(q.rows.range(qi).contains(&(entry as usize)));
-                assert_eq!(q.rows.index[entry as usize], cracks.list[c].particle);
-            }
-        }
-        let point_major: usize = (0..q.len()).map(|qi| e.point_codes(qi).count()).sum();
+        let point_major: usize = (0..q.len()).map(|qi| e.point_entries(qi).count()).sum();
         assert_eq!(from_cracks, point_major);
     }
 
@@ -910,28 +814,28 @@ mod tests {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 33) % k
         };
-        let mut rows = |tag: u32| {
+        let mut rows = |tag: f64| {
             let counts: Vec<u32> = (0..nq).map(|_| next(4) as u32).collect();
             let mut offsets = vec![0u32];
-            let (mut code, mut entry) = (Vec::new(), Vec::new());
+            let (mut crack, mut grad) = (Vec::new(), Vec::new());
             for (q, &n) in counts.iter().enumerate() {
                 for k in 0..n {
-                    code.push(next(1000) as u32);
-                    entry.push(tag + 10 * q as u32 + k);
+                    crack.push(next(1000) as u32);
+                    grad.push(Vector2::new(q as f64, tag + k as f64));
                 }
-                offsets.push(code.len() as u32);
+                offsets.push(crack.len() as u32);
             }
-            PointRows { offsets, code, entry }
+            PointRows::<2> { offsets, crack, grad }
         };
-        let (a, b) = (rows(0), rows(100_000));
+        let (a, b) = (rows(0.0), rows(100.0));
         let m = PointRows::merged(&a, &b, nq);
         assert_eq!(m.len(), a.len() + b.len());
         for q in 0..nq {
-            let expected: Vec<(u32, u32)> = [&a, &b]
+            let expected: Vec<(u32, Vector2<f64>)> = [&a, &b]
                 .iter()
-                .flat_map(|r| r.range(q).map(move |k| (r.code[k], r.entry[k])))
+                .flat_map(|r| r.range(q).map(move |k| (r.crack[k], r.grad[k])))
                 .collect();
-            let got: Vec<(u32, u32)> = m.range(q).map(|k| (m.code[k], m.entry[k])).collect();
+            let got: Vec<(u32, Vector2<f64>)> = m.range(q).map(|k| (m.crack[k], m.grad[k])).collect();
             assert_eq!(got, expected, "point {q}");
         }
         // With empty rows on either side, the other's entries.
@@ -943,19 +847,18 @@ mod tests {
     fn offsets_by_key_and_empty_rows() {
         assert_eq!(offsets_by_key(&[2, 0, 2, 3, 0, 2], 5), vec![0, 2, 2, 5, 6, 6]);
         assert_eq!(offsets_by_key(&[], 2), vec![0, 0, 0]);
-        let rows = PointRows::default();
+        let rows = PointRows::<2>::default();
         assert_eq!(rows.range(3), 0..0);
         assert!(rows.is_empty());
         assert_eq!((rows.len(), rows.bytes()), (0, 0));
-        let rows = PointRows {
+        let rows = PointRows::<2> {
             offsets: vec![0, 0, 2, 3],
-            code: vec![4, 7 | NEGATIVE, 1],
-            entry: vec![0; 3],
+            crack: vec![4, 7, 1],
+            grad: vec![Vector2::zeros(); 3],
         };
-        assert_eq!((decode(rows.code[0]), decode(rows.code[1])), ((4, 1.0), (7, -1.0)));
         assert_eq!((rows.range(0), rows.range(1), rows.range(2)), (0..0, 0..2, 2..3));
         assert_eq!(rows.len(), 3);
         assert!(!rows.is_empty());
-        assert_eq!(rows.bytes(), 4 * 4 + 3 * 4 + 3 * 4);
+        assert_eq!(rows.bytes(), 4 * 4 + 3 * 4 + 3 * 16);
     }
 }

@@ -15,15 +15,6 @@
 //! reached from two blocks (near a cut) is gathered as before. So the
 //! forces do not depend on the blocks, hence not on the thread count.
 
-//!
-//! The enriched forces `sum_q P_q psi_c V_q grad N_I(X_q)` of an enrichment
-//! `c` of particle `I` are scattered the same way, into a second buffer per
-//! block over the enrichments whose particle the block holds whole (their
-//! points are that particle's points): each term is the particle's
-//! standard term with the sign, added in ascending point order, as the
-//! crack-major gather adds it.
-
-use crate::crack::enrichment::{decode, Enrichment};
 use crate::quadrature::Quadrature;
 use nalgebra::{SMatrix, SVector};
 
@@ -46,28 +37,6 @@ pub struct Scatter<const D: usize> {
     /// Entries of the particle-major rows of the shared particles (the
     /// entries the force pass still gathers).
     shared_entries: usize,
-    /// Per enrichment, the block whose enriched buffer holds its whole
-    /// force and its place in that buffer, or [`SHARED`] (its particle is
-    /// shared).
-    crack_owner: Vec<(u32, u32)>,
-    /// The particle of each enrichment placed so far.
-    crack_particle: Vec<u32>,
-    /// Per block, the enriched forces of the enrichments it holds.
-    enriched: Vec<Vec<SVector<f64, D>>>,
-}
-
-/// One block's part of a stress pass's scatter: the first particle of its
-/// force buffer, that buffer, its enriched buffer, and where each
-/// enrichment's force goes.
-pub struct Block<'a, const D: usize> {
-    /// The first particle of `forces`.
-    pub first: usize,
-    /// The forces of the particles `first..first + len`.
-    pub forces: &'a mut [SVector<f64, D>],
-    /// The enriched forces of the block's enrichments.
-    pub enriched: &'a mut [SVector<f64, D>],
-    /// Per enrichment, its block and place (shared by all blocks).
-    pub crack_owner: &'a [(u32, u32)],
 }
 
 impl<const D: usize> Scatter<D> {
@@ -101,83 +70,13 @@ impl<const D: usize> Scatter<D> {
                 }
             })
             .collect();
-        let enriched = vec![Vec::new(); count];
         Scatter {
             chunk,
             first,
             buffers,
             owner,
             shared_entries,
-            crack_owner: Vec::new(),
-            crack_particle: Vec::new(),
-            enriched,
         }
-    }
-
-    /// Places the enrichments of `particles` (the particle of each, in
-    /// order): those appended since the last call go to the block holding
-    /// their particle whole, if one does; a list that is not the last one
-    /// extended places all anew.
-    pub fn place_cracks(&mut self, particles: &[u32]) {
-        if !particles.starts_with(&self.crack_particle) {
-            self.crack_owner.clear();
-            self.crack_particle.clear();
-            self.enriched.iter_mut().for_each(Vec::clear);
-        }
-        for &i in &particles[self.crack_particle.len()..] {
-            let b = self.owner[i as usize];
-            if b == SHARED {
-                self.crack_owner.push((SHARED, 0));
-            } else {
-                let buffer = &mut self.enriched[b as usize];
-                self.crack_owner.push((b, buffer.len() as u32));
-                buffer.push(SVector::zeros());
-            }
-            self.crack_particle.push(i);
-        }
-    }
-
-    /// The blocks' parts, for the stress pass to fill, one block per task.
-    pub fn parts(&mut self) -> Vec<Block<'_, D>> {
-        let owner = self.crack_owner.as_slice();
-        self.first
-            .iter()
-            .zip(self.buffers.iter_mut())
-            .zip(self.enriched.iter_mut())
-            .map(|((&first, forces), enriched)| Block {
-                first,
-                forces,
-                enriched,
-                crack_owner: owner,
-            })
-            .collect()
-    }
-
-    /// The scattered `sum_q P_q psi_c V_q grad N_I(X_q)` of enrichment
-    /// `c`, or `None` where its particle is shared (gather it).
-    #[inline]
-    pub fn enriched_force(&self, c: usize) -> Option<SVector<f64, D>> {
-        match self.crack_owner.get(c) {
-            Some(&(b, at)) if b != SHARED => Some(self.enriched[b as usize][at as usize]),
-            _ => None,
-        }
-    }
-
-    /// Crack-major entries still gathered (of the enrichments of shared
-    /// particles), of the enrichments placed.
-    pub fn shared_crack_entries(&self, q: &Quadrature<D>) -> usize {
-        self.crack_owner
-            .iter()
-            .zip(&self.crack_particle)
-            .filter(|((b, _), _)| *b == SHARED)
-            .map(|(_, &i)| q.by_particle.range(i as usize).len())
-            .sum()
-    }
-
-    /// Bytes of the enriched buffers (each written when zeroed and when
-    /// added to, read once by the enriched force pass).
-    pub fn enriched_bytes(&self) -> usize {
-        self.enriched.iter().map(|b| std::mem::size_of_val(b.as_slice())).sum()
     }
 
     /// Number of blocks.
@@ -188,6 +87,12 @@ impl<const D: usize> Scatter<D> {
     /// Points per block.
     pub fn chunk(&self) -> usize {
         self.chunk
+    }
+
+    /// Per block, the first particle of its buffer, and the buffers (for
+    /// the stress pass to fill, one block per task).
+    pub fn parts(&mut self) -> (&[usize], &mut [Vec<SVector<f64, D>>]) {
+        (&self.first, &mut self.buffers)
     }
 
     /// Entries of the particle-major rows that the force pass still
@@ -222,48 +127,21 @@ impl<const D: usize> Scatter<D> {
     }
 }
 
-impl<const D: usize> Block<'_, D> {
-    /// Zeroes the block's buffers.
-    pub fn zero(&mut self) {
-        self.forces.fill(SVector::zeros());
-        self.enriched.fill(SVector::zeros());
-    }
-}
-
-/// Adds point `point`'s `P V grad N_I` to the particles of its row, in its
-/// block's force buffer (the same product as the particle-major rows
-/// store: `grad N_I * V`, then `P` times it).
+/// Adds point `point`'s `P V grad N_I` to the particles of its row, in a
+/// block's `buffer` that starts at particle `first` (the same product as
+/// the particle-major rows store: `grad N_I * V`, then `P` times it).
 #[inline(always)]
-pub fn add<const D: usize>(block: &mut Block<'_, D>, q: &Quadrature<D>, point: usize, p: &SMatrix<f64, D, D>) {
-    let (index, grad) = q.rows.row(point);
-    let w = q.weight[point];
-    let first = block.first;
-    for (&i, g) in index.iter().zip(grad) {
-        block.forces[i as usize - first] += p * (g * w);
-    }
-}
-
-/// Adds point `point`'s `P psi_c V grad N_I` to the enrichments of its
-/// row that the block holds (the same product as [`add`] with the sign:
-/// the crack-major gather's term).
-#[inline(always)]
-pub fn add_enriched<const D: usize>(
-    block: &mut Block<'_, D>,
-    e: &Enrichment<D>,
+pub fn add<const D: usize>(
+    buffer: &mut [SVector<f64, D>],
+    first: usize,
     q: &Quadrature<D>,
     point: usize,
     p: &SMatrix<f64, D, D>,
 ) {
+    let (index, grad) = q.rows.row(point);
     let w = q.weight[point];
-    for rows in [&e.point, &e.recent] {
-        for k in rows.range(point) {
-            let (c, psi) = decode(rows.code[k]);
-            let (b, at) = block.crack_owner[c];
-            if b != SHARED {
-                let g = q.rows.grad[rows.entry[k] as usize];
-                block.enriched[at as usize] += p * ((g * w) * psi);
-            }
-        }
+    for (&i, g) in index.iter().zip(grad) {
+        buffer[i as usize - first] += p * (g * w);
     }
 }
 
@@ -325,10 +203,11 @@ mod tests {
         let mut sc = Scatter::new(q, n, blocks);
         let chunk = sc.chunk();
         assert_eq!(sc.blocks(), q.len().div_ceil(chunk));
-        for (b, mut block) in sc.parts().into_iter().enumerate() {
-            block.zero();
+        let (first, buffers) = sc.parts();
+        for (b, buffer) in buffers.iter_mut().enumerate() {
+            buffer.fill(SVector::zeros());
             for point in b * chunk..((b + 1) * chunk).min(q.len()) {
-                add(&mut block, q, point, &pk1[point]);
+                add(buffer, first[b], q, point, &pk1[point]);
             }
         }
         for i in 0..n {
@@ -385,136 +264,5 @@ mod tests {
                 );
             }
         }
-    }
-
-    /// The plate of the crack tests (with branching on) with cracks that
-    /// enrich most of its particles (several enrichments on some), and
-    /// their rows.
-    fn cracked_plate() -> (Model<2>, Enrichment<2>) {
-        use crate::crack::test_plate::{crack_at, nearest, origin, plate_with};
-        use crate::crack::{CrackKind, Cracks};
-        use nalgebra::Vector2;
-        // Branching lets a particle hold three enrichments.
-        let initiation = "criterion = \"rankine\"\npropagation = \"tip\"\nbranching_speed = 0.5";
-        let model = plate_with("", initiation, "");
-        let o = origin(&model);
-        let mut cracks = Cracks::<2>::new(model.particles.len());
-        // Pairs of crossing cracks (normals 90 degrees apart, a spacing
-        // apart) along the plate.
-        for k in 0..12 {
-            let k = k as f64;
-            let at = o + Vector2::new(0.1e-3 + 0.15e-3 * k, 0.15e-3 + 0.7e-3 * (0.41 * k).fract());
-            for (turn, shift) in [(0.0, 0.0), (90.0, 1e-4)] {
-                let i = nearest(&model, at + Vector2::new(shift, 0.0), |i| cracks.can_crack(i));
-                let a = (23.0 * k + turn).to_radians();
-                let normal = Vector2::new(a.cos(), a.sin());
-                crack_at(
-                    &model,
-                    &mut cracks,
-                    i,
-                    model.particles.position[i],
-                    normal,
-                    CrackKind::Nucleation,
-                );
-            }
-        }
-        let e = Enrichment::build(&model, &cracks);
-        (model, e)
-    }
-
-    /// The enriched forces of `blocks` blocks, scattered point by point
-    /// with the standard ones, against the crack-major gather, bit for bit;
-    /// returns the enrichments scattered and those gathered.
-    fn check_enriched(model: &Model<2>, e: &Enrichment<2>, blocks: usize) -> (usize, usize) {
-        let q = &model.quadrature;
-        let pk1 = stresses::<2>(q.len());
-        let mut sc = Scatter::new(q, model.particles.len(), blocks);
-        sc.place_cracks(&e.crack_particle);
-        let chunk = sc.chunk();
-        for (b, mut block) in sc.parts().into_iter().enumerate() {
-            // Stale values from an earlier pass are zeroed.
-            block.enriched.fill(SVector::repeat(1.0));
-            block.zero();
-            for point in b * chunk..((b + 1) * chunk).min(q.len()) {
-                add(&mut block, q, point, &pk1[point]);
-                add_enriched(&mut block, e, q, point, &pk1[point]);
-            }
-        }
-        let (mut scattered, mut gathered) = (0, 0);
-        let mut entries = 0;
-        for c in 0..e.cracks {
-            let want = e.gathered_force(q, &pk1, c);
-            let bits = |v: SVector<f64, 2>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            match sc.enriched_force(c) {
-                Some(got) => {
-                    assert_eq!(bits(got), bits(want), "enrichment {c}, {blocks} blocks");
-                    scattered += 1;
-                }
-                None => {
-                    gathered += 1;
-                    entries += q.by_particle.range(e.crack_particle[c] as usize).len();
-                }
-            }
-            // Scattered exactly where the particle is held whole by a block.
-            let whole = sc.owner[e.crack_particle[c] as usize] != SHARED;
-            assert_eq!(sc.enriched_force(c).is_some(), whole, "enrichment {c}");
-        }
-        assert_eq!(sc.shared_crack_entries(q), entries);
-        assert_eq!(sc.enriched_bytes(), scattered * std::mem::size_of::<SVector<f64, 2>>());
-        (scattered, gathered)
-    }
-
-    #[test]
-    fn scattered_enriched_forces_are_bitwise_the_gathered_ones_for_any_blocks() {
-        let (model, e) = cracked_plate();
-        let enriched: std::collections::HashSet<u32> = e.crack_particle.iter().copied().collect();
-        assert!(
-            e.cracks > 100 && enriched.len() < e.cracks,
-            "{} enrichments on {} particles: few, or none with two",
-            e.cracks,
-            enriched.len()
-        );
-        for blocks in [1, 2, 3, 7, 64, 10_000] {
-            let (scattered, gathered) = check_enriched(&model, &e, blocks);
-            assert_eq!(scattered + gathered, e.cracks);
-            if blocks == 1 {
-                assert_eq!(gathered, 0, "one block holds every particle whole");
-            } else if blocks <= 7 {
-                assert!(
-                    scattered > 0 && gathered > 0,
-                    "{blocks} blocks: {scattered} scattered, {gathered} gathered"
-                );
-            } else if blocks >= 10_000 {
-                assert_eq!(scattered, 0, "one point per block");
-            }
-        }
-    }
-
-    /// Enrichments placed as they come (the list extended) are placed as
-    /// the whole list at once; a list that does not extend the last one
-    /// (fewer, or others) is placed anew.
-    #[test]
-    fn enrichments_placed_as_they_come_are_placed_as_at_once() {
-        let (model, e) = cracked_plate();
-        let q = &model.quadrature;
-        let all = &e.crack_particle;
-        let mut once = Scatter::new(q, model.particles.len(), 3);
-        once.place_cracks(all);
-        let mut grown = Scatter::new(q, model.particles.len(), 3);
-        for n in [0, 1, 40, 41, all.len()] {
-            grown.place_cracks(&all[..n]);
-        }
-        let placed = |sc: &Scatter<2>| (sc.crack_owner.clone(), sc.crack_particle.clone(), sc.enriched_bytes());
-        assert_eq!(placed(&grown), placed(&once));
-        grown.place_cracks(&all[..30]);
-        once = Scatter::new(q, model.particles.len(), 3);
-        once.place_cracks(&all[..30]);
-        assert_eq!(placed(&grown), placed(&once), "fewer enrichments");
-        let mut other = all[..30].to_vec();
-        other[5] = other[6];
-        grown.place_cracks(&other);
-        once = Scatter::new(q, model.particles.len(), 3);
-        once.place_cracks(&other);
-        assert_eq!(placed(&grown), placed(&once), "another particle at enrichment 5");
     }
 }

@@ -14,7 +14,7 @@
 //! and every reduction runs over fixed chunks combined in order.
 
 use super::profile::{bytes_of, Profile, Stage};
-use super::scatter::{Block, Scatter};
+use super::scatter::Scatter;
 use super::state::Schedule;
 use super::state::{Energy, State};
 use super::{deterministic_sum, deterministic_vector_sum};
@@ -139,43 +139,34 @@ fn optional_chunks<T: Send>(
     }
 }
 
-/// The blocks of a pass: the scatter's, with each block's part, or
-/// `MIN_LEN` points each and no parts without one.
-fn blocks_of<const D: usize>(scatter: Option<&mut Scatter<D>>) -> (usize, Option<Vec<Block<'_, D>>>) {
+/// The blocks of a stress pass: points per block, the first particle of
+/// each block's buffer, and the buffers (with a fused force scatter).
+type Blocks<'a, const D: usize> = (usize, &'a [usize], Option<&'a mut [Vec<SVector<f64, D>>]>);
+
+/// The blocks of a pass: the scatter's, or `MIN_LEN` points each and no
+/// buffers without one.
+fn blocks_of<const D: usize>(scatter: Option<&mut Scatter<D>>) -> Blocks<'_, D> {
     match scatter {
-        Some(sc) => (sc.chunk(), Some(sc.parts())),
-        None => (MIN_LEN, None),
+        Some(sc) => {
+            let chunk = sc.chunk();
+            let (starts, buffers) = sc.parts();
+            (chunk, starts, Some(buffers))
+        }
+        None => (MIN_LEN, &[], None),
     }
 }
 
-/// Per block, `Some(part)` zeroed for its scatter, or `None` (`pieces` times).
-fn block_parts<const D: usize>(
-    parts: Option<Vec<Block<'_, D>>>,
+/// Per block, `Some(buffer)` zeroed for its scatter, or `None` (`pieces` times).
+fn block_buffers<const D: usize>(
+    buffers: Option<&mut [Vec<SVector<f64, D>>]>,
     pieces: usize,
-) -> impl IndexedParallelIterator<Item = Option<Block<'_, D>>> {
-    match parts {
-        Some(b) => rayon::iter::Either::Left(b.into_par_iter().map(|mut b| {
-            b.zero();
+) -> impl IndexedParallelIterator<Item = Option<&mut Vec<SVector<f64, D>>>> {
+    match buffers {
+        Some(b) => rayon::iter::Either::Left(b.par_iter_mut().map(|b| {
+            b.fill(SVector::zeros());
             Some(b)
         })),
         None => rayon::iter::Either::Right((0..pieces).into_par_iter().map(|_| None)),
-    }
-}
-
-/// Adds point `q`'s internal forces, standard and enriched, into its block's part.
-#[inline(always)]
-fn scatter_point<const D: usize>(
-    block: &mut Option<Block<'_, D>>,
-    enriched: Enriched<'_, D>,
-    quadrature: &crate::quadrature::Quadrature<D>,
-    q: usize,
-    p: &SMatrix<f64, D, D>,
-) {
-    if let Some(block) = block.as_mut() {
-        super::scatter::add(block, quadrature, q, p);
-        if let Some((e, _)) = enriched {
-            super::scatter::add_enriched(block, e, quadrature, q, p);
-        }
     }
 }
 
@@ -245,20 +236,20 @@ fn stress_pass_scattering<const D: usize>(
     let weights = &quadrature.weight;
     let (first, n) = (points.start, points.len());
     debug_assert!(scatter.is_none() || points == (0..pk1.len()));
-    let (chunk, parts) = blocks_of(scatter);
+    let (chunk, starts, buffers) = blocks_of(scatter);
     let pieces = n.div_ceil(chunk);
     pk1[points.clone()]
         .par_chunks_mut(chunk)
         .zip(optional_chunks(cauchy.map(|c| &mut c[points.clone()]), chunk, pieces))
         .zip(optional_chunks(energy.map(|e| &mut e[points.clone()]), chunk, pieces))
-        .zip(block_parts(parts, pieces))
+        .zip(block_buffers(buffers, pieces))
         .enumerate()
-        .for_each(|(b, (((pk1, mut cauchy), mut energy), mut block))| {
+        .for_each(|(b, (((pk1, mut cauchy), mut energy), mut buffer))| {
             for (j, p) in pk1.iter_mut().enumerate() {
                 let q = first + b * chunk + j;
                 let mut h = displacement_gradient(model, u, q);
                 if let Some((e, ue)) = enriched {
-                    h += e.gradient(&model.quadrature, ue, q);
+                    h += e.gradient(ue, q);
                 }
                 let scale = model.stiffness_at(q);
                 let keep = (1.0 - damage[q]) * scale;
@@ -280,7 +271,9 @@ fn stress_pass_scattering<const D: usize>(
                 if let Some(c) = cauchy.as_deref_mut() {
                     c[j] = *p * f.transpose() / determinant(&f);
                 }
-                scatter_point(&mut block, enriched, quadrature, q, p);
+                if let Some(buffer) = buffer.as_deref_mut() {
+                    super::scatter::add(buffer, starts[b], quadrature, q, p);
+                }
             }
         });
 }
@@ -570,8 +563,8 @@ where
         let e = &self.enrichment;
         for (c, crack) in cracks.list.iter().enumerate().skip(from) {
             if crack.kind != crate::crack::CrackKind::Notch {
-                for (q, _) in e.crack_entries(&self.model.quadrature, c) {
-                    self.frozen[q] = true;
+                for k in e.crack_offsets[c] as usize..e.crack_offsets[c + 1] as usize {
+                    self.frozen[e.crack_point[k] as usize] = true;
                 }
             }
         }
@@ -692,7 +685,7 @@ where
             + 2 * bytes_of(&self.work.pk1)
             + bytes_of(&model.stiffness);
         if let Some((_, sc)) = &self.scatter {
-            b += 2 * (sc.buffer_bytes() + sc.enriched_bytes()) + bytes_of(&q.weight);
+            b += 2 * sc.buffer_bytes() + bytes_of(&q.weight);
         }
         if !s.cracks.list.is_empty() {
             let e = &self.enrichment;
@@ -737,10 +730,7 @@ where
         };
         let point_eps0 = model.fracture.as_ref().map_or(&[][..], |f| f.point_eps0.as_slice());
         let frozen = &self.frozen;
-        let scatter = self.scatter.as_mut().map(|(_, sc)| {
-            sc.place_cracks(&self.enrichment.crack_particle);
-            sc
-        });
+        let scatter = self.scatter.as_mut().map(|(_, sc)| sc);
         let Some(law) = mazars else {
             let energies = self.keep_energies.then_some(self.point_energies.as_mut_slice());
             let outputs = (self.work.pk1.as_mut_slice(), cauchy, energies);
@@ -767,7 +757,7 @@ where
         let (want_cauchy, want_strain) = self.wants;
         let first = points.start;
         let r = points;
-        let (chunk, parts) = blocks_of(scatter);
+        let (chunk, starts, buffers) = blocks_of(scatter);
         let pieces = r.len().div_ceil(chunk);
         self.work.pk1[r.clone()]
             .par_chunks_mut(chunk)
@@ -778,15 +768,15 @@ where
             .zip(s.damage_work[r.clone()].par_chunks_mut(chunk))
             .zip(s.damage_driving[r.clone()].par_chunks_mut(chunk))
             .zip(self.point_energies[r.clone()].par_chunks_mut(chunk))
-            .zip(block_parts(parts, pieces))
+            .zip(block_buffers(buffers, pieces))
             .enumerate()
             .for_each(
-                |(b, ((((((((pk1, cauchy), strain), damage), kappa), work), driving), energies), mut block))| {
+                |(b, ((((((((pk1, cauchy), strain), damage), kappa), work), driving), energies), mut buffer))| {
                     for j in 0..pk1.len() {
                         let q = first + b * chunk + j;
                         let mut h = displacement_gradient(model, u, q);
                         if let Some((en, ue)) = enriched {
-                            h += en.gradient(&model.quadrature, ue, q);
+                            h += en.gradient(ue, q);
                         }
                         let e = green_lagrange(&h);
                         let law = Mazars {
@@ -818,7 +808,9 @@ where
                         if want_strain {
                             strain[j] = e;
                         }
-                        scatter_point(&mut block, enriched, quadrature, q, &p);
+                        if let Some(buffer) = buffer.as_deref_mut() {
+                            super::scatter::add(buffer, starts[b], quadrature, q, &p);
+                        }
                     }
                 },
             );
@@ -1036,10 +1028,11 @@ where
             .enumerate()
             .for_each(|(j, (f, v))| {
                 let k = first + j;
-                *f = -match scatter.and_then(|sc| sc.enriched_force(k)) {
-                    Some(scattered) => scattered,
-                    None => e.gathered_force(&model.quadrature, pk1, k),
-                };
+                let mut acc = SVector::<f64, D>::zeros();
+                for j in e.crack_offsets[k] as usize..e.crack_offsets[k + 1] as usize {
+                    acc += pk1[e.crack_point[j] as usize] * e.crack_grad[j];
+                }
+                *f = -acc;
                 if let Some(law) = per_point {
                     for j in e.jump_by_crack_offsets[k] as usize..e.jump_by_crack_offsets[k + 1] as usize {
                         *f -= law[e.jump_by_crack_point[j] as usize].1 * e.jump_by_crack_coef[j];
@@ -1049,17 +1042,9 @@ where
                     *v += *f * (half / mass[list[k].particle as usize]);
                 }
             });
-        // The scattered enriched forces, and the crack-major signs and the
-        // particle-major rows they scale where they are gathered.
-        let (gathered, scattered) = match scatter {
-            Some(sc) => (sc.shared_crack_entries(&model.quadrature), sc.enriched_bytes()),
-            None => (e.crack_psi.len(), 0),
-        };
-        let entry = std::mem::size_of::<u32>() + std::mem::size_of::<SVector<f64, D>>() + 1;
         let bytes = bytes_of(&e.crack_offsets)
-            + bytes_of(&e.crack_particle)
-            + scattered
-            + gathered * entry
+            + bytes_of(&e.crack_point)
+            + bytes_of(&e.crack_grad)
             + bytes_of(&e.jump_by_crack_offsets)
             + bytes_of(&e.jump_by_crack_point)
             + bytes_of(&e.jump_by_crack_coef)
@@ -1197,7 +1182,7 @@ where
                     None => {
                         let mut h = displacement_gradient(model, u, q);
                         if let Some((e, ue)) = en {
-                            h += e.gradient(&model.quadrature, ue, q);
+                            h += e.gradient(ue, q);
                         }
                         let f = SMatrix::<f64, D, D>::identity() + h;
                         pk1[q] * f.transpose() / determinant(&f)
@@ -1298,7 +1283,7 @@ where
     {
         let mut h = displacement_gradient(self.model, &s.u, q);
         if !s.cracks.list.is_empty() {
-            h += self.enrichment.gradient(&self.model.quadrature, &s.cracks.u, q);
+            h += self.enrichment.gradient(&s.cracks.u, q);
         }
         h
     }
