@@ -627,7 +627,16 @@ where
         let part = cpm::par::Partition::new(model, comm.size());
         print_decomposition(&part.loads(model), rayon::current_num_threads());
     }
-    let result = cpm::run::run_on_ranks(case, model, p, out, resume, Some(&stop), &mut on_progress, comm);
+    let go = || cpm::run::run_on_ranks(case, model, p, out, resume, Some(&stop), &mut on_progress, comm);
+    // Without MPI, the run itself on a worker of the pool: its parallel
+    // passes then start from inside the pool, with no wake-up of a worker
+    // and sleep of this thread for each (on one thread, all of it runs on
+    // that worker). Under MPI the calls stay on the main thread.
+    let result = if COMM.get().is_none() {
+        rayon::scope(|_| go())
+    } else {
+        go()
+    };
     bar.finish_and_clear();
     let s = result.map_err(|e| match e {
         cpm::run::RunError::Interrupted { .. } => Failure::Interrupted(format!("stopped: {e}")),
