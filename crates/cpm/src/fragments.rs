@@ -716,7 +716,7 @@ mod cut_tests {
 
 #[cfg(test)]
 mod tests {
-    use super::{angular_span, identify, median, Fragment, Fragmentation, Labels, SizeFits, BROKEN_DAMAGE};
+    use super::{angular_span, identify, median, sides, Fragment, Fragmentation, Labels, SizeFits, BROKEN_DAMAGE};
     use crate::crack::test_plate::{nearest, origin, plate, plate_with};
     use crate::crack::{insert, seed_notches, CrackKind};
     use crate::solver::State;
@@ -1100,5 +1100,126 @@ mod tests {
             one.damage[t.index[k] as usize] = 1.0;
         }
         assert_eq!(identify(&model, &one).fragments.len(), 1);
+    }
+
+    /// What `sides` makes of each particle, with every displacement and
+    /// velocity, standard and enriched, nonzero: an unenriched particle
+    /// whole at `x + u`, `v`; a particle with one enrichment as two halves
+    /// at `x +- u~`, `v +- v~`, the `+` half to the particle's own fragment
+    /// if it lies on the normal's side, else to the nearest particle in its
+    /// support on that side (the lowest index on ties), and the `-` half
+    /// likewise; a particle with two enrichments (crossing cracks, with
+    /// branching on) whole at `x + u + sum psi u~`, `v + sum psi v~`.
+    #[test]
+    fn sides_of_particles_with_none_one_and_two_enrichments() {
+        let initiation = "criterion = \"rankine\"\npropagation = \"tip\"\nbranching_speed = 0.5";
+        let model = plate_with("", initiation, "");
+        let o = origin(&model);
+        let pos = &model.particles.position;
+        let mut state = State::initial(&model);
+        for (at, normal) in [((1.0e-3, 0.5e-3), (1.0, 0.0)), ((1.1e-3, 0.5e-3), (0.0, 1.0))] {
+            let p = nearest(&model, o + Vector2::new(at.0, at.1), |i| state.cracks.can_crack(i));
+            let n = Vector2::new(normal.0, normal.1);
+            insert(
+                &model,
+                &mut state.cracks,
+                p,
+                pos[p],
+                n,
+                0.0,
+                CrackKind::Nucleation,
+                3e8,
+                100.0,
+                Vector2::zeros(),
+            );
+        }
+        let n = model.particles.len();
+        for i in 0..n {
+            let t = i as f64;
+            state.u[i] = Vector2::new(1e-7 * (0.3 * t).sin(), 2e-7 + 1e-9 * t);
+            state.v[i] = Vector2::new(0.3 + 1e-3 * t, -0.1 * (0.7 * t).cos());
+        }
+        let c = &mut state.cracks;
+        for k in 0..c.list.len() {
+            let t = k as f64;
+            c.u[k] = Vector2::new(3e-7 + 1e-9 * t, -1e-7 * (0.9 * t).cos());
+            c.v[k] = Vector2::new(0.2 + 1e-2 * (1.3 * t).sin(), 0.05 - 1e-3 * t);
+        }
+        // Labels that name the particles, so that each half's fragment
+        // names the particle it went to.
+        let of_particle: Vec<usize> = (0..n).collect();
+        let out = sides(&model, &state, &of_particle);
+        let c = &state.cracks;
+        let (offsets, ids) = c.by_particle();
+        let (mut at, mut counts, mut counts_by_way) = (0, [0usize; 3], [0usize; 3]);
+        for i in 0..n {
+            let own: Vec<usize> = ids[offsets[i] as usize..offsets[i + 1] as usize]
+                .iter()
+                .map(|&k| k as usize)
+                .collect();
+            let (x, v, m) = (pos[i] + state.u[i], state.v[i], model.particles.mass[i]);
+            counts[own.len().min(2)] += 1;
+            if own.len() == 1 {
+                let k = own[0];
+                let crack = &c.list[k];
+                let side = |j: usize| (pos[j] - crack.point).dot(&crack.normal);
+                let tol = 1e-6 * model.spacing;
+                let dist = |j: usize| (pos[j] - pos[i]).norm();
+                // Half `s` went to `j`: the particle itself on that side,
+                // else the nearest in its support on that side (by a scan
+                // of all), else (none in the support) a particle on that
+                // side beyond it that the cell list offered, or itself.
+                let check = |s: f64, j: usize| {
+                    if side(i) * s > tol {
+                        return j == i;
+                    }
+                    let h = model.particles.support[i];
+                    let nearest = (0..n)
+                        .filter(|&j| dist(j) <= h && side(j) * s > tol)
+                        .min_by(|&a, &b| dist(a).total_cmp(&dist(b)).then(a.cmp(&b)));
+                    match nearest {
+                        Some(w) => j == w,
+                        None => j == i || (side(j) * s > tol && dist(j) > h),
+                    }
+                };
+                let (plus, minus) = (out[at], out[at + 1]);
+                at += 2;
+                assert_eq!(
+                    (plus.1, plus.2, plus.3),
+                    (0.5 * m, x + c.u[k], v + c.v[k]),
+                    "particle {i}'s + half"
+                );
+                assert_eq!(
+                    (minus.1, minus.2, minus.3),
+                    (0.5 * m, x - c.u[k], v - c.v[k]),
+                    "particle {i}'s - half"
+                );
+                assert!(
+                    check(1.0, plus.0) && check(-1.0, minus.0),
+                    "particle {i}'s halves went to {} and {}",
+                    plus.0,
+                    minus.0
+                );
+                counts_by_way[usize::from(plus.0 != i) + usize::from(minus.0 != i)] += 1;
+            } else {
+                let (mut xs, mut vs) = (x, v);
+                for &k in &own {
+                    let psi = c.list[k].psi(&pos[i]);
+                    xs += c.u[k] * psi;
+                    vs += c.v[k] * psi;
+                }
+                assert_eq!(out[at], (i, m, xs, vs), "particle {i} with {} enrichments", own.len());
+                at += 1;
+            }
+        }
+        assert_eq!(at, out.len());
+        assert!(
+            counts[1] > 10 && counts[2] > 0,
+            "particles with none, one and two or more enrichments: {counts:?}"
+        );
+        assert!(
+            counts_by_way[1] > 0,
+            "once-enriched particles with one half elsewhere: {counts_by_way:?}"
+        );
     }
 }
