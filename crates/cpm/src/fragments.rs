@@ -1222,4 +1222,40 @@ mod tests {
             "once-enriched particles with one half elsewhere: {counts_by_way:?}"
         );
     }
+
+    /// On an annulus a fragment's arc length is its angular span about the
+    /// ring's centre times the mean radius: the whole ring, centred away
+    /// from the origin, spans its mean circumference less the gap between
+    /// neighbouring particles (under a spacing at the inner radius).
+    #[test]
+    fn an_uncracked_ring_spans_its_mean_circumference() {
+        let text = r#"
+name = "ring"
+[geometry]
+shape = "annulus"
+center = [5e-3, -3e-3]
+inner_radius = 0.8e-3
+outer_radius = 1.0e-3
+[discretization]
+spacing = 0.1e-3
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.25
+plane = "stress"
+[time]
+end = 1e-7
+"#;
+        let case = crate::Case::from_text("ring.toml", text, &[]).expect("a valid case");
+        let model: crate::Model<2> = crate::build(&case).expect("a model");
+        let f = identify(&model, &State::initial(&model));
+        assert_eq!(f.fragments.len(), 1);
+        let arc = f.fragments[0].arc_length.expect("an annulus has arc lengths");
+        let (r, gap) = (0.9e-3, 0.1e-3 * 0.9 / 0.8);
+        let circumference = TAU * r;
+        assert!(
+            arc < circumference && arc > circumference - gap,
+            "arc {arc:e} m against the mean circumference {circumference:e} m"
+        );
+    }
 }
