@@ -639,6 +639,21 @@ mod fit_tests {
         assert!(g.rayleigh_ks > 0.1, "a shape-5 sample is not Rayleigh: {g:?}");
         assert!(SizeFits::of(&[1.0, 2.0]).is_none());
     }
+
+    /// The KS distance takes the empirical distribution's step on both
+    /// sides of each point: four equal sizes and one ten times larger put
+    /// the Rayleigh fit's largest gap just below the step's top at the
+    /// fourth, `0.8 - F(1) = exp(-1 / (2 sigma^2)) - 0.2` with `2 sigma^2 =
+    /// 104 / 5`; three sizes are enough for a fit.
+    #[test]
+    fn the_ks_distance_counts_the_top_of_each_step() {
+        let f = SizeFits::of(&[1.0, 10.0, 1.0, 1.0, 1.0]).expect("five sizes");
+        let two_sigma2: f64 = 104.0 / 5.0;
+        assert!((f.rayleigh_sigma - (two_sigma2 / 2.0).sqrt()).abs() < 1e-12, "{f:?}");
+        let ks = (-1.0 / two_sigma2).exp() - 0.2;
+        assert!((f.rayleigh_ks - ks).abs() < 1e-12, "KS {} against {ks}", f.rayleigh_ks);
+        assert!(SizeFits::of(&[1.0, 2.0, 3.0]).is_some());
+    }
 }
 
 #[cfg(test)]
