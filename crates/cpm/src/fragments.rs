@@ -732,7 +732,7 @@ mod cut_tests {
 #[cfg(test)]
 mod tests {
     use super::{angular_span, identify, median, sides, Fragment, Fragmentation, Labels, SizeFits, BROKEN_DAMAGE};
-    use crate::crack::test_plate::{nearest, origin, plate, plate_with};
+    use crate::crack::test_plate::{crack_at, nearest, origin, plate, plate_with};
     use crate::crack::{insert, seed_notches, CrackKind};
     use crate::solver::State;
     use nalgebra::Vector2;
@@ -1135,18 +1135,7 @@ mod tests {
         for (at, normal) in [((1.0e-3, 0.5e-3), (1.0, 0.0)), ((1.1e-3, 0.5e-3), (0.0, 1.0))] {
             let p = nearest(&model, o + Vector2::new(at.0, at.1), |i| state.cracks.can_crack(i));
             let n = Vector2::new(normal.0, normal.1);
-            insert(
-                &model,
-                &mut state.cracks,
-                p,
-                pos[p],
-                n,
-                0.0,
-                CrackKind::Nucleation,
-                3e8,
-                100.0,
-                Vector2::zeros(),
-            );
+            crack_at(&model, &mut state.cracks, p, pos[p], n, CrackKind::Nucleation);
         }
         let n = model.particles.len();
         for i in 0..n {
