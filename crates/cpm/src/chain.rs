@@ -179,6 +179,7 @@ impl Chain {
         let radius = self.length / std::f64::consts::TAU;
         let (mut aa, mut ab) = (vec![0.0; n], vec![0.0; n]);
         let mut intact = vec![true; n];
+        let mut sigma = vec![0.0; n];
         // Insertion time of each inserted interface; whether a zone ever
         // refused it.
         let mut born = vec![f64::INFINITY; n];
@@ -210,16 +211,18 @@ impl Chain {
                 }
                 continue;
             }
+            // Each element's stress, once per step.
             let uniform = stretch / self.length;
-            let stress = |k: usize| e * ((ub[k] - ua[k]) / h + uniform);
+            for k in 0..n {
+                sigma[k] = e * ((ub[k] - ua[k]) / h + uniform);
+            }
             for i in 0..n {
                 let j = if i == 0 { n - 1 } else { i - 1 };
                 let opening = ua[i] - ub[j];
                 // Forces of the elements on the interface's two ends.
-                let fa = stress(i);
-                let fb = -stress(j);
-                let may_break = self.sites.as_ref().is_none_or(|s| s[i]);
-                if intact[i] && may_break && 0.5 * (fa - fb) >= strength[i] {
+                let fa = sigma[i];
+                let fb = -sigma[j];
+                if intact[i] && 0.5 * (fa - fb) >= strength[i] && self.sites.as_ref().is_none_or(|s| s[i]) {
                     if self.zones.is_some_and(|z| covered(&born, i, h, &z, t)) {
                         refused[i] = true;
                     } else {
@@ -239,7 +242,7 @@ impl Chain {
                     let traction = if opening < 0.0 {
                         law.penalty * opening
                     } else {
-                        let envelope = law.envelope(strength[i], g, delta_max[i]);
+                        let envelope = law.envelope_opening_at(strength[i], g, delta_c[i], delta_max[i]);
                         if opening >= delta_max[i] || delta_max[i] <= 0.0 {
                             envelope
                         } else {
@@ -251,7 +254,7 @@ impl Chain {
                 }
             }
             if self.stretch == Stretch::Ring {
-                let mean = (0..n).map(stress).sum::<f64>() / n as f64;
+                let mean = sigma.iter().sum::<f64>() / n as f64;
                 stretch_rate -= std::f64::consts::TAU * mean / (p.density * radius) * dt;
             }
             stretch += stretch_rate * dt;

@@ -10,8 +10,8 @@ use crate::output::checkpoint::{Checkpoint, LoopState};
 use crate::output::fields::{particle_arrays, vec3};
 use crate::output::history::{FractureRow, History};
 use crate::output::summary::{CrackSummary, Summary, SCHEMA_VERSION};
-use crate::output::vtk::{vtp_lines_bytes, vtu_bytes, write_pvd, CellArray, PvdEntry};
-use crate::output::{write_atomic, OutputError};
+use crate::output::vtk::{pvd_bytes, vtp_lines_bytes, vtu_bytes, CellArray, PvdEntry};
+use crate::output::{write_atomic, OutputError, Writer};
 use crate::solver::profile::{Profile, Stage};
 use crate::solver::{critical_time_step, CriticalStep, Schedule, State, Stepper};
 use std::path::{Path, PathBuf};
@@ -617,13 +617,16 @@ struct Snapshots<'a> {
     labels: Option<Labels>,
     /// Whether this rank writes the files (else it only keeps the record).
     writes: bool,
+    /// The files of the run (snapshots and checkpoints) on their way to the disk.
+    writer: Writer,
 }
 
 impl Snapshots<'_> {
-    /// Writes `bytes` to `file` in the run's directory, on the rank that writes.
-    fn put(&self, file: &str, bytes: &[u8]) -> Result<(), OutputError> {
+    /// Writes `bytes` to `file` in the run's directory, on the rank that
+    /// writes, after the files given before.
+    fn put(&mut self, file: &str, bytes: Vec<u8>) -> Result<(), OutputError> {
         if self.writes {
-            write_atomic(&self.dir.join(file), bytes)?;
+            self.writer.put(self.dir.join(file), bytes)?;
         }
         Ok(())
     }
@@ -735,7 +738,7 @@ impl Snapshots<'_> {
                 .fragmentation(model, s)
         });
         let arrays = particle_arrays(stepper, s, self.fields, frag.as_ref().map(|f| f.of_particle.as_slice()));
-        self.put(&file, &vtu_bytes(&points, &arrays))?;
+        self.put(&file, vtu_bytes(&points, &arrays))?;
         self.entries.push(PvdEntry {
             time: s.time,
             part: 0,
@@ -744,7 +747,7 @@ impl Snapshots<'_> {
         if let Some(f) = frag {
             let cracks = format!("cracks_{index:06}.vtp");
             let (lines, nucleations, events) = Dim::crack_files(model, s);
-            self.put(&cracks, &lines)?;
+            self.put(&cracks, lines)?;
             self.entries.push(PvdEntry {
                 time: s.time,
                 part: 1,
@@ -756,15 +759,16 @@ impl Snapshots<'_> {
                 self.fragments_csv
                     .push_str(f.csv(s.time).split_once('\n').map_or("", |x| x.1));
             }
-            self.put("fragments.csv", self.fragments_csv.as_bytes())?;
-            self.put("nucleations.csv", nucleations.as_bytes())?;
-            self.put("crack_events.csv", events.as_bytes())?;
+            self.put("fragments.csv", self.fragments_csv.clone().into_bytes())?;
+            self.put("nucleations.csv", nucleations.into_bytes())?;
+            self.put("crack_events.csv", events.into_bytes())?;
             self.last = Some(f);
         }
         if !self.writes {
             return Ok(());
         }
-        write_pvd(&self.dir.join("particles.pvd"), &self.entries)
+        // The collection after the files it names.
+        self.put("particles.pvd", pvd_bytes(&self.entries))
     }
 }
 
@@ -878,6 +882,7 @@ where
         last: None,
         labels: None,
         writes,
+        writer: Writer::new(),
     };
     let mut next_hist = lp.next_history;
     let mut next_snap = lp.next_snapshot;
@@ -1033,11 +1038,15 @@ where
             };
             let since = Instant::now();
             if writes {
-                ck.write(out)?;
+                let path = out.join(crate::output::checkpoint::FILE);
+                let bytes = ck.bytes(&path)?;
+                snaps.writer.put(path, bytes)?;
             }
             around.add(Stage::Output, since, 0);
             last_checkpoint = Instant::now();
             if stopping {
+                // Everything written, the checkpoint last, before saying so.
+                snaps.writer.finish()?;
                 return Err(RunError::Interrupted {
                     step: state.step,
                     time: state.time,
@@ -1057,6 +1066,10 @@ where
             });
         }
     }
+    // The run's time includes the wait for its files.
+    let since = Instant::now();
+    snaps.writer.finish()?;
+    around.extend(Stage::Output, since);
     let wall = started.elapsed().as_secs_f64();
     let mut profile = stepper.profile().clone();
     profile.merge(&around);

@@ -89,7 +89,12 @@ impl Law {
     /// Effective traction on the softening envelope at `delta` for a
     /// segment of strength `sigma` and fracture energy `g` (Pa).
     pub fn envelope(&self, sigma: f64, g: f64, delta: f64) -> f64 {
-        let open = self.opening(sigma, g);
+        self.envelope_opening_at(sigma, g, self.opening(sigma, g), delta)
+    }
+
+    /// [`Law::envelope`] given the full-separation opening `open`
+    /// ([`Law::opening`] of `sigma` and `g`), for a caller that keeps it.
+    pub fn envelope_opening_at(&self, sigma: f64, g: f64, open: f64, delta: f64) -> f64 {
         match self.params.law {
             CohesiveLaw::Linear => (sigma * (1.0 - delta / open)).max(0.0),
             CohesiveLaw::Exponential => {

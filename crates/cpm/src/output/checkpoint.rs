@@ -75,15 +75,20 @@ impl<const D: usize> Checkpoint<D> {
     /// Writes the checkpoint atomically to `dir/checkpoint.bin`.
     pub fn write(&self, dir: &Path) -> Result<(), OutputError> {
         let path = dir.join(FILE);
+        write_atomic(&path, &self.bytes(&path)?)
+    }
+
+    /// The bytes of `checkpoint.bin` (`path` names the file in an error).
+    pub fn bytes(&self, path: &Path) -> Result<Vec<u8>, OutputError> {
         let body = postcard::to_stdvec(self).map_err(|e| OutputError {
-            path: path.clone(),
+            path: path.to_path_buf(),
             source: std::io::Error::other(e.to_string()),
         })?;
         let mut bytes = Vec::with_capacity(body.len() + 12);
         bytes.extend_from_slice(&MAGIC);
         bytes.extend_from_slice(&VERSION.to_le_bytes());
         bytes.extend_from_slice(&body);
-        write_atomic(&path, &bytes)
+        Ok(bytes)
     }
 
     /// The case source of `dir/checkpoint.bin` (its first field), which

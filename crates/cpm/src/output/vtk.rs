@@ -2,9 +2,7 @@
 //! pieces as PolyData lines, both with appended raw little-endian binary
 //! arrays (UInt64 headers), and the PVD collection.
 
-use super::{write_atomic, OutputError};
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// One point-data array.
 pub struct Array<'a> {
@@ -140,8 +138,8 @@ pub struct PvdEntry {
     pub file: String,
 }
 
-/// Writes a PVD collection atomically.
-pub fn write_pvd(path: &Path, entries: &[PvdEntry]) -> Result<(), OutputError> {
+/// The bytes of a PVD collection.
+pub fn pvd_bytes(entries: &[PvdEntry]) -> Vec<u8> {
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n");
     for e in entries {
         let _ = writeln!(
@@ -151,5 +149,5 @@ pub fn write_pvd(path: &Path, entries: &[PvdEntry]) -> Result<(), OutputError> {
         );
     }
     s.push_str("</Collection>\n</VTKFile>\n");
-    write_atomic(path, s.as_bytes())
+    s.into_bytes()
 }

@@ -116,6 +116,12 @@ impl Profile {
         self.calls[k] += 1;
     }
 
+    /// Adds the time since `since` to the calls of `stage` made already (a
+    /// wait that belongs to them, not a call of its own).
+    pub fn extend(&mut self, stage: Stage, since: Instant) {
+        self.seconds[stage as usize] += since.elapsed().as_secs_f64();
+    }
+
     /// Adds another profile's counters to these.
     pub fn merge(&mut self, other: &Profile) {
         for k in 0..self.calls.len() {
