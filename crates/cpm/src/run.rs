@@ -894,11 +894,14 @@ where
     let steps_at_start = state.step;
     // The run loop's own stages (the step's are the stepper's).
     let mut around = Profile::default();
+    // Cracks seen by the history rows, and how many of them are primary.
+    let mut primaries = (0, 0);
     let record = |stepper: &mut Stepper<D>,
                   state: &mut State<D>,
                   history: &mut History,
                   frag_cache: &mut ((usize, usize), usize, f64),
                   labels: &mut Option<Labels>,
+                  primaries: &mut (usize, usize),
                   around: &mut Profile|
      -> Result<(), RunError> {
         let since = Instant::now();
@@ -956,8 +959,15 @@ where
                     identifying = start.elapsed().as_secs_f64();
                     around.add(Stage::Fragments, start, 0);
                 }
+                // The list only grows: count the primary cracks added since.
+                let list = &state.cracks.list;
+                if primaries.0 > list.len() {
+                    *primaries = (0, 0);
+                }
+                primaries.1 += list[primaries.0..].iter().filter(|c| c.is_primary()).count();
+                primaries.0 = list.len();
                 FractureRow {
-                    cracked_particles: state.cracks.list.iter().filter(|c| c.is_primary()).count(),
+                    cracked_particles: primaries.1,
                     fragments: frag_cache.1,
                 }
             }
@@ -976,6 +986,7 @@ where
                 &mut history,
                 &mut frag_cache,
                 &mut snaps.labels,
+                &mut primaries,
                 &mut around,
             ) {
                 // Keep the blown-up state for inspection (best effort).

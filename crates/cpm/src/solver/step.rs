@@ -519,15 +519,31 @@ where
     /// Sum of `f` over the particles (`particles`) or the points,
     /// bitwise the one-rank [`deterministic_sum`] on any rank count.
     fn sum(&self, particles: bool, f: impl Fn(usize) -> f64 + Sync) -> f64 {
-        let (n, ranges) = if particles {
-            (self.model.particles.len(), &self.partition.particles)
-        } else {
-            (self.model.quadrature.len(), &self.partition.points)
-        };
+        let (n, ranges) = self.entities(particles);
         if self.halo.is_some() {
             sum_over_ranks(self.comm, n, ranges, f)
         } else {
             deterministic_sum(n, f)
+        }
+    }
+
+    /// Two sums in one pass: each component bitwise [`Stepper::sum`] of
+    /// that component of `f`.
+    fn sum2(&self, particles: bool, f: impl Fn(usize) -> SVector<f64, 2> + Sync) -> SVector<f64, 2> {
+        let (n, ranges) = self.entities(particles);
+        if self.halo.is_some() {
+            vector_sum_over_ranks(self.comm, n, ranges, f)
+        } else {
+            deterministic_vector_sum(n, f)
+        }
+    }
+
+    /// How many particles (`particles`) or points, and the ranks' ranges of them.
+    fn entities(&self, particles: bool) -> (usize, &[Range<usize>]) {
+        if particles {
+            (self.model.particles.len(), &self.partition.particles)
+        } else {
+            (self.model.quadrature.len(), &self.partition.points)
         }
     }
 
@@ -1296,26 +1312,24 @@ where
     where
         Dim: Dimension<D>,
     {
-        let model = self.model;
-        let mass = &model.particles.mass;
         let c = &s.cracks;
-        let kinetic = self.sum(true, |i| 0.5 * mass[i] * s.v[i].norm_squared())
-            + (0..c.list.len())
-                .map(|k| 0.5 * mass[c.list[k].particle as usize] * c.v[k].norm_squared())
-                .sum::<f64>();
-        let bulk = self
-            .stored_strain_energy(s)
-            .unwrap_or_else(|| self.strain_energy_recomputed(s));
+        let (kinetic, staggered) = self.kinetic_energies(s);
+        let (bulk, dissipated_damage) = match self.energy_of == Some(s.time.to_bits()) {
+            true => {
+                let sums = self.sum2(false, |k| SVector::from([self.point_energies[k], s.damage_work[k]]));
+                (sums[0], sums[1])
+            }
+            false => (self.strain_energy_recomputed(s), self.sum(false, |k| s.damage_work[k])),
+        };
         let recoverable = c.recoverable();
         let strain = bulk + recoverable;
         let dissipated_cohesive = c.cohesive_work - recoverable;
-        let dissipated_damage = self.sum(false, |k| s.damage_work[k]);
         let dissipated = dissipated_damage + dissipated_cohesive;
         let total = kinetic + strain + dissipated;
         let scale = [kinetic, strain, s.initial_energy, s.external_work.abs(), dissipated]
             .into_iter()
             .fold(0.0, f64::max);
-        let imbalance = (self.staggered_kinetic(s) + strain + dissipated - s.initial_energy - s.external_work).abs();
+        let imbalance = (staggered + strain + dissipated - s.initial_energy - s.external_work).abs();
         Energy {
             kinetic,
             strain,
@@ -1345,6 +1359,16 @@ where
     where
         Dim: Dimension<D>,
     {
+        self.kinetic_energies(s).1
+    }
+
+    /// The kinetic energy `1/2 v . M v` and [`Stepper::staggered_kinetic`]
+    /// in one pass over the particles and one over the enrichments (each
+    /// summed in the order it would be alone).
+    fn kinetic_energies(&self, s: &State<D>) -> (f64, f64)
+    where
+        Dim: Dimension<D>,
+    {
         let model = self.model;
         let mass = &model.particles.mass;
         let n = s.step;
@@ -1358,11 +1382,17 @@ where
             }
             0.5 * m * e
         };
+        let both = |m: f64, v: &SVector<f64, D>, f: &SVector<f64, D>, driven: u8| {
+            SVector::from([0.5 * m * v.norm_squared(), product(m, v, f, driven)])
+        };
+        let standard = self.sum2(true, |i| both(mass[i], &s.v[i], &s.force[i], self.driven[i]));
         let c = &s.cracks;
-        self.sum(true, |i| product(mass[i], &s.v[i], &s.force[i], self.driven[i]))
-            + (0..c.list.len())
-                .map(|k| product(mass[c.list[k].particle as usize], &c.v[k], &c.force[k], 0))
-                .sum::<f64>()
+        // Sums of f64 start from -0.0.
+        let enriched = (0..c.list.len()).fold(SVector::from([-0.0, -0.0]), |acc, k| {
+            acc + both(mass[c.list[k].particle as usize], &c.v[k], &c.force[k], 0)
+        });
+        let sum = standard + enriched;
+        (sum[0], sum[1])
     }
 
     /// The bulk strain energy the last stress pass kept for this state, or
