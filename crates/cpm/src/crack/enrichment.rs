@@ -157,12 +157,16 @@ impl<const D: usize> PointRows<D> {
     }
 
     /// Each point's entries of `a` then those of `b`, over `nq` points.
-    /// Points are filled in parallel blocks, each writing its own part of
-    /// the rows.
+    /// With `b` sparse (an insertion's entries) `a` is copied in runs
+    /// between the points `b` holds; else points are filled in parallel
+    /// blocks, each writing its own part of the rows.
     fn merged(a: &Self, b: &Self, nq: usize) -> Self {
         let offsets: Vec<u32> = (0..=nq)
             .map(|i| a.offsets.get(i).copied().unwrap_or(0) + b.offsets.get(i).copied().unwrap_or(0))
             .collect();
+        if SPARSE_MERGE * b.len() < nq {
+            return Self::merged_sparse(a, b, nq, offsets);
+        }
         let total = offsets[nq] as usize;
         let mut crack_out = vec![0u32; total];
         let mut grad_out = vec![SVector::<f64, D>::zeros(); total];
@@ -197,7 +201,36 @@ impl<const D: usize> PointRows<D> {
             grad: grad_out,
         }
     }
+
+    /// [`PointRows::merged`] for a sparse `b`, given the merged `offsets`:
+    /// the runs of `a`'s entries up to each point of `b`, then that point's
+    /// entries of `b`.
+    fn merged_sparse(a: &Self, b: &Self, nq: usize, offsets: Vec<u32>) -> Self {
+        let total = offsets[nq] as usize;
+        let (mut crack, mut grad) = (Vec::with_capacity(total), Vec::with_capacity(total));
+        let end_of_a = |p: usize| a.offsets.get(p + 1).copied().unwrap_or(0) as usize;
+        let mut from = 0;
+        for p in 0..nq {
+            let r = b.range(p);
+            if r.is_empty() {
+                continue;
+            }
+            let upto = end_of_a(p);
+            crack.extend_from_slice(&a.crack[from..upto]);
+            grad.extend_from_slice(&a.grad[from..upto]);
+            crack.extend_from_slice(&b.crack[r.clone()]);
+            grad.extend_from_slice(&b.grad[r]);
+            from = upto;
+        }
+        crack.extend_from_slice(&a.crack[from..]);
+        grad.extend_from_slice(&a.grad[from..]);
+        PointRows { offsets, crack, grad }
+    }
 }
+
+/// [`PointRows::merged`] copies in runs when the second rows hold fewer
+/// than one entry in this many points.
+const SPARSE_MERGE: usize = 8;
 
 /// Offsets (`len = n + 1`) of the entries grouped by key (each below `n`):
 /// the first half of a counting sort.
@@ -841,6 +874,39 @@ mod tests {
         // With empty rows on either side, the other's entries.
         assert_eq!(PointRows::merged(&PointRows::default(), &b, nq), b);
         assert_eq!(PointRows::merged(&a, &PointRows::default(), nq), a);
+        // A sparse second (entries at a few points, the first and the last
+        // among them) goes by runs, to the same rows.
+        let mut sparse = PointRows::<2> {
+            offsets: vec![0u32; nq + 1],
+            crack: Vec::new(),
+            grad: Vec::new(),
+        };
+        for q in 0..nq {
+            if q == 0 || q == nq - 1 || next(97) == 0 {
+                for k in 0..=next(3) {
+                    sparse.crack.push(next(1000) as u32);
+                    sparse.grad.push(Vector2::new(q as f64, 200.0 + k as f64));
+                }
+            }
+            sparse.offsets[q + 1] = sparse.crack.len() as u32;
+        }
+        assert!(super::SPARSE_MERGE * sparse.len() < nq && sparse.len() > 2);
+        let offsets: Vec<u32> = (0..=nq).map(|i| a.offsets[i] + sparse.offsets[i]).collect();
+        let runs = PointRows::merged(&a, &sparse, nq);
+        assert_eq!(runs, PointRows::merged_sparse(&a, &sparse, nq, offsets.clone()));
+        for q in 0..nq {
+            let expected: Vec<(u32, Vector2<f64>)> = [&a, &sparse]
+                .iter()
+                .flat_map(|r| r.range(q).map(move |k| (r.crack[k], r.grad[k])))
+                .collect();
+            let got: Vec<(u32, Vector2<f64>)> = runs.range(q).map(|k| (runs.crack[k], runs.grad[k])).collect();
+            assert_eq!(got, expected, "point {q}, sparse");
+        }
+        assert_eq!(runs.offsets, offsets);
+        assert_eq!(
+            PointRows::merged_sparse(&PointRows::default(), &sparse, nq, sparse.offsets.clone()),
+            sparse
+        );
     }
 
     #[test]
