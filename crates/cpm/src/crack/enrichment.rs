@@ -861,16 +861,19 @@ mod tests {
             PointRows::<2> { offsets, crack, grad }
         };
         let (a, b) = (rows(0.0), rows(100.0));
-        let m = PointRows::merged(&a, &b, nq);
-        assert_eq!(m.len(), a.len() + b.len());
-        for q in 0..nq {
-            let expected: Vec<(u32, Vector2<f64>)> = [&a, &b]
-                .iter()
-                .flat_map(|r| r.range(q).map(move |k| (r.crack[k], r.grad[k])))
-                .collect();
-            let got: Vec<(u32, Vector2<f64>)> = m.range(q).map(|k| (m.crack[k], m.grad[k])).collect();
-            assert_eq!(got, expected, "point {q}");
-        }
+        // Each point's entries of `first` then `second`, in `m`.
+        let holds_both = |m: &PointRows<2>, first: &PointRows<2>, second: &PointRows<2>| {
+            assert_eq!(m.len(), first.len() + second.len());
+            for q in 0..nq {
+                let expected: Vec<(u32, Vector2<f64>)> = [first, second]
+                    .iter()
+                    .flat_map(|r| r.range(q).map(move |k| (r.crack[k], r.grad[k])))
+                    .collect();
+                let got: Vec<(u32, Vector2<f64>)> = m.range(q).map(|k| (m.crack[k], m.grad[k])).collect();
+                assert_eq!(got, expected, "point {q}");
+            }
+        };
+        holds_both(&PointRows::merged(&a, &b, nq), &a, &b);
         // With empty rows on either side, the other's entries.
         assert_eq!(PointRows::merged(&PointRows::default(), &b, nq), b);
         assert_eq!(PointRows::merged(&a, &PointRows::default(), nq), a);
@@ -894,14 +897,7 @@ mod tests {
         let offsets: Vec<u32> = (0..=nq).map(|i| a.offsets[i] + sparse.offsets[i]).collect();
         let runs = PointRows::merged(&a, &sparse, nq);
         assert_eq!(runs, PointRows::merged_sparse(&a, &sparse, nq, offsets.clone()));
-        for q in 0..nq {
-            let expected: Vec<(u32, Vector2<f64>)> = [&a, &sparse]
-                .iter()
-                .flat_map(|r| r.range(q).map(move |k| (r.crack[k], r.grad[k])))
-                .collect();
-            let got: Vec<(u32, Vector2<f64>)> = runs.range(q).map(|k| (runs.crack[k], runs.grad[k])).collect();
-            assert_eq!(got, expected, "point {q}, sparse");
-        }
+        holds_both(&runs, &a, &sparse);
         assert_eq!(runs.offsets, offsets);
         assert_eq!(
             PointRows::merged_sparse(&PointRows::default(), &sparse, nq, sparse.offsets.clone()),
