@@ -3,6 +3,7 @@
 use super::cell::Cell;
 use super::shape::{Shape, P2};
 use crate::stochastic::{uniform, STREAM_JITTER};
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Arrangement of the particles.
@@ -145,17 +146,27 @@ fn rows(shape: &Shape, spacing: f64, lattice: Lattice, rule: QuadratureRule, div
             }
         }
     }
-    let mut points = Vec::new();
-    let mut weights = Vec::new();
-    let mut cells = Vec::new();
     let k = division as f64;
-    for j in 0..ny * division {
-        for i in 0..nx * division {
-            // Both neighbours of an edge compute its coordinates the same way.
-            let (x0, x1) = (lo.x + i as f64 * sx / k, lo.x + (i + 1) as f64 * sx / k);
-            let (y0, y1) = (lo.y + j as f64 * sy / k, lo.y + (j + 1) as f64 * sy / k);
-            cell_points(shape, rule, x0, x1, y0, y1, &mut points, &mut weights, &mut cells);
-        }
+    // Rows of cells in parallel (the exact areas of cells cut by a curved
+    // boundary cost most), joined in row order.
+    let by_row: Vec<(Vec<P2>, Vec<f64>, Vec<Cell>)> = (0..ny * division)
+        .into_par_iter()
+        .map(|j| {
+            let (mut points, mut weights, mut cells) = (Vec::new(), Vec::new(), Vec::new());
+            for i in 0..nx * division {
+                // Both neighbours of an edge compute its coordinates the same way.
+                let (x0, x1) = (lo.x + i as f64 * sx / k, lo.x + (i + 1) as f64 * sx / k);
+                let (y0, y1) = (lo.y + j as f64 * sy / k, lo.y + (j + 1) as f64 * sy / k);
+                cell_points(shape, rule, x0, x1, y0, y1, &mut points, &mut weights, &mut cells);
+            }
+            (points, weights, cells)
+        })
+        .collect();
+    let (mut points, mut weights, mut cells) = (Vec::new(), Vec::new(), Vec::new());
+    for (p, w, c) in by_row {
+        points.extend(p);
+        weights.extend(w);
+        cells.extend(c);
     }
     Cloud {
         particles,
