@@ -1122,6 +1122,19 @@ fn a_run_names_its_cracked_particles_and_prints_zero_as_zero() {
         "{c}"
     );
     assert!(n("notched") > 0 && n("cut") > 0, "{c}");
+    // The history's last row counts the same cracked particles.
+    let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    let header: Vec<&str> = history.lines().next().unwrap().split(',').collect();
+    let column = header
+        .iter()
+        .position(|h| *h == "cracked_particles")
+        .expect("the column");
+    let last: Vec<&str> = history.lines().last().unwrap().split(',').collect();
+    assert_eq!(
+        last[column].parse::<u64>().ok(),
+        Some(n("cracked_particles")),
+        "{history}"
+    );
     let line = format!(
         "cracks               {} cracked particles ({} by the notches, {} nucleations, {} propagations) and {} more enriched",
         n("cracked_particles"),

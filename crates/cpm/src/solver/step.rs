@@ -1314,12 +1314,11 @@ where
     {
         let c = &s.cracks;
         let (kinetic, staggered) = self.kinetic_energies(s);
-        let (bulk, dissipated_damage) = match self.energy_of == Some(s.time.to_bits()) {
-            true => {
-                let sums = self.sum2(false, |k| SVector::from([self.point_energies[k], s.damage_work[k]]));
-                (sums[0], sums[1])
-            }
-            false => (self.strain_energy_recomputed(s), self.sum(false, |k| s.damage_work[k])),
+        let (bulk, dissipated_damage) = if self.keeps_energies_of(s) {
+            let sums = self.sum2(false, |k| SVector::from([self.point_energies[k], s.damage_work[k]]));
+            (sums[0], sums[1])
+        } else {
+            (self.strain_energy_recomputed(s), self.sum(false, |k| s.damage_work[k]))
         };
         let recoverable = c.recoverable();
         let strain = bulk + recoverable;
@@ -1402,7 +1401,16 @@ where
     where
         Dim: Dimension<D>,
     {
-        (self.energy_of == Some(s.time.to_bits())).then(|| self.sum(false, |k| self.point_energies[k]))
+        self.keeps_energies_of(s)
+            .then(|| self.sum(false, |k| self.point_energies[k]))
+    }
+
+    /// Whether the last stress pass kept its point energies for this state.
+    fn keeps_energies_of(&self, s: &State<D>) -> bool
+    where
+        Dim: Dimension<D>,
+    {
+        self.energy_of == Some(s.time.to_bits())
     }
 
     /// Bulk strain energy of the state by a pass over the points that
