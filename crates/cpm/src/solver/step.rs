@@ -1462,3 +1462,252 @@ where
         deterministic_vector_sum(mass.len(), |i| s.v[i] * mass[i])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{determinant, green_lagrange, point_energy, share_of, State, Stepper};
+    use crate::crack::test_plate::{crack_at, nearest, origin, plate, plate_with};
+    use crate::crack::CrackKind;
+    use nalgebra::{Matrix2, Matrix3, SVector, Vector2};
+
+    /// Elimination with row swaps against the cofactor expansion: a zero
+    /// first pivot (a swap, one sign change), a zero below the diagonal
+    /// (a pivot that must not be taken), a negative determinant, a 3 x 3
+    /// needing two swaps and a singular matrix.
+    #[test]
+    fn the_determinant_is_the_cofactor_expansion_with_any_pivots() {
+        let cofactor2 = |m: &Matrix2<f64>| m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        for m in [
+            Matrix2::new(0.0, 2.0, 3.0, 4.0),
+            Matrix2::new(1.0, 2.0, 0.0, 3.0),
+            Matrix2::new(2.0, 7.0, 5.0, 3.0),
+            Matrix2::new(-1.5, 0.25, 4.0, 0.5),
+        ] {
+            let d = determinant(&m);
+            assert!((d - cofactor2(&m)).abs() <= 1e-14 * d.abs().max(1.0), "{m}: {d}");
+        }
+        let cofactor3 = |m: &Matrix3<f64>| {
+            m[(0, 0)] * (m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)])
+                - m[(0, 1)] * (m[(1, 0)] * m[(2, 2)] - m[(1, 2)] * m[(2, 0)])
+                + m[(0, 2)] * (m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)])
+        };
+        for m in [
+            Matrix3::new(0.0, 1.0, 2.0, 0.5, 0.0, 3.0, 4.0, 1.0, 0.0),
+            Matrix3::new(2.0, -1.0, 0.5, 1.0, 3.0, -2.0, 0.25, 4.0, 1.0),
+            Matrix3::new(1.0, 2.0, 3.0, 0.0, 0.0, 5.0, 0.0, 7.0, 1.0),
+        ] {
+            let d = determinant(&m);
+            assert!((d - cofactor3(&m)).abs() <= 1e-13 * d.abs().max(1.0), "{m}: {d}");
+        }
+        assert_eq!(
+            determinant(&Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0)),
+            0.0
+        );
+        assert_eq!(determinant(&Matrix2::new(0.0, 1.0, 0.0, 2.0)), 0.0);
+    }
+
+    /// `E = (F^T F - I) / 2` with `F = I + H`, for a gradient that is
+    /// neither symmetric nor small.
+    #[test]
+    fn the_green_lagrange_strain_is_half_of_the_right_cauchy_green_less_one() {
+        let h = Matrix2::new(0.3, -0.2, 0.7, 0.1);
+        let f = Matrix2::identity() + h;
+        let expected = (f.transpose() * f - Matrix2::identity()) * 0.5;
+        assert!((green_lagrange(&h) - expected).abs().max() < 1e-15);
+    }
+
+    #[test]
+    fn a_point_energy_is_volume_times_intact_fraction_times_stiffness_times_density() {
+        assert_eq!(point_energy(2.0, 0.25, 3.0, 5.0), 22.5);
+        assert_eq!(point_energy(2.0, 1.0, 3.0, 5.0), 0.0);
+    }
+
+    /// A rank's share of a pass's bytes: the whole when it owns all, else
+    /// rounded down, without overflow for large arrays.
+    #[test]
+    fn a_share_of_bytes_is_proportional_to_what_a_rank_owns() {
+        assert_eq!(share_of(1000, 3, 10), 300);
+        assert_eq!(share_of(7, 1, 3), 2);
+        assert_eq!(share_of(7, 2, 3), 4);
+        assert_eq!(share_of(1000, 0, 10), 0);
+        assert_eq!(share_of(1000, 10, 10), 1000);
+        assert_eq!(share_of(1000, 0, 0), 1000);
+        assert_eq!(share_of(usize::MAX / 2, 1, 2), usize::MAX / 4);
+    }
+
+    /// MLS reproduces a linear displacement field: at every point the
+    /// gathered gradient is the field's (a non-symmetric one, so that a
+    /// transposed gather fails).
+    #[test]
+    fn the_displacement_gradient_of_a_linear_field_is_exact_at_every_point() {
+        let model = plate();
+        let a = Matrix2::new(1e-3, 4e-4, -2e-4, 3e-3);
+        let u: Vec<_> = model.particles.position.iter().map(|x| a * x).collect();
+        let stepper = Stepper::new(&model, 1e-9);
+        let mut s = State::initial(&model);
+        s.u = u;
+        for q in 0..model.quadrature.len() {
+            let h = stepper.gradient(&s, q);
+            assert!((h - a).abs().max() < 1e-11, "point {q}: {h}");
+        }
+    }
+
+    /// The plate with one crack across it and every enriched degree of
+    /// freedom given its own velocity, force and displacement; particles
+    /// moving with their own velocities and forces.
+    fn moving_cracked_plate() -> (crate::model::Model<2>, State<2>) {
+        let model = plate_with(
+            "",
+            "criterion = \"rankine\"",
+            "[[boundary]]\nregion = { edge = \"left\" }\nvelocity = { x = 0.5 }\n",
+        );
+        assert!(!model.prescribed.is_empty());
+        let mut s = State::initial(&model);
+        let o = origin(&model);
+        let p = nearest(&model, o + Vector2::new(1e-3, 5e-4), |_| true);
+        let x = model.particles.position[p];
+        crack_at(
+            &model,
+            &mut s.cracks,
+            p,
+            x,
+            Vector2::new(1.0, 0.0),
+            CrackKind::Nucleation,
+        );
+        assert!(!s.cracks.list.is_empty());
+        for (i, x) in model.particles.position.iter().enumerate() {
+            s.v[i] = Vector2::new(2.0 + 1e3 * x[1], -1.0 + 5e2 * x[0]);
+            s.force[i] = Vector2::new(30.0 * (i % 7) as f64, -20.0 * (i % 5) as f64);
+        }
+        for k in 0..s.cracks.v.len() {
+            s.cracks.v[k] = Vector2::new(0.3 + 0.1 * k as f64, -0.2);
+            s.cracks.force[k] = Vector2::new(-10.0, 20.0 * (k + 1) as f64);
+        }
+        (model, s)
+    }
+
+    /// The kinetic energies and momenta of a moving cracked plate against
+    /// sums written out here: `1/2 m v.v` and the staggered
+    /// `1/2 m (v - dt_before a / 2).(v + dt_after a / 2)` (no acceleration
+    /// along a prescribed component; the enriched degrees of freedom with
+    /// their particle's mass), after the step changes, and the momentum
+    /// with the enriched momentum masses.
+    #[test]
+    fn kinetic_energies_and_momenta_are_the_sums_over_every_degree_of_freedom() {
+        let (model, mut s) = moving_cracked_plate();
+        let mass = &model.particles.mass;
+        let schedule = super::Schedule {
+            first: 2e-9,
+            first_steps: 3,
+            then: 5e-9,
+        };
+        let mut stepper = Stepper::scheduled(&model, schedule);
+        stepper.rebuild(&s.cracks);
+        let mut driven = vec![[false; 2]; model.particles.len()];
+        for p in &model.prescribed {
+            driven[p.particle as usize][p.component as usize] = true;
+        }
+        for step in [0u64, 2, 3, 4] {
+            s.step = step;
+            let after = schedule.dt(step);
+            let before = if step == 0 { after } else { schedule.dt(step - 1) };
+            let staggered = |m: f64, v: &Vector2<f64>, f: &Vector2<f64>, fixed: [bool; 2]| {
+                (0..2)
+                    .map(|c| {
+                        let a = if fixed[c] { 0.0 } else { f[c] / m };
+                        0.5 * m * (v[c] - 0.5 * before * a) * (v[c] + 0.5 * after * a)
+                    })
+                    .sum::<f64>()
+            };
+            let (mut kinetic, mut stag) = (0.0, 0.0);
+            for i in 0..model.particles.len() {
+                kinetic += 0.5 * mass[i] * s.v[i].norm_squared();
+                stag += staggered(mass[i], &s.v[i], &s.force[i], driven[i]);
+            }
+            for (k, crack) in s.cracks.list.iter().enumerate() {
+                let m = mass[crack.particle as usize];
+                kinetic += 0.5 * m * s.cracks.v[k].norm_squared();
+                stag += staggered(m, &s.cracks.v[k], &s.cracks.force[k], [false; 2]);
+            }
+            let (k, st) = stepper.kinetic_energies(&s);
+            assert!(
+                (k - kinetic).abs() <= 1e-12 * kinetic,
+                "step {step}: {k} against {kinetic}"
+            );
+            assert!((st - stag).abs() <= 1e-12 * stag, "step {step}: {st} against {stag}");
+            assert!((stepper.staggered_kinetic(&s) - st).abs() <= 1e-12 * st);
+            assert!((st - k).abs() > 1e-6 * k, "step {step}: the forces must matter");
+        }
+        let mut standard = SVector::<f64, 2>::zeros();
+        for i in 0..model.particles.len() {
+            standard += s.v[i] * mass[i];
+        }
+        let m = &stepper.enrichment.momentum_mass;
+        assert_eq!(m.len(), s.cracks.v.len());
+        let mut enriched = SVector::<f64, 2>::zeros();
+        for k in 0..m.len() {
+            enriched += s.cracks.v[k] * m[k];
+        }
+        assert!(enriched.norm() > 1e-9 * standard.norm(), "{enriched}");
+        assert!((stepper.standard_momentum(&s) - standard).norm() <= 1e-12 * standard.norm());
+        let total = standard + enriched;
+        assert!((stepper.momentum(&s) - total).norm() <= 1e-12 * total.norm());
+    }
+
+    /// The energy account of a state with made-up histories: the strain
+    /// energy is the bulk's plus what the cohesive tractions store, the
+    /// dissipation the damage work plus the cohesive work less that, the
+    /// balance and drift relative to the largest of the terms; the same
+    /// from the kept point energies as recomputed.
+    #[test]
+    fn the_energy_account_adds_bulk_cohesive_and_damage_terms() {
+        let (model, mut s) = moving_cracked_plate();
+        let mut stepper = Stepper::new(&model, 1e-9);
+        stepper.rebuild(&s.cracks);
+        let a = Matrix2::new(1e-3, 4e-4, -2e-4, 3e-3);
+        for (i, x) in model.particles.position.iter().enumerate() {
+            s.u[i] = a * x;
+        }
+        for (k, w) in s.damage_work.iter_mut().enumerate() {
+            *w = 1e-6 * (k % 3) as f64;
+        }
+        for (k, p) in s.cracks.points.iter_mut().enumerate() {
+            p.jump = Vector2::new(1e-7, 2e-8 * k as f64);
+            p.traction = Vector2::new(1e8, -3e7);
+        }
+        s.cracks.cohesive_work = 5.0 * s.cracks.recoverable();
+        s.initial_energy = 3.0;
+        s.external_work = -0.5;
+        let recomputed = stepper.energy(&s);
+        let bulk = stepper.strain_energy_recomputed(&s);
+        assert!(bulk > 0.0);
+        let (kinetic, staggered) = stepper.kinetic_energies(&s);
+        let recoverable = s.cracks.recoverable();
+        assert!(recoverable > 0.0);
+        let damage: f64 = s.damage_work.iter().sum();
+        let strain = bulk + recoverable;
+        let cohesive = 4.0 * recoverable;
+        let dissipated = damage + cohesive;
+        let scale = [kinetic, strain, 3.0, 0.5, dissipated].into_iter().fold(0.0, f64::max);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
+        // A stress pass without a damage update keeps the same point
+        // energies: the account read from them is the recomputed one.
+        assert!(!stepper.keeps_energies_of(&s));
+        stepper.stresses(&mut s, false);
+        assert!(stepper.keeps_energies_of(&s));
+        let kept = stepper.energy(&s);
+        for e in [recomputed, kept] {
+            assert!(close(e.kinetic, kinetic));
+            assert!(close(e.strain, strain), "{} against {strain}", e.strain);
+            assert!(close(e.dissipated_cohesive, cohesive));
+            assert!(close(e.dissipated_damage, damage));
+            assert!(close(e.dissipated, dissipated));
+            assert!(close(e.total, kinetic + strain + dissipated));
+            assert_eq!(e.external_work, -0.5);
+            let balance = (staggered + strain + dissipated - 3.0 + 0.5).abs() / scale;
+            assert!(close(e.balance_error, balance), "{} against {balance}", e.balance_error);
+            let drift = (kinetic + strain + dissipated - 3.0 + 0.5).abs() / scale;
+            assert!(close(e.drift, drift));
+        }
+    }
+}
