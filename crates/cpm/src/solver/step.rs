@@ -1710,4 +1710,106 @@ mod tests {
             assert!(close(e.drift, drift));
         }
     }
+
+    /// A Mazars plate's stress pass, point by point against the law: the
+    /// damage grows only while the equivalent strain exceeds its history
+    /// (loading, unloading, reloading), its work is the trapezoid of the
+    /// undamaged energy density over the damage increment, a frozen point
+    /// keeps its damage, and a pass without the update reads the damage it
+    /// is given.
+    #[test]
+    fn a_mazars_stress_pass_follows_the_law_point_by_point() {
+        let model = plate_with(
+            "",
+            "criterion = \"stability\"",
+            "[damage]\nmodel = \"mazars\"\nA = 1.0\nB = 3000.0\neps0 = 1e-3\n",
+        );
+        let Some(crate::material::damage::Damage::Mazars { a, b, .. }) = model.fracture.as_ref().map(|f| f.damage)
+        else {
+            panic!("a Mazars model");
+        };
+        let eps0 = &model.fracture.as_ref().expect("fracture").point_eps0;
+        let mut stepper = Stepper::new(&model, 1e-9);
+        let mut s = State::initial(&model);
+        stepper.rebuild(&s.cracks);
+        let frozen = model.quadrature.len() / 3;
+        let grad = Matrix2::new(2e-3, 3e-4, -1e-4, -5e-4);
+        let n = model.quadrature.len();
+        // (displacement scale, damage update, point frozen from this pass on)
+        let passes = [
+            (1.0, true, false),
+            (0.5, true, false),
+            (1.5, true, false),
+            (2.0, true, true),
+            (3.0, false, true),
+        ];
+        let (mut d, mut kappa, mut work, mut y_old) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for (pass, &(scale_u, update, freeze)) in passes.iter().enumerate() {
+            if freeze {
+                stepper.frozen[frozen] = true;
+            }
+            for (i, x) in model.particles.position.iter().enumerate() {
+                s.u[i] = grad * x * scale_u;
+            }
+            stepper.stresses(&mut s, update);
+            let mut grown = 0;
+            for q in 0..n {
+                let h = stepper.gradient(&s, q);
+                let e = green_lagrange(&h);
+                let law = crate::material::damage::Mazars { a, b, eps0: eps0[q] };
+                let density = model.material.energy_density(&e);
+                let stiff = model.stiffness_at(q);
+                let y = density * stiff;
+                if update {
+                    let eff = law.equivalent(&e);
+                    if eff > kappa[q] && !(freeze && q == frozen) {
+                        kappa[q] = eff;
+                        let dn = law.damage(eff);
+                        if dn > d[q] {
+                            work[q] += model.quadrature.weight[q] * 0.5 * (y + y_old[q]) * (dn - d[q]);
+                            d[q] = dn;
+                            grown += 1;
+                        }
+                    }
+                    y_old[q] = y;
+                }
+                let close = |x: f64, r: f64| (x - r).abs() <= 1e-12 * r.abs().max(1e-30);
+                assert!(
+                    close(s.damage[q], d[q]),
+                    "pass {pass}, point {q}: {} against {}",
+                    s.damage[q],
+                    d[q]
+                );
+                assert!(close(s.kappa[q], kappa[q]), "pass {pass}, point {q}");
+                assert!(
+                    close(s.damage_work[q], work[q]),
+                    "pass {pass}, point {q}: {} against {}",
+                    s.damage_work[q],
+                    work[q]
+                );
+                assert!(close(s.damage_driving[q], y_old[q]), "pass {pass}, point {q}");
+                let f = Matrix2::identity() + h;
+                let p = f * model.material.stress(&e) * ((1.0 - d[q]) * stiff);
+                assert!(
+                    (stepper.work.pk1[q] - p).abs().max() <= 1e-12 * p.abs().max(),
+                    "pass {pass}, point {q}"
+                );
+                if update {
+                    assert!((stepper.strain[q] - e).abs().max() <= 1e-15, "pass {pass}, point {q}");
+                    let energy = super::point_energy(model.quadrature.weight[q], d[q], stiff, density);
+                    assert!(close(stepper.point_energies[q], energy), "pass {pass}, point {q}");
+                }
+            }
+            // Loading and reloading grow the damage everywhere (but at the
+            // frozen point); unloading and a pass without update nowhere.
+            let expected = match pass {
+                0 | 2 => n,
+                3 => n - 1,
+                _ => 0,
+            };
+            assert_eq!(grown, expected, "pass {pass}");
+            assert!(s.damage.iter().all(|&x| x > 0.0 && x < 1.0));
+        }
+        assert!(s.damage[frozen] < s.damage[(frozen + 1) % n]);
+    }
 }
