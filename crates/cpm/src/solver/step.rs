@@ -1812,4 +1812,142 @@ mod tests {
         }
         assert!(s.damage[frozen] < s.damage[(frozen + 1) % n]);
     }
+
+    /// The stress pass without damage update, point by point: the first
+    /// Piola-Kirchhoff stress of the Green-Lagrange strain scaled by the
+    /// intact fraction, the Cauchy stress `P F^T / det F`, the point
+    /// energies, and with linear kinematics the small-strain stress; on
+    /// a range of points only, the rest left as it was.
+    #[test]
+    fn a_stress_pass_gives_each_point_its_stress_cauchy_stress_and_energy() {
+        use super::{stress_pass, stress_pass_on, Kinematics};
+        let model = plate();
+        let grad = Matrix2::new(2e-2, 3e-3, -1e-2, -5e-3);
+        let u: Vec<_> = model.particles.position.iter().map(|x| grad * x).collect();
+        let n = model.quadrature.len();
+        let damage: Vec<f64> = (0..n).map(|q| 0.1 * (q % 5) as f64).collect();
+        let mut pk1 = vec![Matrix2::zeros(); n];
+        let mut cauchy = vec![Matrix2::zeros(); n];
+        let mut energy = vec![0.0; n];
+        stress_pass(
+            &model,
+            &u,
+            None,
+            &damage,
+            &mut pk1,
+            Some(&mut cauchy),
+            Some(&mut energy),
+            Kinematics::Finite,
+        );
+        let f = Matrix2::identity() + grad;
+        let e = green_lagrange(&grad);
+        let (s, w) = (model.material.stress(&e), model.material.energy_density(&e));
+        for q in 0..n {
+            let keep = (1.0 - damage[q]) * model.stiffness_at(q);
+            let p = f * s * keep;
+            let tol = 1e-9 * p.abs().max();
+            assert!((pk1[q] - p).abs().max() <= tol, "point {q}: {} against {p}", pk1[q]);
+            let c = p * f.transpose() / f.determinant();
+            assert!((cauchy[q] - c).abs().max() <= tol, "point {q}");
+            let en = model.quadrature.weight[q] * keep * w;
+            assert!((energy[q] - en).abs() <= 1e-9 * en.abs(), "point {q}");
+        }
+        let mut linear = vec![Matrix2::repeat(7.0); n];
+        let part = n / 4..n / 2;
+        stress_pass_on(
+            &model,
+            &u,
+            None,
+            &damage,
+            &mut linear,
+            None,
+            None,
+            Kinematics::Linear,
+            part.clone(),
+        );
+        let small = model.material.stress(&((grad + grad.transpose()) * 0.5));
+        for q in 0..n {
+            if part.contains(&q) {
+                let p = small * (1.0 - damage[q]) * model.stiffness_at(q);
+                assert!((linear[q] - p).abs().max() <= 1e-9 * p.abs().max(), "point {q}");
+            } else {
+                assert_eq!(linear[q], Matrix2::repeat(7.0), "point {q} outside the range");
+            }
+        }
+    }
+
+    /// `initialize`: the prescribed components take their velocity times
+    /// the time function at t = 0 (a ramp not yet started: at rest; part
+    /// way up later), the forces are those of the state, and the initial
+    /// energy is the staggered kinetic energy plus the strain energy;
+    /// the crack points freeze (not a notch's) after a rebuild.
+    #[test]
+    fn initialize_applies_the_prescribed_velocities_and_books_the_initial_energy() {
+        let model = plate_with(
+            "",
+            "criterion = \"rankine\"",
+            "[[boundary]]\nregion = { edge = \"left\" }\nvelocity = { x = 0.8 }\n\
+             time_function = { kind = \"ramp\", start = 1e-8, duration = 4e-8 }\n",
+        );
+        let mut s = State::initial(&model);
+        let grad = Matrix2::new(1e-3, 0.0, 2e-4, -3e-4);
+        for (i, x) in model.particles.position.iter().enumerate() {
+            s.u[i] = grad * x;
+            s.v[i] = Vector2::new(1.0, -0.5 + x[0] * 100.0);
+        }
+        let mut stepper = Stepper::new(&model, 1e-9);
+        stepper.initialize(&mut s);
+        assert!(!model.prescribed.is_empty());
+        for (k, p) in model.prescribed.iter().enumerate() {
+            assert_eq!(p.component, 0);
+            assert_eq!(s.v[p.particle as usize][0], 0.0, "particle {}", p.particle);
+            assert!((stepper.prescribed_velocity(k, 2e-8) - 0.8 * 0.25).abs() < 1e-12);
+            assert!((stepper.prescribed_velocity(k, 1e-7) - 0.8).abs() < 1e-12);
+        }
+        let free = (0..model.particles.len())
+            .find(|&i| s.v[i][0] == 1.0)
+            .expect("a free particle");
+        assert!(s.force.iter().any(|f| f.norm() > 0.0));
+        for i in [0, free, model.particles.len() - 1] {
+            let fi = super::internal_force(&model, &stepper.work.pk1, i);
+            // No loads or cracks: the force is minus the internal force.
+            assert!(
+                (s.force[i] + fi).norm() <= 1e-12 * fi.norm(),
+                "particle {i}: {} against {fi}",
+                s.force[i]
+            );
+        }
+        let strain = stepper.energy(&s).strain;
+        assert!(strain > 0.0);
+        let expected = stepper.staggered_kinetic(&s) + strain;
+        assert!(
+            (s.initial_energy - expected).abs() <= 1e-12 * expected,
+            "{} against {expected}",
+            s.initial_energy
+        );
+        assert!(stepper.frozen.iter().all(|&f| !f));
+        let o = origin(&model);
+        let p = nearest(&model, o + Vector2::new(1e-3, 5e-4), |_| true);
+        crack_at(
+            &model,
+            &mut s.cracks,
+            p,
+            model.particles.position[p],
+            Vector2::new(1.0, 0.0),
+            CrackKind::Nucleation,
+        );
+        stepper.rebuild(&s.cracks);
+        let e = &stepper.enrichment;
+        let frozen: Vec<usize> = (0..model.quadrature.len()).filter(|&q| stepper.frozen[q]).collect();
+        // Every enrichment the crack made (its particle's and those whose
+        // supports it cuts) freezes the points of its rows.
+        assert!(s.cracks.list.len() > 1);
+        let mut points: Vec<usize> = (e.crack_offsets[0] as usize..e.crack_offsets[s.cracks.list.len()] as usize)
+            .map(|k| e.crack_point[k] as usize)
+            .collect();
+        points.sort_unstable();
+        points.dedup();
+        assert!(!frozen.is_empty());
+        assert_eq!(frozen, points);
+    }
 }
