@@ -1693,8 +1693,20 @@ mod tests {
         // A stress pass without a damage update keeps the same point
         // energies: the account read from them is the recomputed one.
         assert!(!stepper.keeps_energies_of(&s));
+        assert_eq!(stepper.stored_strain_energy(&s), None);
+        stepper.keep_energies(false);
+        stepper.stresses(&mut s, false);
+        assert!(!stepper.keeps_energies_of(&s));
+        assert_eq!(stepper.stored_strain_energy(&s), None);
+        stepper.keep_energies(true);
         stepper.stresses(&mut s, false);
         assert!(stepper.keeps_energies_of(&s));
+        let stored = stepper.stored_strain_energy(&s).expect("kept");
+        assert!((stored - bulk).abs() <= 1e-12 * bulk, "{stored} against {bulk}");
+        // Another state (another time) is not the one the pass saw.
+        let mut later = s.clone();
+        later.time += 1e-9;
+        assert_eq!(stepper.stored_strain_energy(&later), None);
         let kept = stepper.energy(&s);
         for e in [recomputed, kept] {
             assert!(close(e.kinetic, kinetic));
