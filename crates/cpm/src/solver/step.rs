@@ -1962,4 +1962,139 @@ mod tests {
         assert!(!frozen.is_empty());
         assert_eq!(frozen, points);
     }
+
+    /// Central differences written out here (the kick, the drift, the
+    /// prescribed components at the half and the whole step with their
+    /// reactions' work, the loads' trapezoidal work, the forces at the new
+    /// time and the second half kick) against [`Stepper::step`] on an
+    /// elastic plate with a ramped velocity on one edge, a ramped
+    /// traction on another, an initial stretch and a step that changes
+    /// after the third step.
+    #[test]
+    fn a_step_is_kick_drift_kick_with_the_prescribed_components_and_their_work() {
+        let text = r#"
+name = "plate"
+[geometry]
+shape = "rectangle"
+width = 0.002
+height = 0.001
+[discretization]
+spacing = 1e-4
+[material]
+density = 2750.0
+youngs_modulus = 275e9
+poisson_ratio = 0.25
+plane = "stress"
+[initial_velocity]
+kind = "linear"
+axis = "x"
+strain_rate = 1000.0
+center = [0.001, 0.0]
+[[boundary]]
+region = { edge = "left" }
+velocity = { x = -0.5 }
+time_function = { kind = "ramp", start = 0.0, duration = 1e-7 }
+[[boundary]]
+region = { edge = "right" }
+traction = [1e6, -4e5]
+time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
+[time]
+end = 1e-7
+"#;
+        let case = crate::Case::from_text("plate.toml", text, &[]).expect("a valid case");
+        let model: crate::model::Model<2> = crate::build(&case).expect("a model");
+        assert!(!model.prescribed.is_empty() && !model.loads.is_empty());
+        let schedule = super::Schedule {
+            first: 4e-9,
+            first_steps: 3,
+            then: 6e-9,
+        };
+        let mut stepper = Stepper::scheduled(&model, schedule);
+        let mut s = State::initial(&model);
+        stepper.initialize(&mut s);
+        let mut r = s.clone();
+        let mass = &model.particles.mass;
+        let tf = |k: usize, t: f64| model.time_functions[k].at(t);
+        let n = model.quadrature.len();
+        let mut pk1 = vec![Matrix2::zeros(); n];
+        for step in 0..8u64 {
+            stepper.step(&mut s);
+            let dt = schedule.dt(step);
+            let half = 0.5 * dt;
+            let (t0, th, t1) = (r.time, r.time + half, schedule.time(step + 1));
+            let mut work = Vec::new();
+            for i in 0..mass.len() {
+                r.v[i] += r.force[i] * (half / mass[i]);
+                r.u[i] += r.v[i] * dt;
+            }
+            for p in &model.prescribed {
+                let (i, c) = (p.particle as usize, p.component as usize);
+                let vbc = p.velocity * tf(p.time_function, th);
+                let v_n = r.v[i][c] - half * r.force[i][c] / mass[i];
+                let reaction = mass[i] * (vbc - v_n) / half - r.force[i][c];
+                r.u[i][c] += dt * (vbc - r.v[i][c]);
+                r.v[i][c] = vbc;
+                work.push(half * vbc * reaction);
+            }
+            for l in &model.loads {
+                let factor = 0.5 * (tf(l.time_function, t0) + tf(l.time_function, t1));
+                work.push(dt * factor * l.force.dot(&r.v[l.particle as usize]));
+            }
+            r.time = t1;
+            super::stress_pass(
+                &model,
+                &r.u,
+                None,
+                &r.damage,
+                &mut pk1,
+                None,
+                None,
+                super::Kinematics::Finite,
+            );
+            for i in 0..mass.len() {
+                r.force[i] = -super::internal_force(&model, &pk1, i);
+            }
+            for l in &model.loads {
+                r.force[l.particle as usize] += l.force * tf(l.time_function, t1);
+            }
+            for i in 0..mass.len() {
+                r.v[i] += r.force[i] * (half / mass[i]);
+            }
+            for p in &model.prescribed {
+                let (i, c) = (p.particle as usize, p.component as usize);
+                let v_half = p.velocity * tf(p.time_function, th);
+                let vbc = p.velocity * tf(p.time_function, t1);
+                let reaction = mass[i] * (vbc - v_half) / half - r.force[i][c];
+                r.v[i][c] = vbc;
+                work.push(half * v_half * reaction);
+            }
+            r.external_work += work.iter().sum::<f64>();
+            r.step += 1;
+            assert_eq!(s.step, r.step);
+            assert_eq!(s.time, r.time, "step {step}");
+            let scale = |a: &[Vector2<f64>]| a.iter().map(|x| x.abs().max()).fold(0.0, f64::max);
+            let (us, vs, fs) = (scale(&r.u), scale(&r.v), scale(&r.force));
+            for i in 0..mass.len() {
+                assert!(
+                    (s.u[i] - r.u[i]).abs().max() <= 1e-12 * us,
+                    "step {step}, particle {i}: u"
+                );
+                assert!(
+                    (s.v[i] - r.v[i]).abs().max() <= 1e-12 * vs,
+                    "step {step}, particle {i}: v"
+                );
+                assert!(
+                    (s.force[i] - r.force[i]).abs().max() <= 1e-10 * fs,
+                    "step {step}, particle {i}: force"
+                );
+            }
+            assert!(r.external_work != 0.0);
+            assert!(
+                (s.external_work - r.external_work).abs() <= 1e-12 * r.external_work.abs(),
+                "step {step}: {} against {}",
+                s.external_work,
+                r.external_work
+            );
+        }
+    }
 }
