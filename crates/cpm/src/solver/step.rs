@@ -1559,9 +1559,12 @@ mod tests {
         let model = plate_with(
             "",
             "criterion = \"rankine\"",
-            "[[boundary]]\nregion = { edge = \"left\" }\nvelocity = { x = 0.5 }\n",
+            "[[boundary]]\nregion = { edge = \"left\" }\nvelocity = { x = 0.5 }\n\
+             [[boundary]]\nregion = { edge = \"bottom\" }\nvelocity = { y = -0.2 }\n",
         );
-        assert!(!model.prescribed.is_empty());
+        // Prescribed components along x and along y.
+        assert!(model.prescribed.iter().any(|p| p.component == 0));
+        assert!(model.prescribed.iter().any(|p| p.component == 1));
         let mut s = State::initial(&model);
         let o = origin(&model);
         let p = nearest(&model, o + Vector2::new(1e-3, 5e-4), |_| true);
@@ -1659,6 +1662,19 @@ mod tests {
     /// dissipation the damage work plus the cohesive work less that, the
     /// balance and drift relative to the largest of the terms; the same
     /// from the kept point energies as recomputed.
+    /// A body at rest, unstrained, with no work: every term is zero, and so
+    /// are the balance error and the drift (not 0 / 0).
+    #[test]
+    fn the_energy_account_of_a_body_at_rest_is_zero() {
+        let model = plate();
+        let stepper = Stepper::new(&model, 1e-9);
+        let mut s = State::initial(&model);
+        s.v.iter_mut().for_each(|v| *v = Vector2::zeros());
+        let e = stepper.energy(&s);
+        assert_eq!((e.kinetic, e.strain, e.dissipated, e.total), (0.0, 0.0, 0.0, 0.0));
+        assert_eq!((e.balance_error, e.drift), (0.0, 0.0));
+    }
+
     #[test]
     fn the_energy_account_adds_bulk_cohesive_and_damage_terms() {
         let (model, mut s) = moving_cracked_plate();
