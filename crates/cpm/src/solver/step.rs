@@ -1553,7 +1553,7 @@ mod tests {
     }
 
     /// The plate with one crack across it and every enriched degree of
-    /// freedom given its own velocity, force and displacement; particles
+    /// freedom given its own displacement, velocity and force; particles
     /// moving with their own velocities and forces.
     fn moving_cracked_plate() -> (crate::model::Model<2>, State<2>) {
         let model = plate_with(
@@ -1585,6 +1585,7 @@ mod tests {
         for k in 0..s.cracks.v.len() {
             s.cracks.v[k] = Vector2::new(0.3 + 0.1 * k as f64, -0.2);
             s.cracks.force[k] = Vector2::new(-10.0, 20.0 * (k + 1) as f64);
+            s.cracks.u[k] = Vector2::new(1e-7 * (k % 3) as f64, -2e-7);
         }
         (model, s)
     }
@@ -1680,6 +1681,9 @@ mod tests {
         let (model, mut s) = moving_cracked_plate();
         let mut stepper = Stepper::new(&model, 1e-9);
         stepper.rebuild(&s.cracks);
+        // The enriched displacements open the crack: the strain gathers
+        // them (a pass that left them out would disagree below).
+        assert!(s.cracks.u.iter().any(|u| u.norm() > 0.0));
         let a = Matrix2::new(1e-3, 4e-4, -2e-4, 3e-3);
         for (i, x) in model.particles.position.iter().enumerate() {
             s.u[i] = a * x;
