@@ -2117,4 +2117,109 @@ end = 1e-7
             );
         }
     }
+
+    /// `compute_forces` on an opened crack, against the sums written out:
+    /// the standard forces (minus the internal force) and their half
+    /// kick; at every cohesive point the jump, the law's traction and,
+    /// with the kick, the histories and the trapezoidal work in point
+    /// order; the enriched forces (minus the stress through the enriched
+    /// gradients, minus the tractions through the jump coefficients) and
+    /// their half kick. Without the kick nothing moves and no history
+    /// advances.
+    #[test]
+    fn compute_forces_gathers_the_internal_cohesive_and_enriched_forces() {
+        let (model, mut s) = moving_cracked_plate();
+        let dt = 2e-9;
+        let mut stepper = Stepper::new(&model, dt);
+        stepper.rebuild(&s.cracks);
+        let a = Matrix2::new(1e-3, 4e-4, -2e-4, 3e-3);
+        for (i, x) in model.particles.position.iter().enumerate() {
+            s.u[i] = a * x;
+        }
+        let law = model.fracture.as_ref().expect("fracture").law;
+        for kick in [false, true] {
+            // Half of the points have acted before, with a traction.
+            for (p, q) in s.cracks.points.iter_mut().enumerate() {
+                q.acted = p % 2 == 0;
+                q.traction = Vector2::new(1e6 * (p % 3) as f64, 0.0);
+                q.jump = Vector2::new(1e-9, 0.0);
+                q.work = 1e-3;
+            }
+            s.cracks.cohesive_work = 0.25;
+            let before = s.clone();
+            stepper.compute_forces(&mut s, kick);
+            let half = if kick { 0.5 * dt } else { 0.0 };
+            let pk1 = &stepper.work.pk1;
+            let mass = &model.particles.mass;
+            for i in 0..mass.len() {
+                let f = -super::internal_force(&model, pk1, i);
+                assert!((s.force[i] - f).norm() <= 1e-12 * f.norm().max(1e-30), "particle {i}");
+                let v = before.v[i] + f * (half / mass[i]);
+                assert!((s.v[i] - v).norm() <= 1e-12 * v.norm(), "particle {i}");
+            }
+            let e = &stepper.enrichment;
+            let c = &s.cracks;
+            assert!(!c.points.is_empty());
+            let mut tractions = Vec::new();
+            let mut work = 0.0;
+            let mut opened = 0;
+            for (p, old) in before.cracks.points.iter().enumerate() {
+                let jump = e.jump(&before.cracks.u, p);
+                let n = before.cracks.list[old.crack as usize].normal;
+                let mut dmax = old.delta_max;
+                let t =
+                    law.traction_since_birth(old.strength, old.fracture_energy, &jump, &n, &mut dmax, &old.traction);
+                tractions.push(t);
+                let new = &c.points[p];
+                if kick {
+                    let acted = if old.acted { old.traction } else { Vector2::zeros() };
+                    let dw = old.weight * 0.5 * (t + acted).dot(&(jump - old.jump));
+                    work += dw;
+                    assert_eq!(new.jump, jump, "point {p}");
+                    assert_eq!(new.traction, t, "point {p}");
+                    assert_eq!(new.delta_max, dmax, "point {p}");
+                    assert!(new.acted);
+                    assert!(
+                        (new.work - (old.work + dw)).abs() <= 1e-12 * dw.abs().max(old.work),
+                        "point {p}"
+                    );
+                    opened += usize::from(dmax > 0.0);
+                } else {
+                    assert_eq!(new.jump, old.jump);
+                    assert_eq!(new.traction, old.traction);
+                    assert_eq!(new.delta_max, old.delta_max);
+                    assert_eq!(new.acted, old.acted);
+                    assert_eq!(new.work, old.work);
+                }
+            }
+            if kick {
+                assert!(opened > 0 && work != 0.0);
+                assert!(
+                    (c.cohesive_work - (0.25 + work)).abs() <= 1e-12 * work.abs(),
+                    "{} against {}",
+                    c.cohesive_work,
+                    0.25 + work
+                );
+            } else {
+                assert_eq!(c.cohesive_work, 0.25);
+            }
+            for k in 0..c.list.len() {
+                let mut f = Vector2::zeros();
+                for j in e.crack_offsets[k] as usize..e.crack_offsets[k + 1] as usize {
+                    f -= pk1[e.crack_point[j] as usize] * e.crack_grad[j];
+                }
+                for j in e.jump_by_crack_offsets[k] as usize..e.jump_by_crack_offsets[k + 1] as usize {
+                    f -= tractions[e.jump_by_crack_point[j] as usize] * e.jump_by_crack_coef[j];
+                }
+                assert!(
+                    (c.force[k] - f).norm() <= 1e-12 * f.norm().max(1e-30),
+                    "enrichment {k}: {} against {f}",
+                    c.force[k]
+                );
+                let v = before.cracks.v[k] + f * (half / mass[c.list[k].particle as usize]);
+                assert!((c.v[k] - v).norm() <= 1e-12 * v.norm().max(1e-30), "enrichment {k}");
+            }
+            assert!(c.force.iter().any(|f| f.norm() > 0.0));
+        }
+    }
 }
