@@ -1751,20 +1751,65 @@ mod tests {
     /// is given.
     #[test]
     fn a_mazars_stress_pass_follows_the_law_point_by_point() {
-        let model = plate_with(
-            "",
-            "criterion = \"stability\"",
-            "[damage]\nmodel = \"mazars\"\nA = 1.0\nB = 3000.0\neps0 = 1e-3\n",
-        );
+        // Sampled moduli and thresholds (each point its own), and a crack
+        // opened by enriched displacements (its points frozen).
+        let text = r#"
+name = "plate"
+seed = 3
+[geometry]
+shape = "rectangle"
+width = 0.002
+height = 0.001
+[discretization]
+spacing = 1e-4
+[material]
+density = 2750.0
+youngs_modulus = { distribution = "uniform", min = 2.5e11, max = 3.0e11 }
+poisson_ratio = 0.25
+plane = "stress"
+[damage]
+model = "mazars"
+A = 1.0
+B = 3000.0
+eps0 = { distribution = "uniform", min = 0.9e-3, max = 1.1e-3 }
+[cohesive]
+strength = 300e6
+fracture_energy = 100.0
+[initiation]
+criterion = "stability"
+[time]
+end = 1e-7
+"#;
+        let case = crate::Case::from_text("plate.toml", text, &[]).expect("a valid case");
+        let model: crate::model::Model<2> = crate::build(&case).expect("a model");
         let Some(crate::material::damage::Damage::Mazars { a, b, .. }) = model.fracture.as_ref().map(|f| f.damage)
         else {
             panic!("a Mazars model");
         };
         let eps0 = &model.fracture.as_ref().expect("fracture").point_eps0;
+        assert!(eps0.iter().any(|&e| e != eps0[0]));
+        assert!(model.stiffness.iter().any(|&k| k != model.stiffness[0]));
         let mut stepper = Stepper::new(&model, 1e-9);
         let mut s = State::initial(&model);
+        let o = origin(&model);
+        let p = nearest(&model, o + Vector2::new(1e-3, 5e-4), |_| true);
+        crack_at(
+            &model,
+            &mut s.cracks,
+            p,
+            model.particles.position[p],
+            Vector2::new(1.0, 0.0),
+            CrackKind::Nucleation,
+        );
+        for (k, u) in s.cracks.u.iter_mut().enumerate() {
+            *u = Vector2::new(2e-8 * (k % 3) as f64, -1e-8);
+        }
         stepper.rebuild(&s.cracks);
-        let frozen = model.quadrature.len() / 3;
+        let cracked = stepper.frozen.clone();
+        assert!(cracked.iter().any(|&f| f));
+        let frozen = (0..model.quadrature.len())
+            .find(|&q| !cracked[q])
+            .expect("a point off the crack");
         let grad = Matrix2::new(2e-3, 3e-4, -1e-4, -5e-4);
         let n = model.quadrature.len();
         // (displacement scale, damage update, point frozen from this pass on)
@@ -1794,7 +1839,7 @@ mod tests {
                 let y = density * stiff;
                 if update {
                     let eff = law.equivalent(&e);
-                    if eff > kappa[q] && !(freeze && q == frozen) {
+                    if eff > kappa[q] && !cracked[q] && !(freeze && q == frozen) {
                         kappa[q] = eff;
                         let dn = law.damage(eff);
                         if dn > d[q] {
@@ -1832,17 +1877,17 @@ mod tests {
                     assert!(close(stepper.point_energies[q], energy), "pass {pass}, point {q}");
                 }
             }
-            // Loading and reloading grow the damage everywhere (but at the
-            // frozen point); unloading and a pass without update nowhere.
+            // Loading and reloading grow the damage everywhere but at the
+            // frozen points; unloading and a pass without update nowhere.
+            let free = cracked.iter().filter(|&&f| !f).count();
             let expected = match pass {
-                0 | 2 => n,
-                3 => n - 1,
+                0 | 2 => free,
+                3 => free - 1,
                 _ => 0,
             };
             assert_eq!(grown, expected, "pass {pass}");
-            assert!(s.damage.iter().all(|&x| x > 0.0 && x < 1.0));
+            assert!((0..n).all(|q| cracked[q] == (s.damage[q] == 0.0) && s.damage[q] < 1.0));
         }
-        assert!(s.damage[frozen] < s.damage[(frozen + 1) % n]);
     }
 
     /// The stress pass without damage update, point by point: the first
