@@ -1776,117 +1776,130 @@ eps0 = { distribution = "uniform", min = 0.9e-3, max = 1.1e-3 }
 strength = 300e6
 fracture_energy = 100.0
 [initiation]
-criterion = "stability"
+criterion = "CRITERION"
 [time]
 end = 1e-7
 "#;
-        let case = crate::Case::from_text("plate.toml", text, &[]).expect("a valid case");
-        let model: crate::model::Model<2> = crate::build(&case).expect("a model");
-        let Some(crate::material::damage::Damage::Mazars { a, b, .. }) = model.fracture.as_ref().map(|f| f.damage)
-        else {
-            panic!("a Mazars model");
-        };
-        let eps0 = &model.fracture.as_ref().expect("fracture").point_eps0;
-        assert!(eps0.iter().any(|&e| e != eps0[0]));
-        assert!(model.stiffness.iter().any(|&k| k != model.stiffness[0]));
-        let mut stepper = Stepper::new(&model, 1e-9);
-        let mut s = State::initial(&model);
-        let o = origin(&model);
-        let p = nearest(&model, o + Vector2::new(1e-3, 5e-4), |_| true);
-        crack_at(
-            &model,
-            &mut s.cracks,
-            p,
-            model.particles.position[p],
-            Vector2::new(1.0, 0.0),
-            CrackKind::Nucleation,
-        );
-        for (k, u) in s.cracks.u.iter_mut().enumerate() {
-            *u = Vector2::new(2e-8 * (k % 3) as f64, -1e-8);
-        }
-        stepper.rebuild(&s.cracks);
-        let cracked = stepper.frozen.clone();
-        assert!(cracked.iter().any(|&f| f));
-        let frozen = (0..model.quadrature.len())
-            .find(|&q| !cracked[q])
-            .expect("a point off the crack");
-        let grad = Matrix2::new(2e-3, 3e-4, -1e-4, -5e-4);
-        let n = model.quadrature.len();
-        // (displacement scale, damage update, point frozen from this pass on)
-        let passes = [
-            (1.0, true, false),
-            (0.5, true, false),
-            (1.5, true, false),
-            (2.0, true, true),
-            (3.0, false, true),
-        ];
-        let (mut d, mut kappa, mut work, mut y_old) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        for (pass, &(scale_u, update, freeze)) in passes.iter().enumerate() {
-            if freeze {
-                stepper.frozen[frozen] = true;
-            }
-            for (i, x) in model.particles.position.iter().enumerate() {
-                s.u[i] = grad * x * scale_u;
-            }
-            stepper.stresses(&mut s, update);
-            let mut grown = 0;
-            for q in 0..n {
-                let h = stepper.gradient(&s, q);
-                let e = green_lagrange(&h);
-                let law = crate::material::damage::Mazars { a, b, eps0: eps0[q] };
-                let density = model.material.energy_density(&e);
-                let stiff = model.stiffness_at(q);
-                let y = density * stiff;
-                if update {
-                    let eff = law.equivalent(&e);
-                    if eff > kappa[q] && !cracked[q] && !(freeze && q == frozen) {
-                        kappa[q] = eff;
-                        let dn = law.damage(eff);
-                        if dn > d[q] {
-                            work[q] += model.quadrature.weight[q] * 0.5 * (y + y_old[q]) * (dn - d[q]);
-                            d[q] = dn;
-                            grown += 1;
-                        }
-                    }
-                    y_old[q] = y;
-                }
-                let close = |x: f64, r: f64| (x - r).abs() <= 1e-12 * r.abs().max(1e-30);
-                assert!(
-                    close(s.damage[q], d[q]),
-                    "pass {pass}, point {q}: {} against {}",
-                    s.damage[q],
-                    d[q]
-                );
-                assert!(close(s.kappa[q], kappa[q]), "pass {pass}, point {q}");
-                assert!(
-                    close(s.damage_work[q], work[q]),
-                    "pass {pass}, point {q}: {} against {}",
-                    s.damage_work[q],
-                    work[q]
-                );
-                assert!(close(s.damage_driving[q], y_old[q]), "pass {pass}, point {q}");
-                let f = Matrix2::identity() + h;
-                let p = f * model.material.stress(&e) * ((1.0 - d[q]) * stiff);
-                assert!(
-                    (stepper.work.pk1[q] - p).abs().max() <= 1e-12 * p.abs().max(),
-                    "pass {pass}, point {q}"
-                );
-                if update {
-                    assert!((stepper.strain[q] - e).abs().max() <= 1e-15, "pass {pass}, point {q}");
-                    let energy = super::point_energy(model.quadrature.weight[q], d[q], stiff, density);
-                    assert!(close(stepper.point_energies[q], energy), "pass {pass}, point {q}");
-                }
-            }
-            // Loading and reloading grow the damage everywhere but at the
-            // frozen points; unloading and a pass without update nowhere.
-            let free = cracked.iter().filter(|&&f| !f).count();
-            let expected = match pass {
-                0 | 2 => free,
-                3 => free - 1,
-                _ => 0,
+        for criterion in ["stability", "rankine"] {
+            let text = text.replace("CRITERION", criterion);
+            let case = crate::Case::from_text("plate.toml", &text, &[]).expect("a valid case");
+            let model: crate::model::Model<2> = crate::build(&case).expect("a model");
+            let Some(crate::material::damage::Damage::Mazars { a, b, .. }) = model.fracture.as_ref().map(|f| f.damage)
+            else {
+                panic!("a Mazars model");
             };
-            assert_eq!(grown, expected, "pass {pass}");
-            assert!((0..n).all(|q| cracked[q] == (s.damage[q] == 0.0) && s.damage[q] < 1.0));
+            let eps0 = &model.fracture.as_ref().expect("fracture").point_eps0;
+            assert!(eps0.iter().any(|&e| e != eps0[0]));
+            assert!(model.stiffness.iter().any(|&k| k != model.stiffness[0]));
+            let mut stepper = Stepper::new(&model, 1e-9);
+            let mut s = State::initial(&model);
+            let o = origin(&model);
+            let p = nearest(&model, o + Vector2::new(1e-3, 5e-4), |_| true);
+            crack_at(
+                &model,
+                &mut s.cracks,
+                p,
+                model.particles.position[p],
+                Vector2::new(1.0, 0.0),
+                CrackKind::Nucleation,
+            );
+            for (k, u) in s.cracks.u.iter_mut().enumerate() {
+                *u = Vector2::new(2e-8 * (k % 3) as f64, -1e-8);
+            }
+            stepper.rebuild(&s.cracks);
+            let cracked = stepper.frozen.clone();
+            assert!(cracked.iter().any(|&f| f));
+            let frozen = (0..model.quadrature.len())
+                .find(|&q| !cracked[q])
+                .expect("a point off the crack");
+            let grad = Matrix2::new(2e-3, 3e-4, -1e-4, -5e-4);
+            let n = model.quadrature.len();
+            // (displacement scale, damage update, point frozen from this pass on)
+            let passes = [
+                (1.0, true, false),
+                (0.5, true, false),
+                (1.5, true, false),
+                (2.0, true, true),
+                (3.0, false, true),
+            ];
+            let (mut d, mut kappa, mut work, mut y_old) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            for (pass, &(scale_u, update, freeze)) in passes.iter().enumerate() {
+                if freeze {
+                    stepper.frozen[frozen] = true;
+                }
+                for (i, x) in model.particles.position.iter().enumerate() {
+                    s.u[i] = grad * x * scale_u;
+                }
+                stepper.stresses(&mut s, update);
+                let mut grown = 0;
+                for q in 0..n {
+                    let h = stepper.gradient(&s, q);
+                    let e = green_lagrange(&h);
+                    let law = crate::material::damage::Mazars { a, b, eps0: eps0[q] };
+                    let density = model.material.energy_density(&e);
+                    let stiff = model.stiffness_at(q);
+                    let y = density * stiff;
+                    if update {
+                        let eff = law.equivalent(&e);
+                        if eff > kappa[q] && !cracked[q] && !(freeze && q == frozen) {
+                            kappa[q] = eff;
+                            let dn = law.damage(eff);
+                            if dn > d[q] {
+                                work[q] += model.quadrature.weight[q] * 0.5 * (y + y_old[q]) * (dn - d[q]);
+                                d[q] = dn;
+                                grown += 1;
+                            }
+                        }
+                        y_old[q] = y;
+                    }
+                    let close = |x: f64, r: f64| (x - r).abs() <= 1e-12 * r.abs().max(1e-30);
+                    assert!(
+                        close(s.damage[q], d[q]),
+                        "pass {pass}, point {q}: {} against {}",
+                        s.damage[q],
+                        d[q]
+                    );
+                    assert!(close(s.kappa[q], kappa[q]), "pass {pass}, point {q}");
+                    assert!(
+                        close(s.damage_work[q], work[q]),
+                        "pass {pass}, point {q}: {} against {}",
+                        s.damage_work[q],
+                        work[q]
+                    );
+                    assert!(close(s.damage_driving[q], y_old[q]), "pass {pass}, point {q}");
+                    let f = Matrix2::identity() + h;
+                    let p = f * model.material.stress(&e) * ((1.0 - d[q]) * stiff);
+                    assert!(
+                        (stepper.work.pk1[q] - p).abs().max() <= 1e-12 * p.abs().max(),
+                        "pass {pass}, point {q}"
+                    );
+                    if criterion == "rankine" {
+                        // The crack check's Cauchy stress, `P F^T / det F`.
+                        let c = p * f.transpose() / f.determinant();
+                        assert!(
+                            (stepper.cauchy[q] - c).abs().max() <= 1e-9 * c.abs().max(),
+                            "pass {pass}, point {q}"
+                        );
+                    }
+                    if update {
+                        if criterion == "stability" {
+                            assert!((stepper.strain[q] - e).abs().max() <= 1e-15, "pass {pass}, point {q}");
+                        }
+                        let energy = super::point_energy(model.quadrature.weight[q], d[q], stiff, density);
+                        assert!(close(stepper.point_energies[q], energy), "pass {pass}, point {q}");
+                    }
+                }
+                // Loading and reloading grow the damage everywhere but at the
+                // frozen points; unloading and a pass without update nowhere.
+                let free = cracked.iter().filter(|&&f| !f).count();
+                let expected = match pass {
+                    0 | 2 => free,
+                    3 => free - 1,
+                    _ => 0,
+                };
+                assert_eq!(grown, expected, "pass {pass}");
+                assert!((0..n).all(|q| cracked[q] == (s.damage[q] == 0.0) && s.damage[q] < 1.0));
+            }
         }
     }
 
@@ -2032,9 +2045,10 @@ end = 1e-7
     /// prescribed components at the half and the whole step with their
     /// reactions' work, the loads' trapezoidal work, the forces at the new
     /// time and the second half kick) against [`Stepper::step`] on an
-    /// elastic plate with a ramped velocity on one edge, a ramped
-    /// traction on another, an initial stretch and a step that changes
-    /// after the third step.
+    /// elastic plate with a notch (its enriched degrees of freedom kicked
+    /// and drifted too), a ramped velocity on one edge, a ramped traction
+    /// on another, an initial stretch and a step that changes after the
+    /// third step.
     #[test]
     fn a_step_is_kick_drift_kick_with_the_prescribed_components_and_their_work() {
         let text = r#"
@@ -2043,6 +2057,7 @@ name = "plate"
 shape = "rectangle"
 width = 0.002
 height = 0.001
+notches = [{ from = [0.001, 0.00105], to = [0.001, 0.0005] }]
 [discretization]
 spacing = 1e-4
 [material]
@@ -2050,6 +2065,9 @@ density = 2750.0
 youngs_modulus = 275e9
 poisson_ratio = 0.25
 plane = "stress"
+[cohesive]
+strength = 300e6
+fracture_energy = 100.0
 [initial_velocity]
 kind = "linear"
 axis = "x"
@@ -2077,6 +2095,8 @@ end = 1e-7
         let mut stepper = Stepper::scheduled(&model, schedule);
         let mut s = State::initial(&model);
         stepper.initialize(&mut s);
+        // The notch's enriched degrees of freedom (traction-free).
+        assert!(!s.cracks.list.is_empty() && s.cracks.points.is_empty());
         let mut r = s.clone();
         let mass = &model.particles.mass;
         let tf = |k: usize, t: f64| model.time_functions[k].at(t);
@@ -2092,6 +2112,12 @@ end = 1e-7
                 r.v[i] += r.force[i] * (half / mass[i]);
                 r.u[i] += r.v[i] * dt;
             }
+            let c = &mut r.cracks;
+            for k in 0..c.list.len() {
+                let m = mass[c.list[k].particle as usize];
+                c.v[k] += c.force[k] * (half / m);
+                c.u[k] += c.v[k] * dt;
+            }
             for p in &model.prescribed {
                 let (i, c) = (p.particle as usize, p.component as usize);
                 let vbc = p.velocity * tf(p.time_function, th);
@@ -2106,16 +2132,27 @@ end = 1e-7
                 work.push(dt * factor * l.force.dot(&r.v[l.particle as usize]));
             }
             r.time = t1;
+            let en = Some((stepper.enrichment(), r.cracks.u.as_slice()));
             super::stress_pass(
                 &model,
                 &r.u,
-                None,
+                en,
                 &r.damage,
                 &mut pk1,
                 None,
                 None,
                 super::Kinematics::Finite,
             );
+            let e = stepper.enrichment();
+            let c = &mut r.cracks;
+            for k in 0..c.list.len() {
+                let mut f = Vector2::zeros();
+                for j in e.crack_offsets[k] as usize..e.crack_offsets[k + 1] as usize {
+                    f -= pk1[e.crack_point[j] as usize] * e.crack_grad[j];
+                }
+                c.force[k] = f;
+                c.v[k] += f * (half / mass[c.list[k].particle as usize]);
+            }
             for i in 0..mass.len() {
                 r.force[i] = -super::internal_force(&model, &pk1, i);
             }
@@ -2151,6 +2188,23 @@ end = 1e-7
                 assert!(
                     (s.force[i] - r.force[i]).abs().max() <= 1e-10 * fs,
                     "step {step}, particle {i}: force"
+                );
+            }
+            let (cu, cv, cf) = (scale(&r.cracks.u), scale(&r.cracks.v), scale(&r.cracks.force));
+            // The notch opens from the second step on.
+            assert!(step < 2 || (cu > 0.0 && cv > 0.0 && cf > 0.0), "step {step}");
+            for k in 0..r.cracks.list.len() {
+                assert!(
+                    (s.cracks.u[k] - r.cracks.u[k]).abs().max() <= 1e-12 * cu,
+                    "step {step}, enrichment {k}: u"
+                );
+                assert!(
+                    (s.cracks.v[k] - r.cracks.v[k]).abs().max() <= 1e-12 * cv,
+                    "step {step}, enrichment {k}: v"
+                );
+                assert!(
+                    (s.cracks.force[k] - r.cracks.force[k]).abs().max() <= 1e-10 * cf,
+                    "step {step}, enrichment {k}: force"
                 );
             }
             assert!(r.external_work != 0.0);
