@@ -2207,6 +2207,13 @@ end = 1e-7
                     "step {step}, enrichment {k}: force"
                 );
             }
+            // The kick-drift stage streams what the table of
+            // docs/performance.md counts: 88 bytes per particle (v, u read
+            // and written, force, mass), 80 per enrichment (no mass).
+            let (calls, _, bytes) = stepper.profile().of(super::Stage::KickDrift);
+            assert_eq!(calls, step + 1);
+            let per_step = 88 * mass.len() + 80 * r.cracks.list.len();
+            assert_eq!(bytes, ((step + 1) as usize * per_step) as f64, "step {step}");
             assert!(r.external_work != 0.0);
             assert!(
                 (s.external_work - r.external_work).abs() <= 1e-12 * r.external_work.abs(),
