@@ -1552,6 +1552,20 @@ mod tests {
         }
     }
 
+    /// A crack with normal x through the particle nearest the plate's
+    /// middle (a nucleation, with the enrichments of the supports it cuts).
+    fn crack_the_middle(model: &crate::model::Model<2>, cracks: &mut crate::crack::Cracks<2>) {
+        let p = nearest(model, origin(model) + Vector2::new(1e-3, 5e-4), |_| true);
+        crack_at(
+            model,
+            cracks,
+            p,
+            model.particles.position[p],
+            Vector2::new(1.0, 0.0),
+            CrackKind::Nucleation,
+        );
+    }
+
     /// The plate with one crack across it and every enriched degree of
     /// freedom given its own displacement, velocity and force; particles
     /// moving with their own velocities and forces.
@@ -1566,17 +1580,7 @@ mod tests {
         assert!(model.prescribed.iter().any(|p| p.component == 0));
         assert!(model.prescribed.iter().any(|p| p.component == 1));
         let mut s = State::initial(&model);
-        let o = origin(&model);
-        let p = nearest(&model, o + Vector2::new(1e-3, 5e-4), |_| true);
-        let x = model.particles.position[p];
-        crack_at(
-            &model,
-            &mut s.cracks,
-            p,
-            x,
-            Vector2::new(1.0, 0.0),
-            CrackKind::Nucleation,
-        );
+        crack_the_middle(&model, &mut s.cracks);
         assert!(!s.cracks.list.is_empty());
         for (i, x) in model.particles.position.iter().enumerate() {
             s.v[i] = Vector2::new(2.0 + 1e3 * x[1], -1.0 + 5e2 * x[0]);
@@ -1793,16 +1797,7 @@ end = 1e-7
             assert!(model.stiffness.iter().any(|&k| k != model.stiffness[0]));
             let mut stepper = Stepper::new(&model, 1e-9);
             let mut s = State::initial(&model);
-            let o = origin(&model);
-            let p = nearest(&model, o + Vector2::new(1e-3, 5e-4), |_| true);
-            crack_at(
-                &model,
-                &mut s.cracks,
-                p,
-                model.particles.position[p],
-                Vector2::new(1.0, 0.0),
-                CrackKind::Nucleation,
-            );
+            crack_the_middle(&model, &mut s.cracks);
             for (k, u) in s.cracks.u.iter_mut().enumerate() {
                 *u = Vector2::new(2e-8 * (k % 3) as f64, -1e-8);
             }
@@ -2016,16 +2011,7 @@ end = 1e-7
             s.initial_energy
         );
         assert!(stepper.frozen.iter().all(|&f| !f));
-        let o = origin(&model);
-        let p = nearest(&model, o + Vector2::new(1e-3, 5e-4), |_| true);
-        crack_at(
-            &model,
-            &mut s.cracks,
-            p,
-            model.particles.position[p],
-            Vector2::new(1.0, 0.0),
-            CrackKind::Nucleation,
-        );
+        crack_the_middle(&model, &mut s.cracks);
         stepper.rebuild(&s.cracks);
         let e = &stepper.enrichment;
         let frozen: Vec<usize> = (0..model.quadrature.len()).filter(|&q| stepper.frozen[q]).collect();
