@@ -2314,4 +2314,29 @@ end = 1e-7
             assert!(c.force.iter().any(|f| f.norm() > 0.0));
         }
     }
+
+    /// A stepper resumed on a cracked state (as from a checkpoint) holds
+    /// the enrichment and frozen points that a rebuild gives, and steps on
+    /// as the stepper that cracked it; its profile takes what the run
+    /// loop adds.
+    #[test]
+    fn a_resumed_stepper_has_the_rebuilt_enrichment_and_steps_the_same() {
+        let (model, mut s) = moving_cracked_plate();
+        let mut first = Stepper::new(&model, 1e-9);
+        first.rebuild(&s.cracks);
+        first.compute_forces(&mut s, false);
+        let mut resumed = Stepper::new(&model, 1e-9);
+        let mut r = s.clone();
+        resumed.resume(&mut r);
+        assert!(first.enrichment() == resumed.enrichment());
+        assert!(!resumed.enrichment().crack_point.is_empty());
+        assert_eq!(first.frozen, resumed.frozen);
+        first.step(&mut s);
+        resumed.step(&mut r);
+        assert_eq!(s.u, r.u);
+        assert_eq!(s.v, r.v);
+        assert_eq!(s.cracks.v, r.cracks.v);
+        resumed.profile_mut().add_seconds(super::Stage::History, 0.5, 10);
+        assert_eq!(resumed.profile().of(super::Stage::History), (1, 0.5, 10.0));
+    }
 }
