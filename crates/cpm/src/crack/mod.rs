@@ -611,6 +611,18 @@ pub(crate) mod test_plate {
     /// `initiation` the `[initiation]` table's lines (its criterion
     /// included), `tables` (more tables) at the end.
     pub fn plate_with(geometry: &str, initiation: &str, tables: &str) -> Model<2> {
+        plate_case(geometry, initiation, tables, &[])
+    }
+
+    /// [`plate_with`] with the overrides `sets` (`key.path=value`, as
+    /// `--set` takes them); an empty `initiation` leaves the
+    /// `[initiation]` table out (only notches crack).
+    pub fn plate_case(geometry: &str, initiation: &str, tables: &str, sets: &[&str]) -> Model<2> {
+        let initiation = if initiation.is_empty() {
+            String::new()
+        } else {
+            format!("[initiation]\n{initiation}")
+        };
         let text = format!(
             r#"
 name = "plate"
@@ -629,14 +641,14 @@ plane = "stress"
 [cohesive]
 strength = 300e6
 fracture_energy = 100.0
-[initiation]
 {initiation}
 [time]
 end = 1e-7
 {tables}
 "#
         );
-        let case = crate::Case::from_text("plate.toml", &text, &[]).expect("a valid case");
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let case = crate::Case::from_text("plate.toml", &text, &sets).expect("a valid case");
         crate::build(&case).expect("a model")
     }
 

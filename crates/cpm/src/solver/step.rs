@@ -1466,7 +1466,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::{determinant, green_lagrange, point_energy, share_of, State, Stepper};
-    use crate::crack::test_plate::{crack_at, nearest, origin, plate, plate_with};
+    use crate::crack::test_plate::{crack_at, nearest, origin, plate, plate_case, plate_with};
     use crate::crack::CrackKind;
     use nalgebra::{Matrix2, Matrix3, SVector, Vector2};
 
@@ -1757,37 +1757,17 @@ mod tests {
     fn a_mazars_stress_pass_follows_the_law_point_by_point() {
         // Sampled moduli and thresholds (each point its own), and a crack
         // opened by enriched displacements (its points frozen).
-        let text = r#"
-name = "plate"
-seed = 3
-[geometry]
-shape = "rectangle"
-width = 0.002
-height = 0.001
-[discretization]
-spacing = 1e-4
-[material]
-density = 2750.0
-youngs_modulus = { distribution = "uniform", min = 2.5e11, max = 3.0e11 }
-poisson_ratio = 0.25
-plane = "stress"
-[damage]
-model = "mazars"
-A = 1.0
-B = 3000.0
-eps0 = { distribution = "uniform", min = 0.9e-3, max = 1.1e-3 }
-[cohesive]
-strength = 300e6
-fracture_energy = 100.0
-[initiation]
-criterion = "CRITERION"
-[time]
-end = 1e-7
-"#;
         for criterion in ["stability", "rankine"] {
-            let text = text.replace("CRITERION", criterion);
-            let case = crate::Case::from_text("plate.toml", &text, &[]).expect("a valid case");
-            let model: crate::model::Model<2> = crate::build(&case).expect("a model");
+            let model = plate_case(
+                "",
+                &format!("criterion = \"{criterion}\""),
+                "[damage]\nmodel = \"mazars\"\nA = 1.0\nB = 3000.0\n\
+                 eps0 = { distribution = \"uniform\", min = 0.9e-3, max = 1.1e-3 }\n",
+                &[
+                    "seed=3",
+                    "material.youngs_modulus={ distribution = \"uniform\", min = 2.5e11, max = 3.0e11 }",
+                ],
+            );
             let Some(crate::material::damage::Damage::Mazars { a, b, .. }) = model.fracture.as_ref().map(|f| f.damage)
             else {
                 panic!("a Mazars model");
@@ -2037,24 +2017,11 @@ end = 1e-7
     /// third step.
     #[test]
     fn a_step_is_kick_drift_kick_with_the_prescribed_components_and_their_work() {
-        let text = r#"
-name = "plate"
-[geometry]
-shape = "rectangle"
-width = 0.002
-height = 0.001
-notches = [{ from = [0.001, 0.00105], to = [0.001, 0.0005] }]
-[discretization]
-spacing = 1e-4
-[material]
-density = 2750.0
-youngs_modulus = 275e9
-poisson_ratio = 0.25
-plane = "stress"
-[cohesive]
-strength = 300e6
-fracture_energy = 100.0
-[initial_velocity]
+        // No [initiation]: only the notch cracks.
+        let model = plate_case(
+            "notches = [{ from = [0.001, 0.00105], to = [0.001, 0.0005] }]",
+            "",
+            r#"[initial_velocity]
 kind = "linear"
 axis = "x"
 strain_rate = 1000.0
@@ -2067,11 +2034,9 @@ time_function = { kind = "ramp", start = 0.0, duration = 1e-7 }
 region = { edge = "right" }
 traction = [1e6, -4e5]
 time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
-[time]
-end = 1e-7
-"#;
-        let case = crate::Case::from_text("plate.toml", text, &[]).expect("a valid case");
-        let model: crate::model::Model<2> = crate::build(&case).expect("a model");
+"#,
+            &[],
+        );
         assert!(!model.prescribed.is_empty() && !model.loads.is_empty());
         let schedule = super::Schedule {
             first: 4e-9,
