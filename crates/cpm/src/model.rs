@@ -2,7 +2,8 @@
 //! built once from a case and immutable during the run.
 
 use crate::case::{
-    BoundaryKind, Case, Criterion, Damage, InitialVelocity, Region, SolidLoad, SolidRegion, TimeFunction,
+    BoundaryKind, Case, Criterion, Damage, Fracture, PlaneBody, Region, SolidBody, SolidLoad, SolidRegion,
+    TimeFunction, WeakLine,
 };
 use crate::crack::cohesive::Law;
 use crate::dim::{CloudOf, Dim, Dimension, ShapeOf};
@@ -259,14 +260,6 @@ impl BuildError {
     }
 }
 
-fn region_contains(region: &Region, p: &P2) -> bool {
-    match region {
-        Region::Box(a, b) => p.x >= a[0] && p.x <= b[0] && p.y >= a[1] && p.y <= b[1],
-        Region::Circle { center, radius } => (p - P2::new(center[0], center[1])).norm() <= *radius,
-        Region::Edge(_) => false,
-    }
-}
-
 /// The nearest particle of every quadrature point (the lower index on a
 /// tie): a point takes its material properties.
 fn nearest_particles<const D: usize>(q: &Quadrature<D>, position: &[SVector<f64, D>]) -> Vec<u32> {
@@ -491,6 +484,161 @@ where
         .collect())
 }
 
+/// What one `[[boundary]]` entry does, found on the particles or the
+/// boundary of either dimension and applied by [`apply_boundaries`].
+enum Action<'a, const D: usize> {
+    /// Velocity components (`None`: free) prescribed on the selected particles.
+    Prescribe(Vec<u32>, &'a [Option<f64>]),
+    /// Boundary points `(x, t, w)` (position, traction, weight) of a traction or pressure.
+    Load(Vec<(SVector<f64, D>, SVector<f64, D>, f64)>),
+}
+
+/// One `[[boundary]]` entry, ready to apply.
+struct BoundaryEntry<'a, const D: usize> {
+    /// Its place in the case file (0-based).
+    index: usize,
+    /// When it acts.
+    time_function: TimeFunction,
+    /// Its region, formatted for messages.
+    region: String,
+    /// What it does.
+    action: Action<'a, D>,
+}
+
+/// Applies the boundary entries in order: their time functions, the
+/// prescribed components (a later entry overrides an earlier one's) and
+/// the nodal loads.
+fn apply_boundaries<const D: usize>(model: &mut Model<D>, entries: Vec<BoundaryEntry<'_, D>>) -> Result<(), BuildError>
+where
+    Dim: Dimension<D>,
+{
+    let mut prescribed = Vec::new();
+    let mut loads = Vec::new();
+    for e in entries {
+        let tf = model.time_functions.len();
+        model.time_functions.push(e.time_function);
+        match e.action {
+            Action::Prescribe(selected, comps) => prescribe(&mut prescribed, selected, comps, tf, e.index, e.region)?,
+            Action::Load(points) => loads.extend(surface_loads(model, &points, tf, e.index, e.region)?),
+        }
+    }
+    prescribed.sort_by_key(|p: &Prescribed| (p.particle, p.component));
+    model.prescribed = prescribed;
+    model.loads = loads;
+    Ok(())
+}
+
+/// The boundary entries of a 2D body: particles within half a spacing of
+/// an edge (or in a box or disc), and two Gauss points on each piece (of
+/// about a spacing) of the boundary curves for tractions and pressures.
+fn plane_boundaries<'a>(model: &Model<2>, body: &'a PlaneBody) -> Vec<BoundaryEntry<'a, 2>> {
+    let spacing = model.spacing;
+    let position = &model.particles.position;
+    let boundary = body.geometry.shape.boundary();
+    let tol = 0.5 * spacing * (1.0 + 1e-9);
+    body.boundaries
+        .iter()
+        .map(|b| {
+            let action = match &b.kind {
+                BoundaryKind::Velocity(comps) => Action::Prescribe(
+                    (0..position.len() as u32)
+                        .filter(|&i| {
+                            let p = &position[i as usize];
+                            match &b.region {
+                                Region::Edge(tag) => boundary.iter().any(|(c, t)| t == tag && c.distance(p) <= tol),
+                                r => r.contains(p),
+                            }
+                        })
+                        .collect(),
+                    comps,
+                ),
+                BoundaryKind::Traction(_) | BoundaryKind::Pressure(_) => {
+                    let mut points = Vec::new();
+                    for (curve, tag) in &boundary {
+                        let pieces = (curve.length() / spacing).ceil().max(1.0) as usize;
+                        let dl = curve.length() / pieces as f64;
+                        for k in 0..pieces {
+                            for g in [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8] {
+                                let t = (k as f64 + 0.5 + 0.5 * g) / pieces as f64;
+                                let (p, n) = curve.at(t);
+                                let inside = match &b.region {
+                                    Region::Edge(want) => want == tag,
+                                    r => r.contains(&p),
+                                };
+                                if !inside {
+                                    continue;
+                                }
+                                let traction = match &b.kind {
+                                    BoundaryKind::Traction(t) => P2::new(t[0], t[1]),
+                                    BoundaryKind::Pressure(pr) => -n * *pr,
+                                    BoundaryKind::Velocity(_) => unreachable!(),
+                                };
+                                points.push((p, traction, 0.5 * dl));
+                            }
+                        }
+                    }
+                    Action::Load(points)
+                }
+            };
+            BoundaryEntry {
+                index: b.index,
+                time_function: b.time_function,
+                region: b.region.to_string(),
+                action,
+            }
+        })
+        .collect()
+}
+
+/// The boundary entries of a 3D body: particles within half a spacing of
+/// a face (or in a box or sphere), and the points of the body's surface
+/// quadrature for tractions and pressures.
+fn solid_boundaries<'a>(model: &Model<3>, body: &'a SolidBody) -> Vec<BoundaryEntry<'a, 3>> {
+    let tol = 0.5 * model.spacing * (1.0 + 1e-9);
+    let surface = body.shape.surface(model.spacing);
+    body.boundaries
+        .iter()
+        .map(|b| {
+            let in_region = |p: &SVector<f64, 3>| match &b.region {
+                SolidRegion::Face(name) => body.shape.face_distance(name, p).is_some_and(|d| d <= tol),
+                SolidRegion::Box(lo, hi) => (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]),
+                SolidRegion::Sphere { center, radius } => (p - SVector::<f64, 3>::from(*center)).norm() <= *radius,
+            };
+            let action = match &b.kind {
+                SolidLoad::Velocity(comps) => Action::Prescribe(
+                    (0..model.particles.len() as u32)
+                        .filter(|&i| in_region(&model.particles.position[i as usize]))
+                        .collect(),
+                    comps,
+                ),
+                SolidLoad::Traction(_) | SolidLoad::Pressure(_) => Action::Load(
+                    surface
+                        .iter()
+                        .filter(|s| match &b.region {
+                            SolidRegion::Face(name) => s.face == name,
+                            _ => in_region(&s.position),
+                        })
+                        .map(|s| {
+                            let t = match &b.kind {
+                                SolidLoad::Traction(t) => SVector::<f64, 3>::from(*t),
+                                SolidLoad::Pressure(p) => -s.normal * *p,
+                                SolidLoad::Velocity(_) => unreachable!(),
+                            };
+                            (s.position, t, s.weight)
+                        })
+                        .collect(),
+                ),
+            };
+            BoundaryEntry {
+                index: b.index,
+                time_function: b.time_function,
+                region: b.region.to_string(),
+                action,
+            }
+        })
+        .collect()
+}
+
 /// Builds the 3D model of a `dimension = 3` case (elastic: the case
 /// reader refuses fracture in 3D).
 pub fn build_solid(case: &Case) -> Result<Model<3>, BuildError> {
@@ -526,52 +674,14 @@ pub fn build_solid(case: &Case) -> Result<Model<3>, BuildError> {
         .iter()
         .map(|x| body.initial_velocity.at(x))
         .collect();
-    let tol = 0.5 * model.spacing * (1.0 + 1e-9);
-    let mut prescribed = Vec::new();
-    let mut loads = Vec::new();
-    let surface = body.shape.surface(model.spacing);
-    for b in &body.boundaries {
-        let tf = model.time_functions.len();
-        model.time_functions.push(b.time_function);
-        let in_region = |p: &SVector<f64, 3>| match &b.region {
-            SolidRegion::Face(name) => body.shape.face_distance(name, p).is_some_and(|d| d <= tol),
-            SolidRegion::Box(lo, hi) => (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]),
-            SolidRegion::Sphere { center, radius } => (p - SVector::<f64, 3>::from(*center)).norm() <= *radius,
-        };
-        match &b.kind {
-            SolidLoad::Velocity(comps) => {
-                let selected: Vec<u32> = (0..model.particles.len() as u32)
-                    .filter(|&i| in_region(&model.particles.position[i as usize]))
-                    .collect();
-                prescribe(&mut prescribed, selected, comps, tf, b.index, b.region.to_string())?;
-            }
-            SolidLoad::Traction(_) | SolidLoad::Pressure(_) => {
-                let points: Vec<_> = surface
-                    .iter()
-                    .filter(|s| match &b.region {
-                        SolidRegion::Face(name) => s.face == name,
-                        _ => in_region(&s.position),
-                    })
-                    .map(|s| {
-                        let t = match &b.kind {
-                            SolidLoad::Traction(t) => SVector::<f64, 3>::from(*t),
-                            SolidLoad::Pressure(p) => -s.normal * *p,
-                            SolidLoad::Velocity(_) => unreachable!(),
-                        };
-                        (s.position, t, s.weight)
-                    })
-                    .collect();
-                loads.extend(surface_loads(&model, &points, tf, b.index, b.region.to_string())?);
-            }
-        }
-    }
-    prescribed.sort_by_key(|p| (p.particle, p.component));
-    model.prescribed = prescribed;
-    model.loads = loads;
+    let boundaries = solid_boundaries(&model, body);
+    apply_boundaries(&mut model, boundaries)?;
     Ok(model)
 }
 
-/// Builds the 2D model of a case.
+/// Builds the 2D model of a case: the cloud and its rows
+/// ([`assemble`]), the sampled Young's modulus, the initial velocities,
+/// the boundary entries, the notches and the fracture model.
 pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     let Some(body) = case.plane() else {
         return Err(BuildError::Dimension { found: case.dimension });
@@ -589,181 +699,117 @@ pub fn build(case: &Case) -> Result<Model<2>, BuildError> {
     );
     let material = Elastic::new(&case.material, 2);
     let mut model = assemble::<2>(&case.name, case.seed, shape.clone(), cloud, disc.dilation, material)?;
-    let spacing = model.spacing;
-    let (position, volume, id) = (&model.particles.position, &model.particles.volume, &model.particles.id);
-    let quadrature = &model.quadrature;
-    use crate::stochastic::{STREAM_EPS0, STREAM_FRACTURE_ENERGY, STREAM_STRENGTH};
+    // The damage thresholds of the points come from their nearest particles.
+    let eps0_varies = case
+        .fracture
+        .as_ref()
+        .is_some_and(|f| matches!(f.damage, Damage::Mazars { eps0_distribution: d, .. } if varies(&d)));
     let (youngs_modulus, stiffness, nearest) = youngs_modulus_field(
         &model,
         &case.material.youngs_modulus_distribution,
         case.seed,
-        case.fracture
-            .as_ref()
-            .is_some_and(|f| matches!(f.damage, Damage::Mazars { eps0_distribution: d, .. } if varies(&d))),
+        eps0_varies,
     );
-
-    let initial_velocity: Vec<P2> = position
+    model.youngs_modulus = youngs_modulus;
+    model.stiffness = stiffness;
+    model.initial_velocity = model
+        .particles
+        .position
         .iter()
-        .map(|x| match &body.initial_velocity {
-            InitialVelocity::None => P2::zeros(),
-            InitialVelocity::Uniform(v) => P2::new(v[0], v[1]),
-            InitialVelocity::Radial {
-                strain_rate,
-                center,
-                radius,
-            } => {
-                let d = x - P2::new(center[0], center[1]);
-                match radius {
-                    Some(r) if d.norm() > 0.0 => d * (*strain_rate * r / d.norm()),
-                    _ => d * *strain_rate,
-                }
-            }
-            InitialVelocity::Linear {
-                strain_rate,
-                axis,
-                center,
-            } => {
-                let mut v = P2::zeros();
-                v[*axis] = strain_rate * (x[*axis] - center[*axis]);
-                v
-            }
-        })
+        .map(|x| body.initial_velocity.at(x))
         .collect();
+    let boundaries = plane_boundaries(&model, body);
+    apply_boundaries(&mut model, boundaries)?;
+    model.notches = body.geometry.notches.clone();
+    model.fracture = case
+        .fracture
+        .as_ref()
+        .map(|f| fracture_model(f, case, &model, &nearest));
+    Ok(model)
+}
 
-    let boundary = shape.boundary();
-    let mut time_functions = Vec::new();
-    let mut prescribed: Vec<Prescribed> = Vec::new();
-    let mut loads = Vec::new();
-    for b in &body.boundaries {
-        let tf = time_functions.len();
-        time_functions.push(b.time_function);
-        let region_text = b.region.to_string();
-        match &b.kind {
-            BoundaryKind::Velocity(comps) => {
-                let tol = 0.5 * spacing * (1.0 + 1e-9);
-                let selected: Vec<u32> = (0..position.len() as u32)
-                    .filter(|&i| {
-                        let p = &position[i as usize];
-                        match &b.region {
-                            Region::Edge(tag) => boundary.iter().any(|(c, t)| t == tag && c.distance(p) <= tol),
-                            r => region_contains(r, p),
-                        }
-                    })
-                    .collect();
-                prescribe(&mut prescribed, selected, comps, tf, b.index, region_text)?;
-            }
-            BoundaryKind::Traction(_) | BoundaryKind::Pressure(_) => {
-                let mut points = Vec::new();
-                for (curve, tag) in &boundary {
-                    let pieces = (curve.length() / spacing).ceil().max(1.0) as usize;
-                    let dl = curve.length() / pieces as f64;
-                    for k in 0..pieces {
-                        for g in [-0.577_350_269_189_625_8, 0.577_350_269_189_625_8] {
-                            let t = (k as f64 + 0.5 + 0.5 * g) / pieces as f64;
-                            let (p, n) = curve.at(t);
-                            let inside = match &b.region {
-                                Region::Edge(want) => want == tag,
-                                r => region_contains(r, &p),
-                            };
-                            if !inside {
-                                continue;
-                            }
-                            let traction = match &b.kind {
-                                BoundaryKind::Traction(t) => P2::new(t[0], t[1]),
-                                BoundaryKind::Pressure(pr) => -n * *pr,
-                                BoundaryKind::Velocity(_) => unreachable!(),
-                            };
-                            points.push((p, traction, 0.5 * dl));
-                        }
-                    }
-                }
-                loads.extend(surface_loads(&model, &points, tf, b.index, region_text)?);
+/// The fracture model of a 2D case: strengths, fracture energies and
+/// damage thresholds sampled per particle (and per point from its
+/// `nearest` particle), the weak lines, the cohesive law and the rules.
+fn fracture_model(f: &Fracture, case: &Case, model: &Model<2>, nearest: &[u32]) -> FractureModel {
+    use crate::stochastic::{STREAM_EPS0, STREAM_FRACTURE_ENERGY, STREAM_STRENGTH};
+    let (id, volume) = (&model.particles.id, &model.particles.volume);
+    let mut strength = sample(
+        &f.cohesive.strength_distribution,
+        case.seed,
+        STREAM_STRENGTH,
+        id,
+        volume,
+    );
+    let fracture_energy = sample(
+        &f.cohesive.fracture_energy_distribution,
+        case.seed,
+        STREAM_FRACTURE_ENERGY,
+        id,
+        volume,
+    );
+    let (eps0, point_eps0) = match &f.damage {
+        Damage::Mazars {
+            eps0_distribution: d, ..
+        } => {
+            let e = sample(d, case.seed, STREAM_EPS0, id, volume);
+            let p = if nearest.is_empty() {
+                vec![d.nominal(); model.quadrature.len()]
+            } else {
+                nearest.iter().map(|&i| e[i as usize]).collect()
+            };
+            (e, p)
+        }
+        Damage::None => (Vec::new(), Vec::new()),
+    };
+    if let Some(init) = &f.initiation {
+        weaken(&mut strength, &init.weak_lines, model);
+    }
+    let material = &model.material;
+    let branching = f.initiation.as_ref().and_then(|i| i.branching).map(|b| Branching {
+        speed: b.speed * material.rayleigh_speed(),
+        min_angle: b.angles[0].to_radians(),
+        max_angle: b.angles[1].to_radians(),
+    });
+    FractureModel {
+        // Default contact penalty: a tenth of the bulk's E / spacing,
+        // so that closing cracks do not limit the time step.
+        law: Law::new(&f.cohesive, 0.1 * case.material.youngs_modulus / model.spacing),
+        criterion: f.initiation.as_ref().map(|i| i.criterion),
+        propagation: f.initiation.as_ref().map_or(Default::default(), |i| i.propagation),
+        min_segment_half_length: f
+            .initiation
+            .as_ref()
+            .and_then(|i| i.segment_length)
+            .map_or(0.0, |l| 0.5 * l),
+        damage: f.damage,
+        strength,
+        fracture_energy,
+        eps0,
+        point_eps0,
+        obscuration: f
+            .obscuration
+            .as_ref()
+            .map(|o| crate::crack::obscuration::Zones::new(o, material)),
+        min_particles: f.fragments.min_particles,
+        branching,
+        enrichments: if branching.is_some() {
+            ENRICHMENTS_WITH_BRANCHING
+        } else {
+            MAX_ENRICHMENTS
+        },
+    }
+}
+
+/// Scales the strength of the particles within half a spacing of each
+/// weak line by its factor (a particle near two lines gets both).
+fn weaken(strength: &mut [f64], lines: &[WeakLine], model: &Model<2>) {
+    for w in lines {
+        let (a, b) = (P2::new(w.from[0], w.from[1]), P2::new(w.to[0], w.to[1]));
+        for (i, p) in model.particles.position.iter().enumerate() {
+            if crate::geometry::shape::segment_distance(p, &a, &b) <= 0.5 * model.spacing * (1.0 + 1e-9) {
+                strength[i] *= w.factor;
             }
         }
     }
-    prescribed.sort_by_key(|p| (p.particle, p.component));
-
-    let fracture = case.fracture.as_ref().map(|f| {
-        let mut strength = sample(
-            &f.cohesive.strength_distribution,
-            case.seed,
-            STREAM_STRENGTH,
-            id,
-            volume,
-        );
-        let fracture_energy = sample(
-            &f.cohesive.fracture_energy_distribution,
-            case.seed,
-            STREAM_FRACTURE_ENERGY,
-            id,
-            volume,
-        );
-        let (eps0, point_eps0) = match &f.damage {
-            Damage::Mazars {
-                eps0_distribution: d, ..
-            } => {
-                let e = sample(d, case.seed, STREAM_EPS0, id, volume);
-                let p = if nearest.is_empty() {
-                    vec![d.nominal(); quadrature.len()]
-                } else {
-                    nearest.iter().map(|&i| e[i as usize]).collect()
-                };
-                (e, p)
-            }
-            Damage::None => (Vec::new(), Vec::new()),
-        };
-        if let Some(init) = &f.initiation {
-            for w in &init.weak_lines {
-                let (a, b) = (P2::new(w.from[0], w.from[1]), P2::new(w.to[0], w.to[1]));
-                for (i, p) in position.iter().enumerate() {
-                    if crate::geometry::shape::segment_distance(p, &a, &b) <= 0.5 * spacing * (1.0 + 1e-9) {
-                        strength[i] *= w.factor;
-                    }
-                }
-            }
-        }
-        let branching = f.initiation.as_ref().and_then(|i| i.branching).map(|b| Branching {
-            speed: b.speed * material.rayleigh_speed(),
-            min_angle: b.angles[0].to_radians(),
-            max_angle: b.angles[1].to_radians(),
-        });
-        FractureModel {
-            // Default contact penalty: a tenth of the bulk's E / spacing,
-            // so that closing cracks do not limit the time step.
-            law: Law::new(&f.cohesive, 0.1 * case.material.youngs_modulus / spacing),
-            criterion: f.initiation.as_ref().map(|i| i.criterion),
-            propagation: f.initiation.as_ref().map_or(Default::default(), |i| i.propagation),
-            min_segment_half_length: f
-                .initiation
-                .as_ref()
-                .and_then(|i| i.segment_length)
-                .map_or(0.0, |l| 0.5 * l),
-            damage: f.damage,
-            strength,
-            fracture_energy,
-            eps0,
-            point_eps0,
-            obscuration: f
-                .obscuration
-                .as_ref()
-                .map(|o| crate::crack::obscuration::Zones::new(o, &material)),
-            min_particles: f.fragments.min_particles,
-            branching,
-            enrichments: if branching.is_some() {
-                ENRICHMENTS_WITH_BRANCHING
-            } else {
-                MAX_ENRICHMENTS
-            },
-        }
-    });
-
-    model.youngs_modulus = youngs_modulus;
-    model.stiffness = stiffness;
-    model.time_functions = time_functions;
-    model.prescribed = prescribed;
-    model.loads = loads;
-    model.notches = body.geometry.notches.clone();
-    model.initial_velocity = initial_velocity;
-    model.fracture = fracture;
-    Ok(model)
 }

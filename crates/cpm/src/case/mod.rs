@@ -314,6 +314,34 @@ impl InitialVelocity {
             InitialVelocity::None | InitialVelocity::Uniform(_) => None,
         }
     }
+
+    /// The velocity at `x` (m/s).
+    pub fn at(&self, x: &P2) -> P2 {
+        match self {
+            InitialVelocity::None => P2::zeros(),
+            InitialVelocity::Uniform(v) => P2::new(v[0], v[1]),
+            InitialVelocity::Radial {
+                strain_rate,
+                center,
+                radius,
+            } => {
+                let d = x - P2::new(center[0], center[1]);
+                match radius {
+                    Some(r) if d.norm() > 0.0 => d * (*strain_rate * r / d.norm()),
+                    _ => d * *strain_rate,
+                }
+            }
+            InitialVelocity::Linear {
+                strain_rate,
+                axis,
+                center,
+            } => {
+                let mut v = P2::zeros();
+                v[*axis] = strain_rate * (x[*axis] - center[*axis]);
+                v
+            }
+        }
+    }
 }
 
 /// Where a boundary condition acts.
@@ -330,6 +358,18 @@ pub enum Region {
         /// m.
         radius: f64,
     },
+}
+
+impl Region {
+    /// Whether a box or disc holds `p` (an edge is found along the
+    /// boundary, not by position: false).
+    pub fn contains(&self, p: &P2) -> bool {
+        match self {
+            Region::Box(a, b) => p.x >= a[0] && p.x <= b[0] && p.y >= a[1] && p.y <= b[1],
+            Region::Circle { center, radius } => (p - P2::new(center[0], center[1])).norm() <= *radius,
+            Region::Edge(_) => false,
+        }
+    }
 }
 
 impl std::fmt::Display for Region {
