@@ -824,95 +824,205 @@ pub fn run_on_ranks<const D: usize>(
 where
     Dim: Dimension<D> + RunDimension<D>,
 {
-    let writes = comm.is_root();
-    if writes {
-        std::fs::create_dir_all(out).map_err(|source| OutputError {
-            path: out.to_path_buf(),
-            source,
-        })?;
-    }
-    let end = case.time.end;
+    let mut run = TimeLoop::start(case, model, plan, out, resume, comm)?;
     let hist_every = case.output.history_interval;
-    let snap_every = case.output.interval;
-    let ck_every = case.output.checkpoint_interval;
     let ck_wall = case.output.checkpoint_wall_interval;
-    let mut stepper = Stepper::scheduled(model, plan.schedule);
-    if comm.size() > 1 {
-        stepper.distribute(comm, crate::par::Partition::new(model, comm.size()));
-    }
-    let (mut state, mut history, mut snaps, mut lp) = match resume {
-        None => {
-            let mut state = State::initial(model);
-            stepper.initialize(&mut state);
-            let path = out.join("history.csv");
-            let history = if writes {
-                History::create(&path, D)?
-            } else {
-                History::counting(&path, D, None)
-            };
-            let lp = LoopState {
-                next_history: 0.0,
-                next_snapshot: if snap_every > 0.0 { 0.0 } else { f64::INFINITY },
-                next_checkpoint: if ck_every > 0.0 { ck_every } else { f64::INFINITY },
-                entries: Vec::new(),
-                fragments_csv: String::new(),
-                fragment_cache: ((usize::MAX, usize::MAX), 1, f64::NEG_INFINITY),
-                history_bytes: 0,
-            };
-            (state, history, Vec::new(), lp)
-        }
-        Some(ck) => {
-            let mut state = ck.state;
-            stepper.resume(&mut state);
-            let path = out.join("history.csv");
-            let history = if writes {
-                History::resume(&path, ck.run.history_bytes)?
-            } else {
-                History::counting(&path, D, Some(ck.run.history_bytes))
-            };
-            let entries = ck.run.entries.clone();
-            (state, history, entries, ck.run)
-        }
-    };
-    let mut snaps = Snapshots {
-        dir: out,
-        entries: std::mem::take(&mut snaps),
-        fields: &case.output.fields,
-        fragments_csv: std::mem::take(&mut lp.fragments_csv),
-        last: None,
-        labels: None,
-        writes,
-        writer: Writer::new(),
-    };
-    let mut next_hist = lp.next_history;
-    let mut next_snap = lp.next_snapshot;
-    let mut frag_cache = lp.fragment_cache;
-    let n = model.particles.len();
     let started = Instant::now();
     let mut last_report = Instant::now();
     let mut last_checkpoint = Instant::now();
-    let steps_at_start = state.step;
-    // The run loop's own stages (the step's are the stepper's).
-    let mut around = Profile::default();
-    // Cracks seen by the history rows, and how many of them are primary.
-    let mut primaries = (0, 0);
-    let record = |stepper: &mut Stepper<D>,
-                  state: &mut State<D>,
-                  history: &mut History,
-                  frag_cache: &mut ((usize, usize), usize, f64),
-                  labels: &mut Option<Labels>,
-                  primaries: &mut (usize, usize),
-                  around: &mut Profile|
-     -> Result<(), RunError> {
+    let steps_at_start = run.state.step;
+    loop {
+        let t = run.state.time;
+        let last = run.state.step >= plan.steps;
+        if reached(t, run.next_history, hist_every) || last {
+            if let Err(e) = run.record() {
+                // Keep the blown-up state for inspection (best effort).
+                if matches!(e, RunError::NonFinite { .. }) {
+                    let _ = run.snaps.write(&run.stepper, &run.state);
+                }
+                return Err(e);
+            }
+            advance_past(&mut run.next_history, t, hist_every);
+        }
+        run.observe(last)?;
+        if last {
+            break;
+        }
+        run.step();
+        let by_time = reached(run.state.time, run.next_checkpoint, case.output.checkpoint_interval);
+        let by_wall = ck_wall > 0.0 && last_checkpoint.elapsed().as_secs_f64() >= ck_wall;
+        let stopping = stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
+        // Every rank stops (or checkpoints) at the same step as the first that asks.
+        let (by_wall, stopping) = if comm.size() > 1 {
+            let f = comm.any(u32::from(by_wall) | (u32::from(stopping) << 1));
+            (f & 1 != 0, f & 2 != 0)
+        } else {
+            (by_wall, stopping)
+        };
+        if (by_time || by_wall || stopping) && run.state.step < plan.steps {
+            run.checkpoint()?;
+            last_checkpoint = Instant::now();
+            if stopping {
+                // Everything written, the checkpoint last, before saying so.
+                run.snaps.writer.finish()?;
+                return Err(RunError::Interrupted {
+                    step: run.state.step,
+                    time: run.state.time,
+                    dir: out.display().to_string(),
+                });
+            }
+        }
+        if last_report.elapsed().as_millis() >= 100 {
+            last_report = Instant::now();
+            let wall = started.elapsed().as_secs_f64();
+            progress(&Progress {
+                time: run.state.time,
+                end: case.time.end,
+                step: run.state.step,
+                steps: plan.steps,
+                particle_steps_per_second: (run.state.step - steps_at_start) as f64 * model.particles.len() as f64
+                    / wall.max(1e-9),
+            });
+        }
+    }
+    run.finish(comm, started, steps_at_start)
+}
+
+/// The time loop of a run between its steps: the stepper and the state,
+/// the files on their way and when the next ones are due. Its stages, in
+/// the order of a step: a history row ([`TimeLoop::record`]), the
+/// snapshot ([`TimeLoop::observe`]), the step, a checkpoint, and at the
+/// end the summary and the report ([`TimeLoop::finish`]).
+struct TimeLoop<'a, const D: usize>
+where
+    Dim: Dimension<D>,
+{
+    case: &'a Case,
+    model: &'a Model<D>,
+    plan: &'a Plan,
+    out: &'a Path,
+    stepper: Stepper<'a, D>,
+    state: State<D>,
+    history: History,
+    snaps: Snapshots<'a>,
+    /// Time of the next history row (s).
+    next_history: f64,
+    /// Time of the next snapshot (s).
+    next_snapshot: f64,
+    /// Simulated time of the next checkpoint by simulated time (s).
+    next_checkpoint: f64,
+    /// The fragment count of the history: (cracks, fully open pieces), count, time counted.
+    fragment_cache: ((usize, usize), usize, f64),
+    /// Cracks seen by the history rows, and how many of them are primary.
+    primaries: (usize, usize),
+    /// The run loop's own stages (the step's are the stepper's).
+    around: Profile,
+}
+
+impl<'a, const D: usize> TimeLoop<'a, D>
+where
+    Dim: Dimension<D> + RunDimension<D>,
+{
+    /// The loop at its first step, or where a checkpoint left it: the
+    /// output directory made (on the writing rank), the stepper on its
+    /// share of the ranks, the initial or resumed state, the history file
+    /// created or cut back to the checkpoint's rows.
+    fn start(
+        case: &'a Case,
+        model: &'a Model<D>,
+        plan: &'a Plan,
+        out: &'a Path,
+        resume: Option<Checkpoint<D>>,
+        comm: &'a dyn crate::par::Comm,
+    ) -> Result<Self, RunError> {
+        let writes = comm.is_root();
+        if writes {
+            std::fs::create_dir_all(out).map_err(|source| OutputError {
+                path: out.to_path_buf(),
+                source,
+            })?;
+        }
+        let mut stepper = Stepper::scheduled(model, plan.schedule);
+        if comm.size() > 1 {
+            stepper.distribute(comm, crate::par::Partition::new(model, comm.size()));
+        }
+        let path = out.join("history.csv");
+        let (state, history, lp) = match resume {
+            None => {
+                let mut state = State::initial(model);
+                stepper.initialize(&mut state);
+                let history = if writes {
+                    History::create(&path, D)?
+                } else {
+                    History::counting(&path, D, None)
+                };
+                let (snap_every, ck_every) = (case.output.interval, case.output.checkpoint_interval);
+                let lp = LoopState {
+                    next_history: 0.0,
+                    next_snapshot: if snap_every > 0.0 { 0.0 } else { f64::INFINITY },
+                    next_checkpoint: if ck_every > 0.0 { ck_every } else { f64::INFINITY },
+                    entries: Vec::new(),
+                    fragments_csv: String::new(),
+                    fragment_cache: ((usize::MAX, usize::MAX), 1, f64::NEG_INFINITY),
+                    history_bytes: 0,
+                };
+                (state, history, lp)
+            }
+            Some(ck) => {
+                let mut state = ck.state;
+                stepper.resume(&mut state);
+                let history = if writes {
+                    History::resume(&path, ck.run.history_bytes)?
+                } else {
+                    History::counting(&path, D, Some(ck.run.history_bytes))
+                };
+                (state, history, ck.run)
+            }
+        };
+        let snaps = Snapshots {
+            dir: out,
+            entries: lp.entries,
+            fields: &case.output.fields,
+            fragments_csv: lp.fragments_csv,
+            last: None,
+            labels: None,
+            writes,
+            writer: Writer::new(),
+        };
+        Ok(TimeLoop {
+            case,
+            model,
+            plan,
+            out,
+            stepper,
+            state,
+            history,
+            snaps,
+            next_history: lp.next_history,
+            next_snapshot: lp.next_snapshot,
+            next_checkpoint: lp.next_checkpoint,
+            fragment_cache: lp.fragment_cache,
+            primaries: (0, 0),
+            around: Profile::default(),
+        })
+    }
+
+    /// A history row: energies, momentum, cracked particles and fragments
+    /// (recounted when pieces have changed); a blow-up (non-finite
+    /// energies or a balance error past [`BLOW_UP_BALANCE`]) is an error
+    /// naming the particle moving fastest.
+    fn record(&mut self) -> Result<(), RunError> {
+        let (model, plan) = (self.model, self.plan);
         let since = Instant::now();
         let mut identifying = 0.0;
-        let e = stepper.energy(state);
-        let p = stepper.momentum(state);
+        let state = &mut self.state;
+        let e = self.stepper.energy(state);
+        let p = self.stepper.momentum(state);
         let finite = e.kinetic.is_finite() && e.strain.is_finite();
         if !finite || e.drift > BLOW_UP_BALANCE {
-            stepper.gather(state);
+            self.stepper.gather(state);
             // The particle moving fastest (or first non-finite) names the place.
-            let particle = (0..n)
+            let particle = (0..model.particles.len())
                 .map(|i| (i, state.v[i].norm()))
                 .max_by(|a, b| match (a.1.is_finite(), b.1.is_finite()) {
                     (true, true) => a.1.total_cmp(&b.1),
@@ -928,7 +1038,7 @@ where
                 time: state.time,
                 particle,
                 position: x.iter().copied().collect(),
-                dt: stepper.dt,
+                dt: self.stepper.dt,
                 dt_critical: plan.critical.dt_critical,
             });
         }
@@ -943,24 +1053,25 @@ where
                 // or at the last row (an update of the labels tests only the
                 // links near newly opened pieces, but joins every link).
                 let key = (state.cracks.list.len(), state.cracks.fully_open(&f.law));
-                let due = state.time >= frag_cache.2 + 0.01 * case.time.end || state.step >= plan.steps;
-                if frag_cache.0 != key && due {
+                let cache = &mut self.fragment_cache;
+                let due = state.time >= cache.2 + 0.01 * self.case.time.end || state.step >= plan.steps;
+                if cache.0 != key && due {
                     let start = Instant::now();
-                    *frag_cache = (
-                        key,
-                        if key.0 == 0 {
-                            1
-                        } else {
-                            labels.get_or_insert_with(|| Labels::new(model)).update(model, state)
-                        },
-                        state.time,
-                    );
+                    let count = if key.0 == 0 {
+                        1
+                    } else {
+                        self.snaps
+                            .labels
+                            .get_or_insert_with(|| Labels::new(model))
+                            .update(model, state)
+                    };
+                    *cache = (key, count, state.time);
                     // The history stage's time is its own: it started before.
                     identifying = start.elapsed().as_secs_f64();
-                    around.add(Stage::Fragments, start, 0);
+                    self.around.add(Stage::Fragments, start, 0);
                 }
                 // The list only grows: count the primary cracks added since.
-                let list = &state.cracks.list;
+                let (list, primaries) = (&state.cracks.list, &mut self.primaries);
                 if primaries.0 > list.len() {
                     *primaries = (0, 0);
                 }
@@ -968,172 +1079,152 @@ where
                 primaries.0 = list.len();
                 FractureRow {
                     cracked_particles: primaries.1,
-                    fragments: frag_cache.1,
+                    fragments: cache.1,
                 }
             }
         };
-        history.row(state.time, state.step, &e, p.as_slice(), fr)?;
-        around.add_seconds(Stage::History, since.elapsed().as_secs_f64() - identifying, 0);
+        self.history.row(state.time, state.step, &e, p.as_slice(), fr)?;
+        self.around
+            .add_seconds(Stage::History, since.elapsed().as_secs_f64() - identifying, 0);
         Ok(())
-    };
-    loop {
-        let t = state.time;
-        let last = state.step >= plan.steps;
-        if reached(t, next_hist, hist_every) || last {
-            if let Err(e) = record(
-                &mut stepper,
-                &mut state,
-                &mut history,
-                &mut frag_cache,
-                &mut snaps.labels,
-                &mut primaries,
-                &mut around,
-            ) {
-                // Keep the blown-up state for inspection (best effort).
-                if matches!(e, RunError::NonFinite { .. }) {
-                    let _ = snaps.write(&stepper, &state);
-                }
-                return Err(e);
-            }
-            advance_past(&mut next_hist, t, hist_every);
-        }
+    }
+
+    /// The snapshot due now, or the last one if none was written at the
+    /// end; the arrays made whole on every rank first.
+    fn observe(&mut self, last: bool) -> Result<(), RunError> {
+        let t = self.state.time;
+        let snap_every = self.case.output.interval;
         let since = Instant::now();
-        let snapshot = reached(t, next_snap, snap_every) || (last && snap_every == 0.0);
+        let snapshot = reached(t, self.next_snapshot, snap_every) || (last && snap_every == 0.0);
         if snapshot || last {
             // Whole arrays on every rank for the files (and the report).
-            stepper.gather(&mut state);
+            self.stepper.gather(&mut self.state);
         }
         if snapshot {
-            snaps.write(&stepper, &state)?;
-            advance_past(&mut next_snap, t, snap_every);
-            around.add(Stage::Output, since, 0);
-        } else if last && snaps.entries.last().is_none_or(|e| e.time < t) {
-            snaps.write(&stepper, &state)?;
-            around.add(Stage::Output, since, 0);
+            self.snaps.write(&self.stepper, &self.state)?;
+            advance_past(&mut self.next_snapshot, t, snap_every);
+            self.around.add(Stage::Output, since, 0);
+        } else if last && self.snaps.entries.last().is_none_or(|e| e.time < t) {
+            self.snaps.write(&self.stepper, &self.state)?;
+            self.around.add(Stage::Output, since, 0);
         }
-        if last {
-            break;
-        }
-        // Let the stress pass keep the point energies when a history row
-        // (or the last step) follows: `energy` then needs no second gather.
-        let t_next = plan.schedule.time(state.step + 1);
-        stepper.keep_energies(state.step + 1 >= plan.steps || reached(t_next, next_hist, hist_every));
-        stepper.step(&mut state);
-        let by_time = reached(state.time, lp.next_checkpoint, ck_every);
-        let by_wall = ck_wall > 0.0 && last_checkpoint.elapsed().as_secs_f64() >= ck_wall;
-        let stopping = stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
-        // Every rank stops (or checkpoints) at the same step as the first that asks.
-        let (by_wall, stopping) = if comm.size() > 1 {
-            let f = comm.any(u32::from(by_wall) | (u32::from(stopping) << 1));
-            (f & 1 != 0, f & 2 != 0)
-        } else {
-            (by_wall, stopping)
-        };
-        if (by_time || by_wall || stopping) && state.step < plan.steps {
-            stepper.gather(&mut state);
-            advance_past(&mut lp.next_checkpoint, state.time, ck_every);
-            let ck = Checkpoint {
-                source: case.source.clone(),
-                dt: plan.dt,
-                steps: plan.steps,
-                run: LoopState {
-                    next_history: next_hist,
-                    next_snapshot: next_snap,
-                    next_checkpoint: lp.next_checkpoint,
-                    entries: snaps.entries.clone(),
-                    fragments_csv: snaps.fragments_csv.clone(),
-                    fragment_cache: frag_cache,
-                    history_bytes: history.bytes(),
-                },
-                state: state.clone(),
-            };
-            let since = Instant::now();
-            if writes {
-                let path = out.join(crate::output::checkpoint::FILE);
-                let bytes = ck.bytes(&path)?;
-                snaps.writer.put(path, bytes)?;
-            }
-            around.add(Stage::Output, since, 0);
-            last_checkpoint = Instant::now();
-            if stopping {
-                // Everything written, the checkpoint last, before saying so.
-                snaps.writer.finish()?;
-                return Err(RunError::Interrupted {
-                    step: state.step,
-                    time: state.time,
-                    dir: out.display().to_string(),
-                });
-            }
-        }
-        if last_report.elapsed().as_millis() >= 100 {
-            last_report = Instant::now();
-            let wall = started.elapsed().as_secs_f64();
-            progress(&Progress {
-                time: state.time,
-                end,
-                step: state.step,
-                steps: plan.steps,
-                particle_steps_per_second: (state.step - steps_at_start) as f64 * n as f64 / wall.max(1e-9),
-            });
-        }
+        Ok(())
     }
-    // The run's time includes the wait for its files.
-    let since = Instant::now();
-    snaps.writer.finish()?;
-    around.extend(Stage::Output, since);
-    let wall = started.elapsed().as_secs_f64();
-    let mut profile = stepper.profile().clone();
-    profile.merge(&around);
-    let energy = stepper.energy(&state);
-    let p = stepper.momentum(&state);
-    let fragments = model
-        .fracture
-        .as_ref()
-        .and_then(|f| snaps.last.as_ref().map(|x| x.summary(f.min_particles)));
-    let summary = Summary {
-        laws: fragments
-            .as_ref()
-            .and_then(|f| crate::laws::Comparison::of(case, model, f, state.time)),
-        schema_version: SCHEMA_VERSION,
-        case: case.name.clone(),
-        dimension: D,
-        particles: n,
-        quadrature_points: model.quadrature.len(),
-        steps: state.step,
-        time: state.time,
-        dt: plan.dt,
-        dt_after: (!plan.schedule.is_uniform()).then_some(plan.schedule.then),
-        cracks_after_dt_until: (!plan.schedule.is_uniform() && model.fracture.is_some()).then(|| {
-            let switch = plan.schedule.switch_time();
-            state
-                .cracks
-                .list
-                .iter()
-                .filter(|c| matches!(c.kind, CrackKind::Nucleation | CrackKind::Propagation) && c.time > switch)
-                .count()
-        }),
-        dt_critical: plan.critical.dt_critical,
-        threads: rayon::current_num_threads(),
-        ranks: comm.size(),
-        wall_seconds: wall,
-        particle_steps_per_second: (state.step - steps_at_start) as f64 * n as f64 / wall.max(1e-9),
-        energy,
-        momentum: p.iter().copied().collect(),
-        cracks: model
+
+    /// One step; the stress pass keeps the point energies when a history
+    /// row (or the last step) follows, so that `energy` needs no second
+    /// gather.
+    fn step(&mut self) {
+        let step = self.state.step;
+        let t_next = self.plan.schedule.time(step + 1);
+        self.stepper.keep_energies(
+            step + 1 >= self.plan.steps || reached(t_next, self.next_history, self.case.output.history_interval),
+        );
+        self.stepper.step(&mut self.state);
+    }
+
+    /// A checkpoint of the loop as it stands, written after the files
+    /// given before it (by the writing rank).
+    fn checkpoint(&mut self) -> Result<(), RunError> {
+        self.stepper.gather(&mut self.state);
+        advance_past(
+            &mut self.next_checkpoint,
+            self.state.time,
+            self.case.output.checkpoint_interval,
+        );
+        let ck = Checkpoint {
+            source: self.case.source.clone(),
+            dt: self.plan.dt,
+            steps: self.plan.steps,
+            run: LoopState {
+                next_history: self.next_history,
+                next_snapshot: self.next_snapshot,
+                next_checkpoint: self.next_checkpoint,
+                entries: self.snaps.entries.clone(),
+                fragments_csv: self.snaps.fragments_csv.clone(),
+                fragment_cache: self.fragment_cache,
+                history_bytes: self.history.bytes(),
+            },
+            state: self.state.clone(),
+        };
+        let since = Instant::now();
+        if self.snaps.writes {
+            let path = self.out.join(crate::output::checkpoint::FILE);
+            let bytes = ck.bytes(&path)?;
+            self.snaps.writer.put(path, bytes)?;
+        }
+        self.around.add(Stage::Output, since, 0);
+        Ok(())
+    }
+
+    /// The end of the run: the files written, then the report and last
+    /// the summary (its presence marks a finished run).
+    fn finish(
+        mut self,
+        comm: &dyn crate::par::Comm,
+        started: Instant,
+        steps_at_start: u64,
+    ) -> Result<Summary, RunError> {
+        let (case, model, plan, state) = (self.case, self.model, self.plan, &self.state);
+        // The run's time includes the wait for its files.
+        let since = Instant::now();
+        self.snaps.writer.finish()?;
+        self.around.extend(Stage::Output, since);
+        let wall = started.elapsed().as_secs_f64();
+        let mut profile = self.stepper.profile().clone();
+        profile.merge(&self.around);
+        let energy = self.stepper.energy(state);
+        let p = self.stepper.momentum(state);
+        let fragments = model
             .fracture
             .as_ref()
-            .map(|f| CrackSummary::of(model, &state.cracks, &f.law)),
-        fragments,
-        profile: profile.rows(),
-    };
-    let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError {
-        path: out.join("summary.json"),
-        source: std::io::Error::other(e),
-    })?;
-    if writes {
-        Dim::report(case, &stepper, &state, snaps.last.take(), &summary, out)?;
-        // The summary last: its presence marks a finished run.
-        write_atomic(&out.join("summary.json"), &json)?;
+            .and_then(|f| self.snaps.last.as_ref().map(|x| x.summary(f.min_particles)));
+        let n = model.particles.len();
+        let summary = Summary {
+            laws: fragments
+                .as_ref()
+                .and_then(|f| crate::laws::Comparison::of(case, model, f, state.time)),
+            schema_version: SCHEMA_VERSION,
+            case: case.name.clone(),
+            dimension: D,
+            particles: n,
+            quadrature_points: model.quadrature.len(),
+            steps: state.step,
+            time: state.time,
+            dt: plan.dt,
+            dt_after: (!plan.schedule.is_uniform()).then_some(plan.schedule.then),
+            cracks_after_dt_until: (!plan.schedule.is_uniform() && model.fracture.is_some()).then(|| {
+                let switch = plan.schedule.switch_time();
+                state
+                    .cracks
+                    .list
+                    .iter()
+                    .filter(|c| matches!(c.kind, CrackKind::Nucleation | CrackKind::Propagation) && c.time > switch)
+                    .count()
+            }),
+            dt_critical: plan.critical.dt_critical,
+            threads: rayon::current_num_threads(),
+            ranks: comm.size(),
+            wall_seconds: wall,
+            particle_steps_per_second: (state.step - steps_at_start) as f64 * n as f64 / wall.max(1e-9),
+            energy,
+            momentum: p.iter().copied().collect(),
+            cracks: model
+                .fracture
+                .as_ref()
+                .map(|f| CrackSummary::of(model, &state.cracks, &f.law)),
+            fragments,
+            profile: profile.rows(),
+        };
+        let json = serde_json::to_vec_pretty(&summary).map_err(|e| OutputError {
+            path: self.out.join("summary.json"),
+            source: std::io::Error::other(e),
+        })?;
+        if self.snaps.writes {
+            Dim::report(case, &self.stepper, state, self.snaps.last.take(), &summary, self.out)?;
+            // The summary last: its presence marks a finished run.
+            write_atomic(&self.out.join("summary.json"), &json)?;
+        }
+        Ok(summary)
     }
-    Ok(summary)
 }
