@@ -2280,6 +2280,171 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         }
     }
 
+    /// A step's crack check and insertion against the same written out:
+    /// a stepper without a criterion steps the same state; then the
+    /// candidates of its stresses (each point's Cauchy stress
+    /// `P F^T / det F` from its first Piola-Kirchhoff stress and its
+    /// deformation gradient, the enriched part included), the rules, and
+    /// each accepted crack inserted (unless an earlier one of the step
+    /// cut its particle) with the stress on its plane as its traction,
+    /// scaled to its start between a tenth of the strength and the
+    /// strength; the rows rebuilt; every new cohesive point born on the
+    /// jump the older cracks' enrichment gives it; the crack check's and
+    /// the insertion's bytes. Rankine (the stress pass stores the Cauchy
+    /// stress) and the stability criterion with Mazars damage (the check
+    /// computes it), on the plate cracked across its middle and opened,
+    /// stretched more towards its right end, driven at its left edge.
+    #[test]
+    fn a_step_inserts_the_cracks_its_check_finds_and_rebuilds_the_rows() {
+        use crate::crack::initiation::{apply_rules, candidates};
+        use crate::solver::profile::bytes_of;
+        for (name, damage) in [
+            ("rankine", ""),
+            (
+                "stability",
+                "[damage]\nmodel = \"mazars\"\nA = 1.0\nB = 3000.0\neps0 = 2e-4\n",
+            ),
+        ] {
+            let model = plate_case(
+                "",
+                &format!("criterion = \"{name}\""),
+                &format!("{damage}[[boundary]]\nregion = {{ edge = \"left\" }}\nvelocity = {{ x = -0.5 }}\n"),
+                &[],
+            );
+            // Prescribed velocities and no loads.
+            assert!(!model.prescribed.is_empty() && model.loads.is_empty());
+            let mut quiet = model.clone();
+            quiet.fracture.as_mut().expect("fracture").criterion = None;
+            let fr = model.fracture.as_ref().expect("fracture");
+            let criterion = fr.criterion.expect("a criterion");
+            let dt = 1e-10;
+            let mut s = State::initial(&model);
+            crack_the_middle(&model, &mut s.cracks);
+            let o = origin(&model);
+            for (i, x) in model.particles.position.iter().enumerate() {
+                let (dx, dy) = (x[0] - o[0], x[1] - o[1]);
+                s.u[i] = Vector2::new(1.2 * dx * dx, 2e-4 * dy + 3e-4 * dx * dy * 1e3);
+                s.v[i] = Vector2::new(0.1, -0.05);
+            }
+            for u in s.cracks.u.iter_mut() {
+                *u = Vector2::new(3e-8, 1e-8);
+            }
+            let mut a = Stepper::new(&model, dt);
+            let mut b = Stepper::new(&quiet, dt);
+            a.rebuild(&s.cracks);
+            b.rebuild(&s.cracks);
+            a.compute_forces(&mut s, false);
+            let mut r = s.clone();
+            b.compute_forces(&mut r, false);
+            a.step(&mut s);
+            b.step(&mut r);
+            // The check written out on the quiet step's state.
+            let n = model.particles.len();
+            let cauchy = |q: usize| {
+                let f = Matrix2::identity() + b.gradient(&r, q);
+                b.work.pk1[q] * f.transpose() / super::determinant(&f)
+            };
+            // The Green-Lagrange strain of every point (the quiet stepper
+            // does not keep it).
+            let strain: Vec<Matrix2<f64>> = (0..model.quadrature.len())
+                .map(|q| green_lagrange(&b.gradient(&r, q)))
+                .collect();
+            let mut kappa = r.kappa_particle.clone();
+            let found = candidates(
+                &model,
+                criterion,
+                &fr.strength,
+                cauchy,
+                &strain,
+                &mut kappa,
+                &r.cracks,
+                None,
+                0..n,
+            );
+            let accepted = apply_rules(&model, &r.cracks, found.clone(), r.time);
+            let (mut inserted, mut refused, mut clamped) = (0, 0, [0; 3]);
+            let born_from = r.cracks.points.len();
+            for (c, kind, point) in accepted {
+                let i = c.particle;
+                if !r.cracks.can_crack(i) {
+                    refused += 1;
+                    continue;
+                }
+                let (strength, t) = (fr.strength[i], c.traction.norm());
+                let start = if t >= strength {
+                    clamped[0] += 1;
+                    strength
+                } else if t <= 0.1 * strength {
+                    clamped[1] += 1;
+                    0.1 * strength
+                } else {
+                    clamped[2] += 1;
+                    t
+                };
+                crate::crack::insert(
+                    &model,
+                    &mut r.cracks,
+                    i,
+                    point,
+                    c.normal,
+                    r.time,
+                    kind,
+                    start,
+                    fr.fracture_energy[i],
+                    c.traction * (start / t.max(start)),
+                );
+                inserted += 1;
+            }
+            b.rebuild(&r.cracks);
+            let mut born_open = 0;
+            for p in born_from..r.cracks.points.len() {
+                r.cracks.points[p].jump = b.enrichment.jump(&r.cracks.u, p);
+                born_open += usize::from(r.cracks.points[p].jump != Vector2::zeros());
+            }
+            println!(
+                "{name}: {} candidates, {inserted} inserted ({clamped:?} at the strength, a tenth of it, between), {refused} refused, {born_open} of {} new points born open",
+                found.len(),
+                r.cracks.points.len() - born_from
+            );
+            assert!(
+                inserted > 0 && born_open > 0,
+                "{name}: the step must crack next to the open crack"
+            );
+            assert_eq!(kappa, s.kappa_particle, "{name}");
+            assert!(s.cracks == r.cracks, "{name}: the cracks inserted");
+            assert!(a.enrichment() == b.enrichment(), "{name}: the rows rebuilt");
+            assert_eq!(a.frozen, b.frozen);
+            assert_eq!((s.u.clone(), s.v.clone()), (r.u.clone(), r.v.clone()));
+            // The stages' bytes: the particles' point lists and kernel
+            // weights, the Cauchy stress (Rankine) or the strain
+            // (stability) read, the particles' kappa read and written;
+            // the rows written by the insertion.
+            let t = &model.quadrature.by_particle;
+            let check = bytes_of(&t.offsets)
+                + bytes_of(&t.index)
+                + bytes_of(&model.quadrature.kernel_by_particle)
+                + 2 * bytes_of(&s.kappa_particle)
+                + if criterion == crate::crack::rules::Criterion::Rankine {
+                    bytes_of(&a.cauchy)
+                } else {
+                    bytes_of(&a.strain)
+                };
+            assert_eq!(
+                a.profile().of(super::Stage::CrackCheck),
+                (1, a.profile().of(super::Stage::CrackCheck).1, check as f64)
+            );
+            let e = a.enrichment();
+            let insertion = e.point_bytes_written()
+                + bytes_of(&e.jump_offsets)
+                + bytes_of(&e.jump_crack)
+                + bytes_of(&e.jump_coef)
+                + bytes_of(&e.jump_by_crack_point)
+                + bytes_of(&e.jump_by_crack_coef);
+            let (calls, _, bytes) = a.profile().of(super::Stage::Insertion);
+            assert_eq!((calls, bytes), (1, insertion as f64), "{name}");
+        }
+    }
+
     /// A stepper resumed on a cracked state (as from a checkpoint) holds
     /// the enrichment and frozen points that a rebuild gives, and steps on
     /// as the stepper that cracked it; its profile takes what the run
