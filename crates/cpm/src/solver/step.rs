@@ -2280,6 +2280,81 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         }
     }
 
+    /// The bytes the profile gives the stress, force, cohesive and
+    /// enriched passes of one `compute_forces` with the kick (one block,
+    /// one thread), counted here as docs/performance.md counts them: per
+    /// stored entry a 4-byte index and a 16-byte gradient, per point an
+    /// 8-byte row offset, the damage read, the stress `P` (32 bytes) and
+    /// the Cauchy stress (Rankine) written (counted twice), the point
+    /// energies written and the weights read; per particle the
+    /// displacement read, the scatter's buffer written and read, the
+    /// owners (4 bytes), force and velocity written, the mass read; the
+    /// enriched rows and the crack arrays by what they hold.
+    #[test]
+    fn the_profile_counts_the_bytes_each_pass_streams() {
+        use crate::solver::profile::bytes_of;
+        let (model, mut s) = moving_cracked_plate();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a pool");
+        pool.install(|| {
+            let mut stepper = Stepper::new(&model, 1e-9);
+            stepper.rebuild(&s.cracks);
+            stepper.compute_forces(&mut s, true);
+            let (n, nq) = (model.particles.len(), model.quadrature.len());
+            let entries = model.quadrature.rows.index.len();
+            assert_eq!(model.quadrature.by_particle.index.len(), entries);
+            // Uniform E: no stiffness factors; no damage.
+            assert!(model.stiffness.is_empty() && !s.cracks.list.is_empty());
+            let e = &stepper.enrichment;
+            let c = &s.cracks;
+            let stress = 8 * (nq + 1)
+                + 20 * entries
+                + 16 * n
+                + 8 * nq
+                + 2 * 32 * nq
+                + 2 * 16 * n
+                + 8 * nq
+                + e.point_bytes()
+                + 16 * c.u.len()
+                + 2 * 32 * nq
+                + 2 * 8 * nq
+                + 8 * nq;
+            let forces = 16 * n + 4 * n + 2 * 16 * n + 2 * 16 * n + 8 * n;
+            let cohesive = 2 * bytes_of(&c.points)
+                + 16 * c.u.len()
+                + 2 * (16 + 16 + 8) * c.points.len()
+                + 2 * 8 * c.points.len()
+                + bytes_of(&e.jump_offsets)
+                + bytes_of(&e.jump_crack)
+                + bytes_of(&e.jump_coef);
+            let enriched = bytes_of(&e.crack_offsets)
+                + bytes_of(&e.crack_point)
+                + bytes_of(&e.crack_grad)
+                + bytes_of(&e.jump_by_crack_offsets)
+                + bytes_of(&e.jump_by_crack_point)
+                + bytes_of(&e.jump_by_crack_coef)
+                + 2 * 16 * c.list.len()
+                + 2 * 16 * c.list.len();
+            let p = stepper.profile();
+            for (stage, bytes) in [
+                (super::Stage::Stress, stress),
+                (super::Stage::Forces, forces),
+                (super::Stage::Cohesive, cohesive),
+                (super::Stage::Enriched, enriched),
+            ] {
+                let (calls, _, counted) = p.of(stage);
+                assert_eq!((calls, counted), (1, bytes as f64), "{}", stage.name());
+            }
+            // Without the kick the cohesive work and the enriched
+            // velocities are not touched.
+            stepper.compute_forces(&mut s, false);
+            let p = stepper.profile();
+            let (_, _, cohesive_twice) = p.of(super::Stage::Cohesive);
+            let (_, _, enriched_twice) = p.of(super::Stage::Enriched);
+            assert_eq!(cohesive_twice, (2 * cohesive - 2 * 8 * s.cracks.points.len()) as f64);
+            assert_eq!(enriched_twice, (2 * enriched - 2 * 16 * s.cracks.list.len()) as f64);
+        });
+    }
+
     /// A step's crack check and insertion against the same written out:
     /// a stepper without a criterion steps the same state; then the
     /// candidates of its stresses (each point's Cauchy stress
