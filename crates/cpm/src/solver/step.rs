@@ -2293,66 +2293,91 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
     #[test]
     fn the_profile_counts_the_bytes_each_pass_streams() {
         use crate::solver::profile::bytes_of;
-        let (model, mut s) = moving_cracked_plate();
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a pool");
-        pool.install(|| {
-            let mut stepper = Stepper::new(&model, 1e-9);
-            stepper.rebuild(&s.cracks);
-            stepper.compute_forces(&mut s, true);
-            let (n, nq) = (model.particles.len(), model.quadrature.len());
-            let entries = model.quadrature.rows.index.len();
-            assert_eq!(model.quadrature.by_particle.index.len(), entries);
-            // Uniform E: no stiffness factors; no damage.
-            assert!(model.stiffness.is_empty() && !s.cracks.list.is_empty());
-            let e = &stepper.enrichment;
-            let c = &s.cracks;
-            let stress = 8 * (nq + 1)
-                + 20 * entries
-                + 16 * n
-                + 8 * nq
-                + 2 * 32 * nq
-                + 2 * 16 * n
-                + 8 * nq
-                + e.point_bytes()
-                + 16 * c.u.len()
-                + 2 * 32 * nq
-                + 2 * 8 * nq
-                + 8 * nq;
-            let forces = 16 * n + 4 * n + 2 * 16 * n + 2 * 16 * n + 8 * n;
-            let cohesive = 2 * bytes_of(&c.points)
-                + 16 * c.u.len()
-                + 2 * (16 + 16 + 8) * c.points.len()
-                + 2 * 8 * c.points.len()
-                + bytes_of(&e.jump_offsets)
-                + bytes_of(&e.jump_crack)
-                + bytes_of(&e.jump_coef);
-            let enriched = bytes_of(&e.crack_offsets)
-                + bytes_of(&e.crack_point)
-                + bytes_of(&e.crack_grad)
-                + bytes_of(&e.jump_by_crack_offsets)
-                + bytes_of(&e.jump_by_crack_point)
-                + bytes_of(&e.jump_by_crack_coef)
-                + 2 * 16 * c.list.len()
-                + 2 * 16 * c.list.len();
-            let p = stepper.profile();
-            for (stage, bytes) in [
-                (super::Stage::Stress, stress),
-                (super::Stage::Forces, forces),
-                (super::Stage::Cohesive, cohesive),
-                (super::Stage::Enriched, enriched),
-            ] {
-                let (calls, _, counted) = p.of(stage);
-                assert_eq!((calls, counted), (1, bytes as f64), "{}", stage.name());
-            }
-            // Without the kick the cohesive work and the enriched
-            // velocities are not touched.
-            stepper.compute_forces(&mut s, false);
-            let p = stepper.profile();
-            let (_, _, cohesive_twice) = p.of(super::Stage::Cohesive);
-            let (_, _, enriched_twice) = p.of(super::Stage::Enriched);
-            assert_eq!(cohesive_twice, (2 * cohesive - 2 * 8 * s.cracks.points.len()) as f64);
-            assert_eq!(enriched_twice, (2 * enriched - 2 * 16 * s.cracks.list.len()) as f64);
-        });
+        for threads in [1, 2] {
+            let (model, mut s) = moving_cracked_plate();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a pool");
+            pool.install(|| {
+                let mut stepper = Stepper::new(&model, 1e-9);
+                stepper.rebuild(&s.cracks);
+                stepper.compute_forces(&mut s, true);
+                let (n, nq) = (model.particles.len(), model.quadrature.len());
+                let entries = model.quadrature.rows.index.len();
+                assert_eq!(model.quadrature.by_particle.index.len(), entries);
+                // Uniform E: no stiffness factors; no damage.
+                assert!(model.stiffness.is_empty() && !s.cracks.list.is_empty());
+                let (blocks, sc) = stepper.scatter.as_ref().expect("a scatter on one rank");
+                assert_eq!(*blocks, threads);
+                // One block: a buffer over every particle, none shared.
+                // Two: each block's buffer over the particles it reaches,
+                // the shared particles' rows (index, gradient, P) gathered.
+                let (buffers, shared) = (sc.buffer_bytes(), sc.shared_entries());
+                if threads == 1 {
+                    assert_eq!((buffers, shared), (16 * n, 0));
+                } else {
+                    assert!(buffers > 16 * n && shared > 0);
+                }
+                let e = &stepper.enrichment;
+                let c = &s.cracks;
+                let stress = 8 * (nq + 1)
+                    + 20 * entries
+                    + 16 * n
+                    + 8 * nq
+                    + 2 * 32 * nq
+                    + 2 * buffers
+                    + 8 * nq
+                    + e.point_bytes()
+                    + 16 * c.u.len()
+                    + 2 * 32 * nq
+                    + 2 * 8 * nq
+                    + 8 * nq;
+                let forces =
+                    buffers + 4 * n + shared * (4 + 16) + 32 * nq * shared / entries + 2 * 16 * n + 2 * 16 * n + 8 * n;
+                let cohesive = 2 * bytes_of(&c.points)
+                    + 16 * c.u.len()
+                    + 2 * (16 + 16 + 8) * c.points.len()
+                    + 2 * 8 * c.points.len()
+                    + bytes_of(&e.jump_offsets)
+                    + bytes_of(&e.jump_crack)
+                    + bytes_of(&e.jump_coef);
+                let enriched = bytes_of(&e.crack_offsets)
+                    + bytes_of(&e.crack_point)
+                    + bytes_of(&e.crack_grad)
+                    + bytes_of(&e.jump_by_crack_offsets)
+                    + bytes_of(&e.jump_by_crack_point)
+                    + bytes_of(&e.jump_by_crack_coef)
+                    + 2 * 16 * c.list.len()
+                    + 2 * 16 * c.list.len();
+                let p = stepper.profile();
+                for (stage, bytes) in [
+                    (super::Stage::Stress, stress),
+                    (super::Stage::Forces, forces),
+                    (super::Stage::Cohesive, cohesive),
+                    (super::Stage::Enriched, enriched),
+                ] {
+                    let (calls, _, counted) = p.of(stage);
+                    assert_eq!(
+                        (calls, counted),
+                        (1, bytes as f64),
+                        "{} on {threads} threads",
+                        stage.name()
+                    );
+                }
+                // One rank exchanges nothing.
+                assert_eq!(p.of(super::Stage::Exchange).0, 0);
+                // Without the kick the cohesive work and the enriched
+                // velocities are not touched.
+                stepper.compute_forces(&mut s, false);
+                let p = stepper.profile();
+                let (_, _, cohesive_twice) = p.of(super::Stage::Cohesive);
+                let (_, _, enriched_twice) = p.of(super::Stage::Enriched);
+                assert_eq!(cohesive_twice, (2 * cohesive - 2 * 8 * s.cracks.points.len()) as f64);
+                assert_eq!(enriched_twice, (2 * enriched - 2 * 16 * s.cracks.list.len()) as f64);
+                assert_eq!(p.of(super::Stage::Exchange).0, 0);
+            });
+        }
     }
 
     /// A step's crack check and insertion against the same written out:
