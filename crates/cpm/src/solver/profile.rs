@@ -193,4 +193,57 @@ mod tests {
         assert!((share - 1.0).abs() < 1e-12, "{share}");
         assert!((rows[0].gigabytes_per_second - 150.0 / rows[0].seconds / 1e9).abs() < 1e-18);
     }
+
+    /// Calls added one by one and merged from another profile, a wait
+    /// added to calls made already, and the rows: in step order, shares
+    /// of the total, bandwidths, a stage that took no time at 0 GB/s and
+    /// share 0, a profile that took no time at all without a NaN.
+    #[test]
+    fn counters_merge_extend_and_divide_into_rows() {
+        let mut p = Profile::default();
+        p.add_seconds(Stage::Output, 0.25, 400_000_000);
+        p.add_seconds(Stage::Forces, 0.5, 1_000_000_000);
+        p.add_seconds(Stage::Forces, 0.25, 500_000_000);
+        p.add_seconds(Stage::History, 0.0, 10);
+        assert_eq!(p.of(Stage::Forces), (2, 0.75, 1.5e9));
+        assert_eq!(p.total_seconds(), 1.0);
+        let mut q = Profile::default();
+        q.add_seconds(Stage::Forces, 0.5, 0);
+        q.add_seconds(Stage::KickDrift, 0.5, 3_000_000_000);
+        p.merge(&q);
+        assert_eq!(p.of(Stage::Forces), (3, 1.25, 1.5e9));
+        assert_eq!(p.of(Stage::KickDrift), (1, 0.5, 3e9));
+        assert_eq!(p.of(Stage::Output), (1, 0.25, 4e8));
+        assert_eq!(p.of(Stage::Stress), (0, 0.0, 0.0));
+        assert_eq!(q.of(Stage::Forces), (1, 0.5, 0.0));
+        let rows = p.rows();
+        let got: Vec<_> = rows
+            .iter()
+            .map(|r| (r.stage, r.calls, r.seconds, r.share, r.bytes, r.gigabytes_per_second))
+            .collect();
+        assert_eq!(
+            got,
+            vec![
+                ("kick_drift", 1, 0.5, 0.25, 3e9, 6.0),
+                ("forces", 3, 1.25, 0.625, 1.5e9, 1.2),
+                ("history", 1, 0.0, 0.0, 10.0, 0.0),
+                ("output", 1, 0.25, 0.125, 4e8, 1.6),
+            ]
+        );
+        let t = Instant::now();
+        std::thread::sleep(std::time::Duration::from_millis(2));
+        p.extend(Stage::Output, t);
+        let (calls, seconds, bytes) = p.of(Stage::Output);
+        assert!(
+            calls == 1 && seconds >= 0.252 && bytes == 4e8,
+            "{calls} {seconds} {bytes}"
+        );
+        let mut idle = Profile::default();
+        idle.add_seconds(Stage::Exchange, 0.0, 8);
+        let row = &idle.rows()[0];
+        assert_eq!((row.stage, row.share, row.gigabytes_per_second), ("exchange", 0.0, 0.0));
+        // Every stage its own name.
+        let names: std::collections::BTreeSet<_> = Stage::ALL.iter().map(|s| s.name()).collect();
+        assert_eq!(names.len(), Stage::ALL.len());
+    }
 }
