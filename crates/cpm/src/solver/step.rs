@@ -2542,6 +2542,8 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
                 + bytes_of(&e.jump_by_crack_coef);
             let (calls, _, bytes) = a.profile().of(super::Stage::Insertion);
             assert_eq!((calls, bytes), (1, insertion as f64), "{name}");
+            // One rank gathers no candidates from others.
+            assert_eq!(a.profile().of(super::Stage::Exchange).0, 0, "{name}");
         }
     }
 
