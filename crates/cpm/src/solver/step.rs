@@ -2380,6 +2380,61 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         }
     }
 
+    /// The stress pass's bytes with Mazars damage and sampled moduli (the
+    /// stability criterion: the strain kept, not the Cauchy stress), as
+    /// docs/performance.md counts them: with the damage update the four
+    /// damage histories (8 bytes each per point) and the point energies
+    /// written, the frozen flags (a byte per point), weights and
+    /// thresholds read, the strain written; without it only the point
+    /// energies; the stiffness factors read by both.
+    #[test]
+    fn the_profile_counts_the_damage_pass_bytes() {
+        let model = plate_case(
+            "",
+            "criterion = \"stability\"",
+            "[damage]\nmodel = \"mazars\"\nA = 1.0\nB = 3000.0\neps0 = 2e-4\n",
+            &["material.youngs_modulus={ distribution = \"uniform\", min = 2.5e11, max = 3.0e11 }"],
+        );
+        let mut s = State::initial(&model);
+        crack_the_middle(&model, &mut s.cracks);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a pool");
+        pool.install(|| {
+            let mut stepper = Stepper::new(&model, 1e-9);
+            stepper.rebuild(&s.cracks);
+            let (n, nq) = (model.particles.len(), model.quadrature.len());
+            assert_eq!(model.stiffness.len(), nq);
+            let entries = model.quadrature.rows.index.len();
+            let common = |e: &crate::crack::enrichment::Enrichment<2>, cracks: usize| {
+                8 * (nq + 1)
+                    + 20 * entries
+                    + 16 * n
+                    + 8 * nq
+                    + 2 * 32 * nq
+                    + 8 * nq
+                    + 2 * 16 * n
+                    + 8 * nq
+                    + e.point_bytes()
+                    + 16 * cracks
+            };
+            stepper.compute_forces(&mut s, true);
+            let with_update = common(&stepper.enrichment, s.cracks.u.len())
+                + 2 * 4 * 8 * nq
+                + 2 * 8 * nq
+                + nq
+                + 8 * nq
+                + 8 * nq
+                + 2 * 32 * nq;
+            assert_eq!(
+                stepper.profile().of(super::Stage::Stress),
+                (1, stepper.profile().of(super::Stage::Stress).1, with_update as f64)
+            );
+            stepper.compute_forces(&mut s, false);
+            let without = common(&stepper.enrichment, s.cracks.u.len()) + 2 * 8 * nq + 8 * nq;
+            let (calls, _, bytes) = stepper.profile().of(super::Stage::Stress);
+            assert_eq!((calls, bytes), (2, (with_update + without) as f64));
+        });
+    }
+
     /// A step's crack check and insertion against the same written out:
     /// a stepper without a criterion steps the same state; then the
     /// candidates of its stresses (each point's Cauchy stress
