@@ -172,5 +172,18 @@ mod tests {
             assert_eq!(s.time(n + 1) - s.time(n), s.dt(n));
         }
         assert!(!s.is_uniform());
+        assert_eq!(s.switch_time(), 3.0);
+        // A first step other than 1: the first phase's time is its steps
+        // times its step.
+        let h = Schedule {
+            first: 0.5,
+            first_steps: 4,
+            then: 2.0,
+        };
+        assert_eq!([h.time(4), h.time(5), h.time(7)], [2.0, 4.0, 8.0]);
+        assert_eq!(h.switch_time(), 2.0);
+        // The same step in both phases is uniform.
+        assert!(Schedule { then: 0.5, ..h }.is_uniform());
+        assert_eq!(u.switch_time(), u64::MAX as f64 * 0.1);
     }
 }
