@@ -189,7 +189,7 @@ pub fn jacobi_eigen<const D: usize>(e: &SMatrix<f64, D, D>) -> (SVector<f64, D>,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Matrix2, Matrix3};
+    use nalgebra::{Matrix2, Matrix3, Vector3};
 
     /// Tensors with the awkward cases: diagonal both ways, isotropic,
     /// shear only, a tiny deviator on a large mean, and a spread of others.
@@ -244,7 +244,17 @@ mod tests {
             Matrix3::new(0.0, 5e8, 0.0, 5e8, 0.0, 0.0, 0.0, 0.0, 0.0),
             Matrix3::identity() + Matrix3::new(0.0, 1e-12, 0.0, 1e-12, 1e-13, 0.0, 0.0, 0.0, -1e-13),
             Matrix3::zeros(),
+            // A separated eigenvector along x.
+            Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1),
         ];
+        // Nearly repeated pairs, on top and at the bottom, in a rotated
+        // basis: the vector that the method takes first must be the
+        // separated one's.
+        let (c, s) = (0.6f64, 0.8f64);
+        let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0) * Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c);
+        for d in [[1.0 + 1e-9, 1.0, 0.5], [2.0, 1.0 + 1e-9, 1.0]] {
+            m.push(r * Matrix3::from_diagonal(&Vector3::from(d)) * r.transpose());
+        }
         for k in 0..200 {
             let t = k as f64;
             let b = Matrix3::from_fn(|r, c| ((1.3 + r as f64) * t + 0.7 * c as f64).sin() * (1.0 + (0.1 * t).cos()));
@@ -263,6 +273,7 @@ mod tests {
             worst.0 = worst.0.max((back - a).norm() / scale);
             assert!((back - a).norm() <= 1e-12 * scale, "{a}: {back}");
             assert!((v.transpose() * v - Matrix3::identity()).norm() < 1e-12, "{a}: {v}");
+            assert!(v.determinant() > 0.0, "a right-handed basis: {v}");
             assert!(l[0] >= l[1] && l[1] >= l[2], "{l}");
             let (lj, _) = jacobi_eigen(&a);
             let mut lj: Vec<f64> = lj.iter().copied().collect();
@@ -272,6 +283,11 @@ mod tests {
                 assert!((l[k] - lj[k]).abs() <= 1e-12 * scale, "{a}: {l} vs {lj:?}");
             }
             assert_eq!(symmetric_eigenvalues(&a), l);
+            // The cubic alone: to about sqrt(eps) (a nearly repeated pair).
+            let cubic = eigenvalues_3d(&((a + a.transpose()) * 0.5));
+            for k in 0..3 {
+                assert!((cubic[k] - lj[k]).abs() <= 1e-7 * scale, "{a}: {cubic:?} vs {lj:?}");
+            }
         }
         println!(
             "3x3 closed form: reconstruction {:.1e}, against Jacobi {:.1e}",
