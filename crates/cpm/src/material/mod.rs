@@ -224,7 +224,10 @@ mod tests {
             assert!((back - sym).norm() <= 1e-14 * scale, "{a}: {back}");
             assert!((v.transpose() * v - Matrix2::identity()).norm() < 1e-14, "{v}");
             assert!(l[0] >= l[1]);
-            let (lj, _) = jacobi_eigen(&a);
+            let (lj, vj) = jacobi_eigen(&a);
+            // The reference itself: Jacobi's vectors rebuild the tensor.
+            let jb = vj * Matrix2::from_diagonal(&lj) * vj.transpose();
+            assert!((jb - sym).norm() <= 1e-13 * scale, "{a}: {jb}");
             let (hi, lo) = (lj.max(), lj.min());
             assert!((l[0] - hi).abs() <= 1e-14 * scale && (l[1] - lo).abs() <= 1e-14 * scale);
             assert_eq!(symmetric_eigenvalues(&a), l);
@@ -275,7 +278,9 @@ mod tests {
             assert!((v.transpose() * v - Matrix3::identity()).norm() < 1e-12, "{a}: {v}");
             assert!(v.determinant() > 0.0, "a right-handed basis: {v}");
             assert!(l[0] >= l[1] && l[1] >= l[2], "{l}");
-            let (lj, _) = jacobi_eigen(&a);
+            let (lj, vj) = jacobi_eigen(&a);
+            let jb = vj * Matrix3::from_diagonal(&lj) * vj.transpose();
+            assert!((jb - a).norm() <= 1e-12 * scale, "{a}: {jb}");
             let mut lj: Vec<f64> = lj.iter().copied().collect();
             lj.sort_by(|x, y| y.total_cmp(x));
             for k in 0..3 {
