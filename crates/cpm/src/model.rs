@@ -505,6 +505,19 @@ struct BoundaryEntry<'a, const D: usize> {
     action: Action<'a, D>,
 }
 
+impl<'a, const D: usize> BoundaryEntry<'a, D> {
+    /// The entry of `[[boundary]]` number `index` (0-based), its region
+    /// formatted for messages.
+    fn new(index: usize, time_function: TimeFunction, region: &dyn std::fmt::Display, action: Action<'a, D>) -> Self {
+        BoundaryEntry {
+            index,
+            time_function,
+            region: region.to_string(),
+            action,
+        }
+    }
+}
+
 /// Applies the boundary entries in order: their time functions, the
 /// prescribed components (a later entry overrides an earlier one's) and
 /// the nodal loads.
@@ -580,12 +593,7 @@ fn plane_boundaries<'a>(model: &Model<2>, body: &'a PlaneBody) -> Vec<BoundaryEn
                     Action::Load(points)
                 }
             };
-            BoundaryEntry {
-                index: b.index,
-                time_function: b.time_function,
-                region: b.region.to_string(),
-                action,
-            }
+            BoundaryEntry::new(b.index, b.time_function, &b.region, action)
         })
         .collect()
 }
@@ -629,12 +637,7 @@ fn solid_boundaries<'a>(model: &Model<3>, body: &'a SolidBody) -> Vec<BoundaryEn
                         .collect(),
                 ),
             };
-            BoundaryEntry {
-                index: b.index,
-                time_function: b.time_function,
-                region: b.region.to_string(),
-                action,
-            }
+            BoundaryEntry::new(b.index, b.time_function, &b.region, action)
         })
         .collect()
 }

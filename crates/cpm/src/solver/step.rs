@@ -2424,10 +2424,8 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
                 + 8 * nq
                 + 8 * nq
                 + 2 * 32 * nq;
-            assert_eq!(
-                stepper.profile().of(super::Stage::Stress),
-                (1, stepper.profile().of(super::Stage::Stress).1, with_update as f64)
-            );
+            let (calls, _, bytes) = stepper.profile().of(super::Stage::Stress);
+            assert_eq!((calls, bytes), (1, with_update as f64));
             stepper.compute_forces(&mut s, false);
             let without = common(&stepper.enrichment, s.cracks.u.len()) + 2 * 8 * nq + 8 * nq;
             let (calls, _, bytes) = stepper.profile().of(super::Stage::Stress);
@@ -2584,10 +2582,8 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
                 } else {
                     bytes_of(&a.strain)
                 };
-            assert_eq!(
-                a.profile().of(super::Stage::CrackCheck),
-                (1, a.profile().of(super::Stage::CrackCheck).1, check as f64)
-            );
+            let (calls, _, bytes) = a.profile().of(super::Stage::CrackCheck);
+            assert_eq!((calls, bytes), (1, check as f64), "{name}");
             let e = a.enrichment();
             let insertion = e.point_bytes_written()
                 + bytes_of(&e.jump_offsets)
