@@ -1219,7 +1219,8 @@ mod tests {
         }
 
         /// Where tips split: the shared end of two continuations grown in
-        /// the same step, in order of time, then x, from the cracks; two
+        /// the same step, in order of time, then x, from the cracks (one
+        /// point for three continuations of one tip); two
         /// continuations of one tip in different steps are no split;
         /// without branching in the model, none.
         #[test]
@@ -1258,6 +1259,19 @@ mod tests {
             grow(&mut cracks, (6, 4), (3, 4), 1e-8);
             grow(&mut cracks, (6, -4), (9, -4), 1e-8);
             grow(&mut cracks, (6, -4), (3, -4), 1.5e-8);
+            // A third continuation of the left tip in the same step (listed
+            // as `insert` would list it; inserting it would assert, the
+            // other two cutting its particle): still one split there.
+            let third = lattice(&model, -6, 0);
+            let k = from_tip(&model, third, left, 1.0, false);
+            cracks.list.push(crate::crack::Crack {
+                particle: third as u32,
+                point: k.from_tip.expect("a point"),
+                normal: k.normal,
+                time: 2e-8,
+                kind: CrackKind::Propagation,
+                extent: [0.0, 0.0],
+            });
             let got = super::super::branch_points(&model, &cracks);
             assert_eq!(got.len(), 3, "{got:?}");
             assert_eq!((got[0].1, got[1].1, got[2].1), (1e-8, 2e-8, 2e-8));
@@ -1373,6 +1387,60 @@ mod tests {
             let next = c(1, 4, 1.0);
             let accepted = [(next, CrackKind::Propagation, next.from_tip.expect("a point"))];
             assert!(branch_pair(&model, &[up, down], (end, dir), &wide, &accepted).is_none());
+        }
+
+        /// A partner is judged against the other's segment (from the tip,
+        /// two of that particle's support radii long), not its whole ray:
+        /// with supports that differ, a partner near the ray beyond a
+        /// short segment fits.
+        #[test]
+        fn a_branch_pair_is_judged_on_the_segments_not_the_rays() {
+            let mut model = model();
+            let end = model.particles.position[lattice(&model, 0, 0)];
+            let dir = Vector2::new(1.0, 0.0);
+            let (u, d) = (lattice(&model, 3, 2), lattice(&model, 3, -2));
+            // (3, 2) and (3, -2) at 33.7 degrees either side, 0.4 mm apart:
+            // (3, -2) lies 0.333 mm from (3, 2)'s ray (its foot 0.139 mm
+            // along it) and 0.353 mm from its segment when that is 0.02 mm
+            // long; a support of 0.343 mm for (3, -2) lies between.
+            model.particles.support[u] = 0.01e-3;
+            model.particles.support[d] = 0.343e-3;
+            let pair = |model: &Model<2>| {
+                let c = |p: usize| from_tip(model, p, end, 1.0, true);
+                branch_pair(model, &[c(u), c(d)], (end, dir), &branching(), &[])
+            };
+            let (got_u, got_d) = pair(&model).expect("a pair: beyond the segment");
+            assert_eq!((got_u.particle, got_d.particle), (u, d));
+            // A support of 0.36 mm for (3, -2): within it of the segment too.
+            model.particles.support[d] = 0.36e-3;
+            assert!(pair(&model).is_none());
+        }
+
+        /// The partners' distance is measured between them wherever the
+        /// body lies: on a plate centred on the origin, two partners
+        /// opposite each other across it (their positions summing to zero)
+        /// fit.
+        #[test]
+        fn a_branch_pair_across_the_origin_fits() {
+            let model = plate_with(
+                "origin = [-0.001, -0.0005]",
+                "criterion = \"rankine\"\npropagation = \"tip\"\nbranching_speed = 0.5\nbranch_angles = [30.0, 40.0]",
+                "",
+            );
+            let pos = &model.particles.position;
+            let (u, d) = (
+                nearest(&model, Vector2::new(0.0, 0.2e-3), |_| true),
+                nearest(&model, Vector2::new(0.0, -0.2e-3), |_| true),
+            );
+            assert!((pos[u] + pos[d]).norm() < 1e-15, "{} {}", pos[u], pos[d]);
+            // The tip where both lie 35 degrees off +x, on either side: 0.35
+            // mm from it (within two supports, 0.4 mm), 0.4 mm apart, each
+            // 0.33 mm from the other's segment.
+            let end = Vector2::new(-pos[u].y / 35f64.to_radians().tan(), 0.0);
+            let c = |p: usize| from_tip(&model, p, end, 1.0, true);
+            let (got_u, got_d) =
+                branch_pair(&model, &[c(d), c(u)], (end, Vector2::new(1.0, 0.0)), &branching(), &[]).expect("a pair");
+            assert_eq!((got_u.particle, got_d.particle), (u, d));
         }
     }
 

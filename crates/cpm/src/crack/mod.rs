@@ -618,6 +618,17 @@ pub(crate) mod test_plate {
     /// `--set` takes them); an empty `initiation` leaves the
     /// `[initiation]` table out (only notches crack).
     pub fn plate_case(geometry: &str, initiation: &str, tables: &str, sets: &[&str]) -> Model<2> {
+        shaped_plate(
+            &format!("shape = \"rectangle\"\nwidth = 0.002\nheight = 0.001\n{geometry}"),
+            initiation,
+            tables,
+            sets,
+        )
+    }
+
+    /// [`plate_case`] of another shape: `geometry` the whole
+    /// `[geometry]` table's lines.
+    pub fn shaped_plate(geometry: &str, initiation: &str, tables: &str, sets: &[&str]) -> Model<2> {
         let initiation = if initiation.is_empty() {
             String::new()
         } else {
@@ -627,9 +638,6 @@ pub(crate) mod test_plate {
             r#"
 name = "plate"
 [geometry]
-shape = "rectangle"
-width = 0.002
-height = 0.001
 {geometry}
 [discretization]
 spacing = 1e-4
@@ -939,6 +947,75 @@ mod tests {
             got.len() == 1 && (got[0].0 + 0.59).abs() < 1e-12 && (got[0].1 + 0.56).abs() < 1e-12,
             "{got:?}"
         );
+    }
+
+    /// In a body with holes a crack's chord is split where it crosses one
+    /// (no cohesive point in a hole, points on both sides of it), and an
+    /// end that a hole's edge clips, even by a twentieth of a spacing,
+    /// reaches a spacing beyond its piece (for the fragments' links
+    /// across the edge); an end inside the body does not.
+    #[test]
+    fn a_chord_across_holes_is_split_and_its_clipped_ends_reach_beyond() {
+        use super::test_plate::{crack_at, nearest, shaped_plate};
+        use crate::dim::{Dim, Dimension};
+        // A 2 x 2 mm plate (particles at the nodes of a 0.1 mm grid), a
+        // slot across the chord's lower part (y = 0.15-0.25 mm) and a hole
+        // whose edge (y = 0.995 mm) lies just inside the chord's upper end
+        // (1 mm: the particle two spacings above, a support beyond it).
+        let model = shaped_plate(
+            "shape = \"polygon\"\nvertices = [[0.0, 0.0], [0.002, 0.0], [0.002, 0.002], [0.0, 0.002]]\n\
+             holes = [[[0.00095, 0.00015], [0.00115, 0.00015], [0.00115, 0.00025], [0.00095, 0.00025]], \
+             [[0.00095, 0.000995], [0.00115, 0.000995], [0.00115, 0.0013], [0.00095, 0.0013]]]",
+            "criterion = \"rankine\"",
+            "",
+            &[],
+        );
+        let h = model.spacing;
+        let at = Vector2::new(1e-3, 0.5e-3);
+        let p = nearest(&model, at, |_| true);
+        let x = model.particles.position[p];
+        assert!((x - at).norm() < 1e-12, "a lattice particle at {x}");
+        let mut cracks = Cracks::<2>::new(model.particles.len());
+        crack_at(&model, &mut cracks, p, x, Vector2::new(1.0, 0.0), CrackKind::Nucleation);
+        // The chord runs along +y from the particle (tangent (0, 1)).
+        let [lo, hi] = cracks.list[0].extent;
+        let edge = 0.995e-3 - x.y;
+        assert!(
+            lo < 0.15e-3 - x.y && hi > edge && hi - edge < 0.1 * h,
+            "the chord [{lo}, {hi}] must cross the slot and end just inside the hole"
+        );
+        let points: Vec<_> = cracks.points.iter().filter(|q| q.crack == 0).collect();
+        for q in &points {
+            assert!(
+                Dim::contains(&model.shape, &q.position, 0.0),
+                "a cohesive point in a hole: {}",
+                q.position
+            );
+        }
+        let below = points.iter().filter(|q| q.position.y < 0.15e-3).count();
+        let above = points.iter().filter(|q| q.position.y > 0.25e-3).count();
+        assert!(
+            below > 0 && above > 0 && below + above == points.len(),
+            "{below} {above}"
+        );
+        // The piece ending at the hole's edge reaches a spacing beyond it.
+        let top = points
+            .iter()
+            .max_by(|a, b| a.piece[1].y.total_cmp(&b.piece[1].y))
+            .expect("points");
+        assert!((top.piece[1].y - 0.995e-3).abs() < 1e-15, "{}", top.piece[1]);
+        assert!(
+            (top.reach[1] - top.piece[1] - Vector2::new(0.0, h)).norm() < 1e-15,
+            "{:?}",
+            top.reach
+        );
+        // The part below the slot starts inside the body: its first piece
+        // reaches no further than itself.
+        let bottom = points
+            .iter()
+            .min_by(|a, b| a.piece[0].y.total_cmp(&b.piece[0].y))
+            .expect("points");
+        assert!((bottom.piece[0].y - (x.y + lo)).abs() < 1e-15 && bottom.reach[0] == bottom.piece[0]);
     }
 
     /// A notch enriches every particle whose support it cuts (closer than
