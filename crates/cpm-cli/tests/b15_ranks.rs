@@ -57,58 +57,15 @@ fn text(o: &Output) -> String {
 /// threads or the ranks.
 fn summary(dir: &Path) -> serde_json::Value {
     let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
-    for k in [
-        "wall_seconds",
-        "particle_steps_per_second",
-        "threads",
-        "ranks",
-        "profile",
-    ] {
-        v.as_object_mut().unwrap().remove(k);
+    for k in cpm::run::MACHINE_FIELDS {
+        v.as_object_mut().unwrap().remove(*k);
     }
     v
 }
 
-/// Names the files of `a` that differ from `b`'s (or that `b` lacks, or
-/// has beside them): bytes, but the summary without its wall-clock, thread
-/// and rank fields and the report without its wall-time line.
+/// Names the files of `a` that differ from `b`'s ([`cpm::run::run_differences`]).
 fn differences(a: &Path, b: &Path) -> Vec<String> {
-    let names = |d: &Path| {
-        let mut v: Vec<String> = std::fs::read_dir(d)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|n| n != "checkpoint.bin")
-            .collect();
-        v.sort();
-        v
-    };
-    let (na, nb) = (names(a), names(b));
-    let mut out = Vec::new();
-    if na != nb {
-        out.push(format!("file lists: {na:?} against {nb:?}"));
-    }
-    for f in na.iter().filter(|f| nb.contains(f)) {
-        let (x, y) = (a.join(f), b.join(f));
-        let same = match f.as_str() {
-            "summary.json" => summary(a) == summary(b),
-            "report.md" => {
-                let lines = |p: &Path| -> Vec<String> {
-                    std::fs::read_to_string(p)
-                        .unwrap()
-                        .lines()
-                        .filter(|l| !l.contains("wall time"))
-                        .map(String::from)
-                        .collect()
-                };
-                lines(&x) == lines(&y)
-            }
-            _ => std::fs::read(&x).unwrap() == std::fs::read(&y).unwrap(),
-        };
-        if !same {
-            out.push(f.clone());
-        }
-    }
-    out
+    cpm::run::run_differences(a, b)
 }
 
 /// Runs `case` (with `sets`) on one rank and on each of `ranks` (ranks,

@@ -78,6 +78,134 @@ impl Comm for Serial {
     }
 }
 
+/// Ranks as threads of one process: the many-rank code paths (the halo,
+/// the shared ranges, the sums over ranks, the stop flags) without MPI,
+/// for tests that must run in the plain `cargo test` and for checking a
+/// decomposition on a machine without an MPI library. Each collective
+/// posts this rank's part in a slot, waits for every rank, reads, and
+/// waits again before the slots are reused: the data move as MPI moves
+/// them, so a rank count changes nothing but which rank computes what.
+/// Made by [`Threads::run`].
+#[derive(Debug)]
+pub struct Threads {
+    rank: usize,
+    shared: std::sync::Arc<ThreadSlots>,
+}
+
+/// What the rank threads of [`Threads`] share.
+#[derive(Debug)]
+struct ThreadSlots {
+    size: usize,
+    barrier: std::sync::Barrier,
+    slots: std::sync::Mutex<Vec<Vec<f64>>>,
+}
+
+impl Threads {
+    /// Runs `f` on `size` ranks, each a thread of its own with its
+    /// communicator, and returns their results in rank order. A panic on
+    /// one rank is a panic of the call (the others may then wait in a
+    /// collective forever: tests only).
+    pub fn run<R: Send>(size: usize, f: impl Fn(&dyn Comm) -> R + Sync) -> Vec<R> {
+        assert!(size >= 1, "at least one rank");
+        let shared = std::sync::Arc::new(ThreadSlots {
+            size,
+            barrier: std::sync::Barrier::new(size),
+            slots: std::sync::Mutex::new(vec![Vec::new(); size]),
+        });
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..size)
+                .map(|rank| {
+                    let comm = Threads {
+                        rank,
+                        shared: shared.clone(),
+                    };
+                    let f = &f;
+                    scope.spawn(move || f(&comm))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        })
+    }
+
+    /// Posts `mine`, waits for every rank's, calls `read` on all of them
+    /// in rank order, and waits until every rank has read.
+    fn collective<T>(&self, mine: Vec<f64>, read: impl FnOnce(&[Vec<f64>]) -> T) -> T {
+        let s = &self.shared;
+        s.slots.lock().expect("the slots")[self.rank] = mine;
+        s.barrier.wait();
+        let out = read(&s.slots.lock().expect("the slots"));
+        s.barrier.wait();
+        out
+    }
+}
+
+/// The offsets of consecutive blocks of `counts` entries.
+fn displacements(counts: &[usize]) -> Vec<usize> {
+    counts
+        .iter()
+        .scan(0, |acc, &c| {
+            let d = *acc;
+            *acc += c;
+            Some(d)
+        })
+        .collect()
+}
+
+impl Comm for Threads {
+    fn rank(&self) -> usize {
+        self.rank
+    }
+    fn size(&self) -> usize {
+        self.shared.size
+    }
+    fn all_gather_blocks(&self, data: &mut [f64], counts: &[usize]) {
+        let at = displacements(counts);
+        let own = data[at[self.rank]..at[self.rank] + counts[self.rank]].to_vec();
+        self.collective(own, |all| {
+            for (k, block) in all.iter().enumerate() {
+                data[at[k]..at[k] + counts[k]].copy_from_slice(block);
+            }
+        });
+    }
+    fn all_to_all(&self, send: &[f64], send_counts: &[usize], recv: &mut [f64], recv_counts: &[usize]) {
+        // Posted: this rank's counts for every rank, then its blocks.
+        let size = self.shared.size;
+        let mut mine: Vec<f64> = send_counts.iter().map(|&c| c as f64).collect();
+        mine.extend_from_slice(send);
+        let into = displacements(recv_counts);
+        self.collective(mine, |all| {
+            for (k, theirs) in all.iter().enumerate() {
+                let counts: Vec<usize> = theirs[..size].iter().map(|&c| c as usize).collect();
+                assert_eq!(
+                    counts[self.rank], recv_counts[k],
+                    "rank {k} sends what rank {} expects",
+                    self.rank
+                );
+                let at = size + displacements(&counts)[self.rank];
+                recv[into[k]..into[k] + recv_counts[k]].copy_from_slice(&theirs[at..at + recv_counts[k]]);
+            }
+        });
+    }
+    fn sum_owned(&self, data: &mut [f64]) {
+        self.collective(data.to_vec(), |all| {
+            for (j, x) in data.iter_mut().enumerate() {
+                *x = all.iter().map(|v| v[j]).sum();
+            }
+        });
+    }
+    fn any(&self, flags: u32) -> u32 {
+        self.collective(vec![f64::from(flags)], |all| {
+            all.iter().fold(0, |acc, v| acc | v[0] as u32)
+        })
+    }
+    fn abort(&self, code: i32) -> ! {
+        panic!("rank {} aborts with exit code {code}", self.rank)
+    }
+}
+
 /// MPI ranks (the `mpi` feature): `MPI_COMM_WORLD`.
 #[cfg(feature = "mpi")]
 pub struct Mpi {
@@ -145,14 +273,7 @@ impl Comm for Mpi {
     fn all_gather_blocks(&self, data: &mut [f64], counts: &[usize]) {
         use mpi::datatype::PartitionMut;
         use mpi::traits::*;
-        let displs: Vec<mpi::Count> = counts
-            .iter()
-            .scan(0usize, |acc, &c| {
-                let d = *acc;
-                *acc += c;
-                Some(d as mpi::Count)
-            })
-            .collect();
+        let displs: Vec<mpi::Count> = displacements(counts).iter().map(|&d| d as mpi::Count).collect();
         let own = displs[self.rank] as usize..displs[self.rank] as usize + counts[self.rank];
         let send = data[own].to_vec();
         let counts: Vec<mpi::Count> = counts.iter().map(|&c| c as mpi::Count).collect();
@@ -162,15 +283,7 @@ impl Comm for Mpi {
     fn all_to_all(&self, send: &[f64], send_counts: &[usize], recv: &mut [f64], recv_counts: &[usize]) {
         use mpi::datatype::{Partition as Part, PartitionMut};
         use mpi::traits::*;
-        let displs = |c: &[usize]| -> Vec<mpi::Count> {
-            c.iter()
-                .scan(0usize, |acc, &x| {
-                    let d = *acc;
-                    *acc += x;
-                    Some(d as mpi::Count)
-                })
-                .collect()
-        };
+        let displs = |c: &[usize]| -> Vec<mpi::Count> { displacements(c).iter().map(|&d| d as mpi::Count).collect() };
         let (sd, rd) = (displs(send_counts), displs(recv_counts));
         let sc: Vec<mpi::Count> = send_counts.iter().map(|&c| c as mpi::Count).collect();
         let rc: Vec<mpi::Count> = recv_counts.iter().map(|&c| c as mpi::Count).collect();
@@ -516,6 +629,47 @@ pub fn share<T: bytemuck::Pod>(comm: &dyn Comm, data: &mut [T], ranges: &[Range<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The thread ranks' collectives move the data as MPI's do: blocks of
+    /// uneven sizes gathered in place, personal blocks exchanged (some
+    /// empty), sums and ORs over the ranks; results in rank order.
+    #[test]
+    fn thread_ranks_gather_exchange_sum_and_or() {
+        let out = Threads::run(3, |comm| {
+            let r = comm.rank();
+            assert_eq!(comm.size(), 3);
+            // Rank r's block: r + 1 values 10 r + j.
+            let counts = [1, 2, 3];
+            let at = displacements(&counts);
+            let mut data = vec![-1.0; 6];
+            for j in 0..counts[r] {
+                data[at[r] + j] = (10 * r + j) as f64;
+            }
+            comm.all_gather_blocks(&mut data, &counts);
+            // To rank k, rank r sends r + k values 100 r + 10 k + j.
+            let send_counts: Vec<usize> = (0..3).map(|k| r + k).collect();
+            let send: Vec<f64> = (0..3)
+                .flat_map(|k| (0..r + k).map(move |j| (100 * r + 10 * k + j) as f64))
+                .collect();
+            let recv_counts: Vec<usize> = (0..3).map(|k| k + r).collect();
+            let mut recv = vec![0.0; recv_counts.iter().sum()];
+            comm.all_to_all(&send, &send_counts, &mut recv, &recv_counts);
+            let mut owned = vec![0.0; 3];
+            owned[r] = 0.5 + r as f64;
+            comm.sum_owned(&mut owned);
+            (data, recv, owned, comm.any(1 << r))
+        });
+        for (r, (data, recv, owned, any)) in out.iter().enumerate() {
+            assert_eq!(data, &vec![0.0, 10.0, 11.0, 20.0, 21.0, 22.0], "rank {r}");
+            let want: Vec<f64> = (0..3)
+                .flat_map(|k| (0..k + r).map(move |j| (100 * k + 10 * r + j) as f64))
+                .collect();
+            assert_eq!(recv, &want, "rank {r}");
+            assert_eq!(owned, &vec![0.5, 1.5, 2.5]);
+            assert_eq!(*any, 7);
+        }
+        assert_eq!(Threads::run(1, |comm| comm.any(4)), vec![4]);
+    }
 
     #[test]
     fn balanced_ranges_cover_everything_in_order_with_equal_cost() {

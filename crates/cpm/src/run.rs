@@ -147,6 +147,73 @@ pub fn holds_a_run(dir: &Path) -> Option<PathBuf> {
     RUN_MARKERS.iter().map(|m| dir.join(m)).find(|p| p.exists())
 }
 
+/// Fields of `summary.json` that depend on the machine, the threads or
+/// the ranks, not on the results.
+pub const MACHINE_FIELDS: &[&str] = &[
+    "wall_seconds",
+    "particle_steps_per_second",
+    "threads",
+    "ranks",
+    "profile",
+];
+
+/// The files of run directory `a` that differ from `b`'s, or that one of
+/// them lacks (named so), compared as the same results must compare:
+/// `summary.json` without its [`MACHINE_FIELDS`], `report.md` without its
+/// wall-time line, every other file byte for byte (`checkpoint.bin` left
+/// out). A file that cannot be read is named as differing.
+pub fn run_differences(a: &Path, b: &Path) -> Vec<String> {
+    let names = |d: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .map(|r| {
+                r.filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .filter(|n| n != "checkpoint.bin")
+                    .collect()
+            })
+            .unwrap_or_default();
+        v.sort();
+        v
+    };
+    let summary = |p: &Path| -> Option<serde_json::Value> {
+        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).ok()?).ok()?;
+        for k in MACHINE_FIELDS {
+            v.as_object_mut()?.remove(*k);
+        }
+        Some(v)
+    };
+    let report = |p: &Path| -> Option<Vec<String>> {
+        let text = std::fs::read_to_string(p).ok()?;
+        Some(
+            text.lines()
+                .filter(|l| !l.contains("wall time"))
+                .map(String::from)
+                .collect(),
+        )
+    };
+    let (na, nb) = (names(a), names(b));
+    let mut out: Vec<String> = na
+        .iter()
+        .filter(|f| !nb.contains(f))
+        .chain(nb.iter().filter(|f| !na.contains(f)))
+        .map(|f| format!("{f} (in one only)"))
+        .collect();
+    for f in na.iter().filter(|f| nb.contains(f)) {
+        let (x, y) = (a.join(f), b.join(f));
+        let same = match f.as_str() {
+            "summary.json" => summary(&x).is_some_and(|s| Some(s) == summary(&y)),
+            "report.md" => report(&x).is_some_and(|r| Some(r) == report(&y)),
+            _ => std::fs::read(&x)
+                .ok()
+                .is_some_and(|r| Some(r) == std::fs::read(&y).ok()),
+        };
+        if !same {
+            out.push(f.clone());
+        }
+    }
+    out
+}
+
 /// Warns when the loading outruns the step: under an initial strain rate,
 /// the stress rise per step `E eps_dot dt` should stay below a sixth of the
 /// strength scatter, or cracks nucleate in bunches and the fragment count
@@ -1226,5 +1293,110 @@ where
             write_atomic(&self.out.join("summary.json"), &json)?;
         }
         Ok(summary)
+    }
+}
+
+/// B15's criterion without MPI: runs on 2 and 3 ranks, each a thread of
+/// this process ([`crate::par::Threads`]), give every output file of one
+/// rank's run, bit for bit. The many-rank code paths (the halo, the shared
+/// ranges, the sums over ranks, the candidates' gather, the owners' loads
+/// and work terms, the stop flags) then run in the plain test suite.
+#[cfg(test)]
+mod ranks_as_threads {
+    use super::{plan, run_differences, run_on_ranks, RunDimension, Summary};
+    use crate::dim::{Dim, Dimension};
+    use crate::par::{Comm, Serial, Threads};
+    use crate::{Case, Model};
+    use std::path::Path;
+
+    /// An example case (or the built-in default, `None`) with `sets`.
+    fn case(file: Option<&str>, sets: &[&str]) -> Case {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        match file {
+            None => Case::default_case(&sets),
+            Some(f) => {
+                let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(f);
+                let text = std::fs::read_to_string(&path).expect("an example");
+                Case::from_text(&path.display().to_string(), &text, &sets)
+            }
+        }
+        .expect("a valid case")
+    }
+
+    /// Runs `model` on one rank and on 2 and 3 thread ranks and asserts
+    /// that every output is the same; returns the one-rank summary.
+    fn same_on_ranks<const D: usize>(name: &str, case: &Case, model: &Model<D>) -> Summary
+    where
+        Dim: Dimension<D> + RunDimension<D>,
+    {
+        let root = std::env::temp_dir().join(format!("cpm-ranks-as-threads-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let p = plan(case, model, rayon::current_num_threads());
+        let go = |comm: &dyn Comm, dir: &Path| {
+            run_on_ranks(case, model, &p, dir, None, None, &mut |_| {}, comm).expect("a run")
+        };
+        let one = root.join("ranks-1");
+        let single = go(&Serial, &one);
+        for n in [2, 3] {
+            let dir = root.join(format!("ranks-{n}"));
+            let summaries = Threads::run(n, |comm| go(comm, &dir));
+            let d = run_differences(&one, &dir);
+            assert!(d.is_empty(), "{name}: {n} ranks differ from one in {d:?}");
+            assert!(summaries.iter().all(|s| s.ranks == n), "{name}: the summaries' ranks");
+        }
+        let _ = std::fs::remove_dir_all(&root);
+        single
+    }
+
+    /// Elastic: the halo of displacements and stresses, the sums by
+    /// chunks over ranks, the prescribed velocities' work terms from their
+    /// owners; in 2D and 3D. The bars are widened so that each rank holds
+    /// several of the sums' chunks (2048 entries): the order in which a
+    /// rank's chunks join the others' is then tested too.
+    #[test]
+    fn elastic_bars_give_the_same_bits_on_2_and_3_ranks() {
+        let c = case(Some("bar-wave.toml"), &["time.end=10e-6", "geometry.height=0.06"]);
+        let s = same_on_ranks("bar", &c, &crate::build(&c).expect("a model"));
+        assert!(
+            s.energy.external_work != 0.0,
+            "the comparison must cover the external work"
+        );
+        let c = case(
+            Some("bar-wave-3d.toml"),
+            &["time.end=4e-6", "geometry.height=0.012", "geometry.depth=0.012"],
+        );
+        let s = same_on_ranks("bar-3d", &c, &crate::model::build_solid(&c).expect("a model"));
+        assert!(
+            s.energy.external_work != 0.0,
+            "the comparison must cover the external work"
+        );
+    }
+
+    /// The paper's model (damage, the stability criterion, cohesive
+    /// cracks, zones, Weibull strength) while its cracks form, open and
+    /// make fragments: the shared ranges, the candidates' gather.
+    #[test]
+    fn the_default_case_gives_the_same_bits_on_2_and_3_ranks() {
+        let c = case(None, &["time.end=8e-8"]);
+        let s = same_on_ranks("default", &c, &crate::build(&c).expect("a model"));
+        let cracked = s.cracks.as_ref().map_or(0, |k| k.cracked_particles);
+        let fragments = s.fragments.as_ref().map_or(0, |f| f.count);
+        assert!(
+            cracked > 100 && fragments > 10,
+            "the comparison must cover fracture: {cracked}, {fragments}"
+        );
+    }
+
+    /// B9's plate, coarse (the crack-tip rule, traction loads on the
+    /// owners' particles).
+    #[test]
+    fn the_b9_plate_gives_the_same_bits_on_2_and_3_ranks() {
+        let c = case(
+            Some("b9-branching.toml"),
+            &["discretization.spacing=1e-3", "time.end=40e-6"],
+        );
+        let s = same_on_ranks("b9", &c, &crate::build(&c).expect("a model"));
+        let cracked = s.cracks.as_ref().map_or(0, |k| k.cracked_particles);
+        assert!(cracked > 10, "the comparison must cover crack growth: {cracked}");
     }
 }
