@@ -1309,14 +1309,15 @@ mod ranks_as_threads {
     use crate::{Case, Model};
     use std::path::Path;
 
-    /// An example case (or the built-in default, `None`) with `sets`.
-    fn case(file: Option<&str>, sets: &[&str]) -> Case {
+    /// An example case (or the built-in default, `None`) with the tables
+    /// `more` added at its end and `sets`.
+    fn case(file: Option<&str>, more: &str, sets: &[&str]) -> Case {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
         match file {
             None => Case::default_case(&sets),
             Some(f) => {
                 let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(f);
-                let text = std::fs::read_to_string(&path).expect("an example");
+                let text = std::fs::read_to_string(&path).expect("an example") + more;
                 Case::from_text(&path.display().to_string(), &text, &sets)
             }
         }
@@ -1349,13 +1350,16 @@ mod ranks_as_threads {
     }
 
     /// Elastic: the halo of displacements and stresses, the sums by
-    /// chunks over ranks, the prescribed velocities' work terms from their
-    /// owners; in 2D and 3D. The bars are widened so that each rank holds
-    /// several of the sums' chunks (2048 entries): the order in which a
-    /// rank's chunks join the others' is then tested too.
+    /// chunks over ranks, the prescribed velocities' and the loads' work
+    /// terms from their owners; in 2D and 3D. The bars are widened so that
+    /// each rank holds several of the sums' chunks (2048 entries): the
+    /// order in which a rank's chunks join the others' is then tested too.
+    /// The 2D bar is pulled at its right end by a ramped traction as well.
     #[test]
     fn elastic_bars_give_the_same_bits_on_2_and_3_ranks() {
-        let c = case(Some("bar-wave.toml"), &["time.end=10e-6", "geometry.height=0.06"]);
+        let pull = "[[boundary]]\nregion = { edge = \"right\" }\ntraction = [2e6, 1e6]\n\
+                    time_function = { kind = \"ramp\", start = 0.0, duration = 4e-6 }\n";
+        let c = case(Some("bar-wave.toml"), pull, &["time.end=10e-6", "geometry.height=0.06"]);
         let s = same_on_ranks("bar", &c, &crate::build(&c).expect("a model"));
         assert!(
             s.energy.external_work != 0.0,
@@ -1363,6 +1367,7 @@ mod ranks_as_threads {
         );
         let c = case(
             Some("bar-wave-3d.toml"),
+            "",
             &["time.end=4e-6", "geometry.height=0.012", "geometry.depth=0.012"],
         );
         let s = same_on_ranks("bar-3d", &c, &crate::model::build_solid(&c).expect("a model"));
@@ -1377,7 +1382,7 @@ mod ranks_as_threads {
     /// make fragments: the shared ranges, the candidates' gather.
     #[test]
     fn the_default_case_gives_the_same_bits_on_2_and_3_ranks() {
-        let c = case(None, &["time.end=8e-8"]);
+        let c = case(None, "", &["time.end=8e-8"]);
         let s = same_on_ranks("default", &c, &crate::build(&c).expect("a model"));
         let cracked = s.cracks.as_ref().map_or(0, |k| k.cracked_particles);
         let fragments = s.fragments.as_ref().map_or(0, |f| f.count);
@@ -1393,6 +1398,7 @@ mod ranks_as_threads {
     fn the_b9_plate_gives_the_same_bits_on_2_and_3_ranks() {
         let c = case(
             Some("b9-branching.toml"),
+            "",
             &["discretization.spacing=1e-3", "time.end=40e-6"],
         );
         let s = same_on_ranks("b9", &c, &crate::build(&c).expect("a model"));
