@@ -19,7 +19,8 @@ Usage: mutants_before_after.py TREE MUTANTS FILTER OUT [--new TEST ...]
   MUTANTS  the JSON list above
   FILTER   the libtest filter of the module's tests, e.g. crack::cohesive
   OUT      lines "before<TAB>after<TAB>seconds<TAB>mutant name", appended
-  --new    the names of the tests added (skipped for the score before)
+  --new    the names of the tests added (skipped for the score before;
+           without them the tests run once and both columns are theirs)
   --stream K --streams N   take every N-th mutant from the K-th (two
            clones, two streams, on two cores)
   --only   a regular expression on the mutant names
@@ -97,8 +98,8 @@ def main():
                 if exe is None:
                     before = after = "unviable"
                 else:
-                    before = outcome(exe, a.filter, a.new)
                     after = outcome(exe, a.filter, [])
+                    before = outcome(exe, a.filter, a.new) if a.new else after
             finally:
                 open(path, "w").write(original)
             out.write(f"{before}\t{after}\t{time.time() - start:.0f}s\t{m['name']}\n")

@@ -2380,6 +2380,57 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         }
     }
 
+    /// On many ranks (two threads as ranks) the force pass of a run with
+    /// fracture gathers each particle's row (the one-rank scatter is not
+    /// used), each rank counting its share of the bytes, and the exchanges
+    /// bring each rank what the others computed: the points' stresses
+    /// (and Cauchy stresses and energies where kept), the particles'
+    /// forces and velocities, and the enriched forces and velocities of
+    /// the cracks in the others' share (cut by their entries).
+    #[test]
+    fn on_two_ranks_the_profile_counts_the_gathered_and_exchanged_bytes() {
+        use crate::par::{balanced, Partition, Threads};
+        use crate::solver::profile::bytes_of;
+        let (model, s0) = moving_cracked_plate();
+        let part = Partition::new(&model, 2);
+        let (n, nq) = (model.particles.len(), model.quadrature.len());
+        Threads::run(2, |comm| {
+            let r = comm.rank();
+            let mut s = s0.clone();
+            let mut stepper = Stepper::new(&model, 1e-9);
+            stepper.distribute(comm, part.clone());
+            stepper.rebuild(&s.cracks);
+            stepper.compute_forces(&mut s, true);
+            assert!(stepper.scatter.is_none() && stepper.halo.is_none());
+            let (own_n, own_q) = (part.particles[r].len(), part.points[r].len());
+            assert!(own_n < n && own_q < nq);
+            let t = &model.quadrature.by_particle;
+            let rows = bytes_of(&t.offsets) + bytes_of(&t.index) + bytes_of(&t.grad) + 32 * nq;
+            let forces = share_of(rows + 2 * 16 * n + 2 * 16 * n + 8 * n, own_n, n);
+            let e = &stepper.enrichment;
+            let cracks = s.cracks.list.len();
+            let cuts = balanced(cracks, 2, 1, |k| {
+                (e.crack_offsets[k + 1] - e.crack_offsets[k]) as usize
+                    + (e.jump_by_crack_offsets[k + 1] - e.jump_by_crack_offsets[k]) as usize
+                    + 1
+            });
+            assert!(cuts.iter().all(|c| !c.is_empty()), "both ranks hold cracks: {cuts:?}");
+            let others_q = nq - own_q;
+            let points = 32 * others_q
+                + if stepper.wants.0 { 32 * others_q } else { 0 }
+                + if stepper.keep_energies { 8 * others_q } else { 0 };
+            let exchanged = points + 2 * 16 * (n - own_n) + 2 * 16 * (cracks - cuts[r].len());
+            let p = stepper.profile();
+            assert_eq!(
+                p.of(super::Stage::Forces).2,
+                forces as f64,
+                "rank {r}: the forces' bytes"
+            );
+            let (calls, _, bytes) = p.of(super::Stage::Exchange);
+            assert_eq!((calls, bytes), (3, exchanged as f64), "rank {r}: the exchanges");
+        });
+    }
+
     /// The stress pass's bytes with Mazars damage and sampled moduli (the
     /// stability criterion: the strain kept, not the Cauchy stress), as
     /// docs/performance.md counts them: with the damage update the four
