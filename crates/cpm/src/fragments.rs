@@ -947,6 +947,64 @@ mod tests {
         );
     }
 
+    /// An update cuts every link that an open piece crosses, wherever the
+    /// piece lies in the grid of cells that finds the links near it: the
+    /// cut flags after an inclined crack (30 degrees, five particles
+    /// across the plate) opens equal a test of every link against every
+    /// open piece.
+    #[test]
+    fn an_update_cuts_every_link_an_open_piece_crosses() {
+        let model = plate();
+        let o = origin(&model);
+        let mut state = State::initial(&model);
+        let law = model.fracture.as_ref().expect("fracture").law;
+        let mut labels = Labels::new(&model);
+        assert_eq!(labels.update(&model, &state), 1);
+        let (c, t) = (o + Vector2::new(1.0e-3, 0.5e-3), Vector2::new(PI / 6.0, 0.0));
+        let (t, normal) = (Vector2::new(t.x.cos(), t.x.sin()), Vector2::new(-t.x.sin(), t.x.cos()));
+        let mut inserted = 0;
+        for s in [-0.8e-3, -0.4e-3, 0.0, 0.4e-3, 0.8e-3] {
+            let p = nearest(&model, c + t * s, |i| state.cracks.can_crack(i));
+            let x = model.particles.position[p];
+            let on_line = x - normal * normal.dot(&(x - c));
+            insert(
+                &model,
+                &mut state.cracks,
+                p,
+                on_line,
+                normal,
+                0.0,
+                CrackKind::Nucleation,
+                3e8,
+                100.0,
+                Vector2::zeros(),
+            );
+            inserted += 1;
+        }
+        assert_eq!(inserted, 5);
+        for p in state.cracks.points.iter_mut() {
+            p.delta_max = 2.0 * p.open_at(&law);
+        }
+        labels.update(&model, &state);
+        let pos = |i: usize| [model.particles.position[i].x, model.particles.position[i].y];
+        let pieces: Vec<([f64; 2], [f64; 2])> = state
+            .cracks
+            .points
+            .iter()
+            .map(|p| ([p.reach[0].x, p.reach[0].y], [p.reach[1].x, p.reach[1].y]))
+            .collect();
+        let mut cut = 0;
+        for i in 0..model.particles.len() {
+            for l in labels.offsets[i] as usize..labels.offsets[i + 1] as usize {
+                let j = labels.partners[l] as usize;
+                let crossed = pieces.iter().any(|&(a, b)| super::cuts(pos(i), pos(j), a, b));
+                assert_eq!(labels.cut[l], crossed, "the link {i}-{j}");
+                cut += usize::from(crossed);
+            }
+        }
+        assert!(cut > 50, "{cut} links cut");
+    }
+
     /// Three cracks along x = 1 mm, fully open, cut the plate in two; the
     /// labels updated as the pieces open equal a labelling from scratch at
     /// each stage; the halves' masses and kinetic energies add up to the
