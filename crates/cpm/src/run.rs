@@ -1324,9 +1324,20 @@ mod ranks_as_threads {
         .expect("a valid case")
     }
 
+    /// Bytes a run's profile counts in its exchange stage (0 without one).
+    fn exchanged(s: &Summary) -> f64 {
+        s.profile
+            .iter()
+            .find(|r| r.stage == "exchange")
+            .map_or(0.0, |r| r.bytes)
+    }
+
     /// Runs `model` on one rank and on 2 and 3 thread ranks and asserts
-    /// that every output is the same; returns the one-rank summary.
-    fn same_on_ranks<const D: usize>(name: &str, case: &Case, model: &Model<D>) -> Summary
+    /// that every output is the same and that each rank of a many-rank
+    /// run exchanged data (the work was spread, not repeated whole on
+    /// every rank); returns the one-rank summary and each rank count's
+    /// summaries.
+    fn same_on_ranks<const D: usize>(name: &str, case: &Case, model: &Model<D>) -> (Summary, Vec<Vec<Summary>>)
     where
         Dim: Dimension<D> + RunDimension<D>,
     {
@@ -1338,15 +1349,20 @@ mod ranks_as_threads {
         };
         let one = root.join("ranks-1");
         let single = go(&Serial, &one);
+        assert_eq!(exchanged(&single), 0.0, "{name}: one rank exchanges nothing");
+        let mut many = Vec::new();
         for n in [2, 3] {
             let dir = root.join(format!("ranks-{n}"));
             let summaries = Threads::run(n, |comm| go(comm, &dir));
             let d = run_differences(&one, &dir);
             assert!(d.is_empty(), "{name}: {n} ranks differ from one in {d:?}");
-            assert!(summaries.iter().all(|s| s.ranks == n), "{name}: the summaries' ranks");
+            for (k, s) in summaries.iter().enumerate() {
+                assert!(s.ranks == n && exchanged(s) > 0.0, "{name}: rank {k} of {n}");
+            }
+            many.push(summaries);
         }
         let _ = std::fs::remove_dir_all(&root);
-        single
+        (single, many)
     }
 
     /// Elastic: the halo of displacements and stresses, the sums by
@@ -1357,24 +1373,42 @@ mod ranks_as_threads {
     /// The 2D bar is pulled at its right end by a ramped traction as well.
     #[test]
     fn elastic_bars_give_the_same_bits_on_2_and_3_ranks() {
+        // What an elastic run exchanges is the halo: each rank far less
+        // than the whole ranges a run with fracture exchanges every step.
+        fn halo_only<const D: usize>(model: &Model<D>, many: &[Vec<Summary>])
+        where
+            Dim: Dimension<D>,
+        {
+            for summaries in many {
+                let loads = crate::par::Partition::new(model, summaries.len()).loads(model);
+                for (s, load) in summaries.iter().zip(&loads) {
+                    let whole = s.steps as f64 * load.exchanged_bytes as f64;
+                    assert!(exchanged(s) < 0.5 * whole, "{} against {whole}", exchanged(s));
+                }
+            }
+        }
         let pull = "[[boundary]]\nregion = { edge = \"right\" }\ntraction = [2e6, 1e6]\n\
                     time_function = { kind = \"ramp\", start = 0.0, duration = 4e-6 }\n";
         let c = case(Some("bar-wave.toml"), pull, &["time.end=10e-6", "geometry.height=0.06"]);
-        let s = same_on_ranks("bar", &c, &crate::build(&c).expect("a model"));
+        let model = crate::build(&c).expect("a model");
+        let (s, many) = same_on_ranks("bar", &c, &model);
         assert!(
             s.energy.external_work != 0.0,
             "the comparison must cover the external work"
         );
+        halo_only(&model, &many);
         let c = case(
             Some("bar-wave-3d.toml"),
             "",
             &["time.end=4e-6", "geometry.height=0.012", "geometry.depth=0.012"],
         );
-        let s = same_on_ranks("bar-3d", &c, &crate::model::build_solid(&c).expect("a model"));
+        let model = crate::model::build_solid(&c).expect("a model");
+        let (s, many) = same_on_ranks("bar-3d", &c, &model);
         assert!(
             s.energy.external_work != 0.0,
             "the comparison must cover the external work"
         );
+        halo_only(&model, &many);
     }
 
     /// The paper's model (damage, the stability criterion, cohesive
@@ -1383,7 +1417,7 @@ mod ranks_as_threads {
     #[test]
     fn the_default_case_gives_the_same_bits_on_2_and_3_ranks() {
         let c = case(None, "", &["time.end=8e-8"]);
-        let s = same_on_ranks("default", &c, &crate::build(&c).expect("a model"));
+        let (s, _) = same_on_ranks("default", &c, &crate::build(&c).expect("a model"));
         let cracked = s.cracks.as_ref().map_or(0, |k| k.cracked_particles);
         let fragments = s.fragments.as_ref().map_or(0, |f| f.count);
         assert!(
@@ -1401,7 +1435,7 @@ mod ranks_as_threads {
             "",
             &["discretization.spacing=1e-3", "time.end=40e-6"],
         );
-        let s = same_on_ranks("b9", &c, &crate::build(&c).expect("a model"));
+        let (s, _) = same_on_ranks("b9", &c, &crate::build(&c).expect("a model"));
         let cracked = s.cracks.as_ref().map_or(0, |k| k.cracked_particles);
         assert!(cracked > 10, "the comparison must cover crack growth: {cracked}");
     }
