@@ -2431,6 +2431,46 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         });
     }
 
+    /// On two ranks (threads) an elastic force pass exchanges the halo
+    /// only (the ghost particles' displacements, the ghost points'
+    /// stresses) and a gather brings the rest of the displacements,
+    /// velocities, forces and stresses (and point energies where they are
+    /// kept): the profile counts exactly those bytes.
+    #[test]
+    fn on_two_ranks_an_elastic_pass_exchanges_its_halo_and_a_gather_the_rest() {
+        use crate::par::{Partition, Threads};
+        let text = "name = \"elastic\"\n[geometry]\nshape = \"rectangle\"\nwidth = 0.002\nheight = 0.001\n\
+                    [discretization]\nspacing = 2e-5\n[material]\ndensity = 2750.0\nyoungs_modulus = 275e9\n\
+                    poisson_ratio = 0.25\n[time]\nend = 1e-7\n";
+        let case = crate::Case::from_text("elastic.toml", text, &[]).expect("a case");
+        let model = crate::build(&case).expect("a model");
+        let part = Partition::new(&model, 2);
+        let (n, nq) = (model.particles.len(), model.quadrature.len());
+        assert!(model.fracture.is_none() && n > 2 * crate::par::CHUNK);
+        Threads::run(2, |comm| {
+            let r = comm.rank();
+            let mut s = State::initial(&model);
+            for (i, x) in model.particles.position.iter().enumerate() {
+                s.u[i] = Vector2::new(1e-9 * x[1], -2e-9 * x[0]);
+            }
+            let mut stepper = Stepper::new(&model, 1e-9);
+            stepper.distribute(comm, part.clone());
+            stepper.compute_forces(&mut s, false);
+            let h = stepper.halo.as_ref().expect("a halo");
+            let ghosts = |e: &crate::par::Exchange| e.recv.iter().map(Vec::len).sum::<usize>();
+            let halo = 16 * ghosts(&h.particles) + 32 * ghosts(&h.points);
+            assert!(halo > 0);
+            let (calls, _, bytes) = stepper.profile().of(super::Stage::Exchange);
+            assert_eq!((calls, bytes), (2, halo as f64), "rank {r}: the halo");
+            stepper.gather(&mut s);
+            let (others, others_q) = (n - part.particles[r].len(), nq - part.points[r].len());
+            let energies = if stepper.energy_of.is_some() { 8 * others_q } else { 0 };
+            let whole = 3 * 16 * others + 32 * others_q + energies;
+            let (calls, _, bytes) = stepper.profile().of(super::Stage::Exchange);
+            assert_eq!((calls, bytes), (3, (halo + whole) as f64), "rank {r}");
+        });
+    }
+
     /// The stress pass's bytes with Mazars damage and sampled moduli (the
     /// stability criterion: the strain kept, not the Cauchy stress), as
     /// docs/performance.md counts them: with the damage update the four
