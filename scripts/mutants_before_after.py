@@ -18,6 +18,7 @@ Usage: mutants_before_after.py TREE MUTANTS FILTER OUT [--new TEST ...]
   TREE     a clone of the repository (its own target directory)
   MUTANTS  the JSON list above
   FILTER   the libtest filter of the module's tests, e.g. crack::cohesive
+           (several, separated by spaces: the tests matching any)
   OUT      lines "before<TAB>after<TAB>seconds<TAB>mutant name", appended
   --new    the names of the tests added (skipped for the score before;
            without them the tests run once and both columns are theirs)
@@ -57,7 +58,7 @@ def built_test_binary(tree):
 
 def outcome(exe, filt, skips):
     """'caught' when the filtered tests fail (or time out), else 'missed'."""
-    args = ["timeout", "120", exe, filt, "--test-threads", "1"]
+    args = ["timeout", "120", exe, *filt.split(), "--test-threads", "1"]
     for s in skips:
         args += ["--skip", s]
     p = subprocess.run(args, capture_output=True, text=True)
