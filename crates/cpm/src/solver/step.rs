@@ -2431,6 +2431,35 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         });
     }
 
+    /// Every rank's crack candidates reach every rank in rank order
+    /// (particle order, as one rank finds them), whole (a tip and its flag
+    /// too), with the bytes received from the others; none is one rank's
+    /// own list.
+    #[test]
+    fn candidates_are_gathered_in_rank_order_with_their_bytes() {
+        use super::{gather_candidates, Candidate};
+        use crate::par::{Serial, Threads};
+        let cand = |r: usize, k: usize| Candidate::<2> {
+            particle: 10 * r + k,
+            normal: Vector2::new(1.0, r as f64),
+            traction: Vector2::new(k as f64, -1.0),
+            from_tip: (k == 1).then(|| Vector2::new(0.5, r as f64)),
+            fast_tip: (k == 2).then(|| ((Vector2::new(1.0, 2.0), Vector2::new(0.0, 1.0)), r == 2)),
+        };
+        let out = Threads::run(3, |comm| {
+            let r = comm.rank();
+            let mine: Vec<Candidate<2>> = (0..=r).map(|k| cand(r, k)).collect();
+            gather_candidates(comm, &mine)
+        });
+        let all: Vec<Candidate<2>> = (0..3).flat_map(|r| (0..=r).map(move |k| cand(r, k))).collect();
+        for (r, (got, bytes)) in out.iter().enumerate() {
+            assert_eq!(got, &all, "rank {r}");
+            assert_eq!(*bytes, (6 - (r + 1)) * Candidate::<2>::FLAT * 8, "rank {r}");
+        }
+        let (got, bytes) = gather_candidates(&Serial, &all[..2]);
+        assert_eq!((got.as_slice(), bytes), (&all[..2], 0));
+    }
+
     /// On two ranks (threads) an elastic force pass exchanges the halo
     /// only (the ghost particles' displacements, the ghost points'
     /// stresses) and a gather brings the rest of the displacements,
