@@ -63,11 +63,6 @@ fn summary(dir: &Path) -> serde_json::Value {
     v
 }
 
-/// Names the files of `a` that differ from `b`'s ([`cpm::run::run_differences`]).
-fn differences(a: &Path, b: &Path) -> Vec<String> {
-    cpm::run::run_differences(a, b)
-}
-
 /// Runs `case` (with `sets`) on one rank and on each of `ranks` (ranks,
 /// threads per rank), and asserts that every output is the same; returns
 /// the one-rank summary.
@@ -102,7 +97,7 @@ fn same_on_ranks(name: &str, case: Option<&Path>, sets: &[&str], ranks: &[(usize
     for &(n, threads) in ranks {
         let dir = root.join(format!("ranks-{n}-threads-{threads}"));
         go(n, threads, &dir);
-        let d = differences(&one, &dir);
+        let d = cpm::run::run_differences(&one, &dir);
         assert!(
             d.is_empty(),
             "{name}: {n} ranks x {threads} threads differ from one rank in {d:?}"
@@ -290,7 +285,7 @@ fn a_run_killed_on_3_ranks_resumes_on_2_to_the_same_bits() {
     let o = run(2, &["resume", dir.to_str().unwrap(), "--threads", "1"]);
     assert_eq!(o.status.code(), Some(0), "resume on 2 ranks: {}", text(&o));
     println!("killed on 3 ranks at t = {at:.3e} s, resumed on 2");
-    let d = differences(&reference, &dir);
+    let d = cpm::run::run_differences(&reference, &dir);
     assert!(d.is_empty(), "resumed on 2 ranks: differs from one rank in {d:?}");
 }
 
@@ -358,7 +353,7 @@ fn sigterm_checkpoints_every_rank_and_resumes_on_another_count() {
     assert!(dir.join("checkpoint.bin").is_file(), "no checkpoint: {said}");
     let o = run(3, &["resume", dir.to_str().unwrap(), "--threads", "1"]);
     assert_eq!(o.status.code(), Some(0), "resume on 3 ranks: {}", text(&o));
-    let d = differences(&reference, &dir);
+    let d = cpm::run::run_differences(&reference, &dir);
     assert!(d.is_empty(), "stopped on 2 ranks, resumed on 3: differs in {d:?}");
 }
 

@@ -591,8 +591,8 @@ fn a_killed_run_resumes_to_bitwise_the_same_outputs() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let summary = |d: &Path| {
         let mut v: serde_json::Value = summary_of(d);
-        for k in ["wall_seconds", "particle_steps_per_second", "threads", "profile"] {
-            v.as_object_mut().unwrap().remove(k);
+        for k in cpm::run::MACHINE_FIELDS {
+            v.as_object_mut().unwrap().remove(*k);
         }
         v
     };
@@ -1232,8 +1232,8 @@ fn a_3d_run_writes_its_outputs_and_resumes_to_the_same_bits() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let strip = |d: &Path| {
         let mut v = summary_of(d);
-        for k in ["wall_seconds", "particle_steps_per_second", "threads", "profile"] {
-            v.as_object_mut().unwrap().remove(k);
+        for k in cpm::run::MACHINE_FIELDS {
+            v.as_object_mut().unwrap().remove(*k);
         }
         v
     };

@@ -80,8 +80,7 @@ impl Comm for Serial {
 
 /// Ranks as threads of one process: the many-rank code paths (the halo,
 /// the shared ranges, the sums over ranks, the stop flags) without MPI,
-/// for tests that must run in the plain `cargo test` and for checking a
-/// decomposition on a machine without an MPI library. Each collective
+/// for tests that must run in the plain `cargo test`. Each collective
 /// posts this rank's part in a slot, waits for every rank, reads, and
 /// waits again before the slots are reused: the data move as MPI moves
 /// them, so a rank count changes nothing but which rank computes what.

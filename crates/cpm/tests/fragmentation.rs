@@ -736,8 +736,8 @@ fn a_ring_with_dt_until_resumes_bitwise_from_its_second_phase() {
     }
     let json = |s: &Summary| {
         let mut v = serde_json::to_value(s).expect("a summary");
-        for k in ["wall_seconds", "particle_steps_per_second", "threads", "profile"] {
-            v.as_object_mut().expect("an object").remove(k);
+        for k in cpm::run::MACHINE_FIELDS {
+            v.as_object_mut().expect("an object").remove(*k);
         }
         v
     };
