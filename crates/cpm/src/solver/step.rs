@@ -2431,6 +2431,149 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         });
     }
 
+    /// On two and three ranks (threads) each rank computes the enriched
+    /// forces of a range of the cracks cut by their work, the entries each
+    /// crack streams (its points' gradients and its cohesive points'
+    /// coefficients) and one for the crack itself: the enriched stage's
+    /// bytes are the rank's share by that cut, and the exchange brings the
+    /// other ranks' enriched forces and velocities. The plate holds a crack
+    /// across its middle and a short inclined one near a corner, whose
+    /// supports the boundary clips, so that the cut by work is not the
+    /// cut by count.
+    #[test]
+    fn on_many_ranks_the_cracks_are_cut_by_the_entries_they_stream() {
+        use crate::par::{balanced, Partition, Threads};
+        use crate::solver::profile::bytes_of;
+        let (model, mut s0) = moving_cracked_plate();
+        let corner = nearest(&model, origin(&model) + Vector2::new(1.5e-4, 1.5e-4), |_| true);
+        crack_at(
+            &model,
+            &mut s0.cracks,
+            corner,
+            model.particles.position[corner],
+            Vector2::new(0.6, 0.8),
+            CrackKind::Nucleation,
+        );
+        let cracks = s0.cracks.list.len();
+        s0.cracks.v.resize(cracks, Vector2::new(0.1, 0.2));
+        s0.cracks.force.resize(cracks, Vector2::new(1.0, -3.0));
+        s0.cracks.u.resize(cracks, Vector2::new(2e-8, 1e-8));
+        let mut one = Stepper::new(&model, 1e-9);
+        one.rebuild(&s0.cracks);
+        let mut s1 = s0.clone();
+        one.compute_forces(&mut s1, true);
+        let e = &one.enrichment;
+        let work = |k: usize| {
+            (e.crack_offsets[k + 1] - e.crack_offsets[k]) as usize
+                + (e.jump_by_crack_offsets[k + 1] - e.jump_by_crack_offsets[k]) as usize
+                + 1
+        };
+        let stage = bytes_of(&e.crack_offsets)
+            + bytes_of(&e.crack_point)
+            + bytes_of(&e.crack_grad)
+            + bytes_of(&e.jump_by_crack_offsets)
+            + bytes_of(&e.jump_by_crack_point)
+            + bytes_of(&e.jump_by_crack_coef)
+            + 2 * 16 * cracks
+            + 2 * 16 * cracks;
+        let mut differs = false;
+        for ranks in [2, 3] {
+            let cuts = balanced(cracks, ranks, 1, work);
+            differs |= cuts != balanced(cracks, ranks, 1, |_| 1);
+            let part = Partition::new(&model, ranks);
+            let got = Threads::run(ranks, |comm| {
+                let mut s = s0.clone();
+                let mut stepper = Stepper::new(&model, 1e-9);
+                stepper.distribute(comm, part.clone());
+                stepper.rebuild(&s.cracks);
+                stepper.compute_forces(&mut s, true);
+                let p = stepper.profile();
+                let kept = (stepper.wants.0, stepper.keep_energies);
+                (
+                    p.of(super::Stage::Enriched).2,
+                    p.of(super::Stage::Exchange),
+                    s.cracks.force,
+                    s.cracks.v,
+                    kept,
+                )
+            });
+            for (r, (enriched, exchange, force, v, (cauchy, energies))) in got.into_iter().enumerate() {
+                assert!(!cuts[r].is_empty(), "{ranks} ranks: rank {r} holds cracks ({cuts:?})");
+                assert_eq!(
+                    enriched,
+                    share_of(stage, cuts[r].len(), cracks) as f64,
+                    "{ranks} ranks, rank {r}"
+                );
+                let (n, nq) = (model.particles.len(), model.quadrature.len());
+                let (own_n, own_q) = (part.particles[r].len(), part.points[r].len());
+                let others_q = nq - own_q;
+                let points =
+                    32 * others_q + if cauchy { 32 * others_q } else { 0 } + if energies { 8 * others_q } else { 0 };
+                let exchanged = points + 2 * 16 * (n - own_n) + 2 * 16 * (cracks - cuts[r].len());
+                assert_eq!(
+                    (exchange.0, exchange.2),
+                    (3, exchanged as f64),
+                    "{ranks} ranks, rank {r}"
+                );
+                assert_eq!(
+                    (force, v),
+                    (s1.cracks.force.clone(), s1.cracks.v.clone()),
+                    "{ranks} ranks, rank {r}"
+                );
+            }
+        }
+        assert!(
+            differs,
+            "the cut by the entries is the cut by count: the test cannot tell them apart"
+        );
+    }
+
+    /// On two ranks (threads) a stress pass with Mazars damage and its
+    /// update shares, beside the stresses, every point's damage, kappa,
+    /// damage work and driving force, the strain the stability criterion
+    /// reads and the point energies; without the update only the stresses
+    /// (the damage and energies stay as they were). The exchange's bytes
+    /// are those received from the other rank, 8 bytes a value.
+    #[test]
+    fn on_two_ranks_a_mazars_pass_shares_its_damage_histories() {
+        use crate::par::{Partition, Threads};
+        let model = plate_case(
+            "",
+            "criterion = \"stability\"",
+            "[damage]\nmodel = \"mazars\"\nA = 1.0\nB = 3000.0\neps0 = 2e-4\n",
+            &[],
+        );
+        let part = Partition::new(&model, 2);
+        let nq = model.quadrature.len();
+        Threads::run(2, |comm| {
+            let r = comm.rank();
+            let mut s = State::initial(&model);
+            for (i, x) in model.particles.position.iter().enumerate() {
+                s.u[i] = Vector2::new(3e-4 * x[0], -1e-4 * x[1]);
+            }
+            let mut stepper = Stepper::new(&model, 1e-9);
+            stepper.distribute(comm, part.clone());
+            stepper.rebuild(&s.cracks);
+            assert!(stepper.halo.is_none());
+            assert_eq!(
+                stepper.wants,
+                (false, true),
+                "the stability criterion keeps the strain only"
+            );
+            let others = nq - part.points[r].len();
+            let energies = |st: &Stepper<2>| if st.keep_energies { 8 * others } else { 0 };
+            stepper.stresses(&mut s, true);
+            let shared = 32 * others + 32 * others + 4 * 8 * others + 8 * others;
+            let (calls, _, bytes) = stepper.profile().of(super::Stage::Exchange);
+            assert_eq!((calls, bytes), (1, shared as f64), "rank {r}: with the update");
+            assert!(s.damage.iter().any(|&d| d > 0.0), "rank {r}: the strain damages");
+            stepper.stresses(&mut s, false);
+            let (calls, _, bytes) = stepper.profile().of(super::Stage::Exchange);
+            let without = 32 * others + energies(&stepper);
+            assert_eq!((calls, bytes), (2, (shared + without) as f64), "rank {r}: without");
+        });
+    }
+
     /// Every rank's crack candidates reach every rank in rank order
     /// (particle order, as one rank finds them), whole (a tip and its flag
     /// too), with the bytes received from the others; none is one rank's
@@ -2491,6 +2634,12 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
             assert!(halo > 0);
             let (calls, _, bytes) = stepper.profile().of(super::Stage::Exchange);
             assert_eq!((calls, bytes), (2, halo as f64), "rank {r}: the halo");
+            // The sums over the ranks' own particles and points: bitwise the one-rank sums.
+            let f = |i: usize| (i as f64 * 0.37).sin() + 1e-3 * i as f64;
+            for (particles, len) in [(true, n), (false, nq)] {
+                let (got, one) = (stepper.sum(particles, f), super::deterministic_sum(len, f));
+                assert_eq!(got.to_bits(), one.to_bits(), "rank {r}: the sum over {len}");
+            }
             stepper.gather(&mut s);
             let (others, others_q) = (n - part.particles[r].len(), nq - part.points[r].len());
             let energies = if stepper.energy_of.is_some() { 8 * others_q } else { 0 };
