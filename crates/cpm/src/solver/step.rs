@@ -2751,6 +2751,7 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
             for u in s.cracks.u.iter_mut() {
                 *u = Vector2::new(3e-8, 1e-8);
             }
+            let start = s.clone();
             let mut a = Stepper::new(&model, dt);
             let mut b = Stepper::new(&quiet, dt);
             a.rebuild(&s.cracks);
@@ -2864,6 +2865,45 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
             assert_eq!((calls, bytes), (1, insertion as f64), "{name}");
             // One rank gathers no candidates from others.
             assert_eq!(a.profile().of(super::Stage::Exchange).0, 0, "{name}");
+            // On two ranks (threads) the same step: the same cracks and
+            // motion, and one exchange more than the quiet step's, which
+            // brings the other rank's particles' kappa and the candidates
+            // it found; beside it the step's stress pass shares the
+            // Cauchy stress (Rankine) or the strain (stability) that the
+            // quiet one does not keep.
+            let part = crate::par::Partition::new(&model, 2);
+            let runs = crate::par::Threads::run(2, |comm| {
+                let exchange = |st: &Stepper<2>| st.profile().of(super::Stage::Exchange);
+                let (mut sa, mut sb) = (start.clone(), start.clone());
+                let mut a2 = Stepper::new(&model, dt);
+                let mut b2 = Stepper::new(&quiet, dt);
+                for (st, s) in [(&mut a2, &sa), (&mut b2, &sb)] {
+                    st.distribute(comm, part.clone());
+                    st.rebuild(&s.cracks);
+                }
+                a2.compute_forces(&mut sa, false);
+                b2.compute_forces(&mut sb, false);
+                let (a0, b0) = (exchange(&a2), exchange(&b2));
+                a2.step(&mut sa);
+                b2.step(&mut sb);
+                let (a1, b1) = (exchange(&a2), exchange(&b2));
+                ((a1.0 - a0.0, a1.2 - a0.2), (b1.0 - b0.0, b1.2 - b0.2), sa)
+            });
+            let nq = model.quadrature.len();
+            for (rank, (checked, quiet_step, sa)) in runs.into_iter().enumerate() {
+                let own = &part.particles[rank];
+                let others = found.iter().filter(|c| !own.contains(&c.particle)).count();
+                let points = 32 * (nq - part.points[rank].len());
+                let gathered = 8 * (n - own.len()) + super::Candidate::<2>::FLAT * 8 * others;
+                assert!(others > 0, "{name}, rank {rank}: the other rank finds candidates");
+                assert_eq!(
+                    checked,
+                    (quiet_step.0 + 1, quiet_step.1 + (points + gathered) as f64),
+                    "{name}, rank {rank}: the exchanges of a step that checks"
+                );
+                assert!(sa.cracks == s.cracks, "{name}, rank {rank}: the cracks inserted");
+                assert_eq!((&sa.u, &sa.v), (&s.u, &s.v), "{name}, rank {rank}");
+            }
         }
     }
 
