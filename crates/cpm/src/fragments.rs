@@ -1003,6 +1003,44 @@ mod tests {
             }
         }
         assert!(cut > 50, "{cut} links cut");
+        // A piece of any length: one point's piece stretched to 1.6 mm
+        // along its crack, the only one open, cuts the links it crosses
+        // four supports from its midpoint as well as beside it.
+        let mut state = State::initial(&model);
+        let p = nearest(&model, c, |_| true);
+        let x = model.particles.position[p];
+        insert(
+            &model,
+            &mut state.cracks,
+            p,
+            x - normal * normal.dot(&(x - c)),
+            normal,
+            0.0,
+            CrackKind::Nucleation,
+            3e8,
+            100.0,
+            Vector2::zeros(),
+        );
+        let long = &mut state.cracks.points[0];
+        long.reach = [c - t * 0.8e-3, c + t * 0.8e-3];
+        long.delta_max = 2.0 * long.open_at(&law);
+        let (a, b) = ([long.reach[0].x, long.reach[0].y], [long.reach[1].x, long.reach[1].y]);
+        let mut labels = Labels::new(&model);
+        labels.update(&model, &state);
+        let (mut cut, mut far) = (0, 0);
+        for i in 0..model.particles.len() {
+            for l in labels.offsets[i] as usize..labels.offsets[i + 1] as usize {
+                let j = labels.partners[l] as usize;
+                let crossed = super::cuts(pos(i), pos(j), a, b);
+                assert_eq!(labels.cut[l], crossed, "the link {i}-{j} and the long piece");
+                cut += usize::from(crossed);
+                far += usize::from(crossed && (model.particles.position[i] - c).norm() > 4.0 * 0.2e-3);
+            }
+        }
+        assert!(
+            cut > 40 && far > 0,
+            "{cut} links cut, {far} of them far from the midpoint"
+        );
     }
 
     /// Three cracks along x = 1 mm, fully open, cut the plate in two; the
