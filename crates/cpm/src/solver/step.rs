@@ -2463,10 +2463,14 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         let mut s1 = s0.clone();
         one.compute_forces(&mut s1, true);
         let e = &one.enrichment;
-        let work = |k: usize| {
-            (e.crack_offsets[k + 1] - e.crack_offsets[k]) as usize
-                + (e.jump_by_crack_offsets[k + 1] - e.jump_by_crack_offsets[k]) as usize
-                + 1
+        // A crack's work with each of its three terms (its points' entries,
+        // its cohesive entries, itself) counted or not.
+        let work = |terms: [usize; 3]| {
+            move |k: usize| {
+                terms[0] * (e.crack_offsets[k + 1] - e.crack_offsets[k]) as usize
+                    + terms[1] * (e.jump_by_crack_offsets[k + 1] - e.jump_by_crack_offsets[k]) as usize
+                    + terms[2]
+            }
         };
         let stage = bytes_of(&e.crack_offsets)
             + bytes_of(&e.crack_point)
@@ -2476,10 +2480,17 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
             + bytes_of(&e.jump_by_crack_coef)
             + 2 * 16 * cracks
             + 2 * 16 * cracks;
-        let mut differs = false;
-        for ranks in [2, 3] {
-            let cuts = balanced(cracks, ranks, 1, work);
-            differs |= cuts != balanced(cracks, ranks, 1, |_| 1);
+        // Each entry term moves a cut at some rank count: the test can
+        // tell. (The crack's own unit, a floor for a crack without entries,
+        // moves none here: these cracks stream 20-68 entries each.)
+        let mut moved = [false; 3];
+        for ranks in 2..=6 {
+            let cuts = balanced(cracks, ranks, 1, work([1, 1, 1]));
+            for (t, m) in moved.iter_mut().enumerate() {
+                let mut terms = [1; 3];
+                terms[t] = 0;
+                *m |= cuts != balanced(cracks, ranks, 1, work(terms));
+            }
             let part = Partition::new(&model, ranks);
             let got = Threads::run(ranks, |comm| {
                 let mut s = s0.clone();
@@ -2522,10 +2533,7 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
                 );
             }
         }
-        assert!(
-            differs,
-            "the cut by the entries is the cut by count: the test cannot tell them apart"
-        );
+        assert_eq!(moved, [true, true, false], "the terms that move a cut");
     }
 
     /// On two ranks (threads) a stress pass with Mazars damage and its
