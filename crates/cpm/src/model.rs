@@ -174,6 +174,8 @@ pub struct FractureModel {
     /// Enrichments (crack lines) a particle may hold: [`MAX_ENRICHMENTS`],
     /// or [`ENRICHMENTS_WITH_BRANCHING`] with branching.
     pub enrichments: usize,
+    /// The mass of the enriched degrees of freedom.
+    pub enriched_mass: crate::crack::enrichment::EnrichedMass,
 }
 
 /// When and how a running tip splits in two under the crack-tip rule
@@ -801,6 +803,7 @@ fn fracture_model(f: &Fracture, case: &Case, model: &Model<2>, nearest: &[u32]) 
         } else {
             MAX_ENRICHMENTS
         },
+        enriched_mass: case.discretization.enriched_mass,
     }
 }
 

@@ -1010,6 +1010,7 @@ where
             })?;
         }
         let mut stepper = Stepper::scheduled(model, plan.schedule);
+        stepper.bound_block_mass(plan.critical.dt_critical);
         if comm.size() > 1 {
             stepper.distribute(comm, crate::par::Partition::new(model, comm.size()));
         }

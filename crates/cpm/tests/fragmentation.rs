@@ -618,7 +618,9 @@ fn b7_reduced_the_more_heterogeneous_material_breaks_into_fewer_fragments() {
 /// but 300 MPa on a weak line at the centre, so it cracks alone): its
 /// opening follows the 1D wave solution `delta' = 2 (E eps_dot t - t(delta)) / (rho c)`
 /// from its nucleation at `sigma_c / (E eps_dot)`; the times to full opening
-/// agree within 10 %. (Measured: 21.71 ns after nucleation against 22.64 ns.)
+/// agree within 10 % with either enriched mass, and the block mass, which
+/// gives each side of the crack its own kinetic energy, comes closer
+/// (docs/fragmentation.md, "The enriched mass").
 #[test]
 fn a_single_crack_opens_as_the_one_dimensional_wave_solution_says() {
     let text = r#"
@@ -649,27 +651,8 @@ weak_lines = [{ from = [0.005, -0.001], to = [0.005, 0.001], factor = 0.2 }]
 end = 4.0e-8
 dt = 1.818e-11
 "#;
-    let case = cpm::Case::from_text("bar.toml", text, &[]).expect("valid");
-    let model = cpm::build(&case).expect("model");
-    let plan = cpm::run::plan(&case, &model, rayon::current_num_threads());
-    let mut s = cpm::solver::State::initial(&model);
-    let mut st = cpm::solver::Stepper::new(&model, plan.dt);
-    st.initialize(&mut s);
     let (rho, rate) = (2750.0, 1e5);
     let delta_c = 2.0 * G_C / SIGMA_C;
-    let mut t_sim = None;
-    for _ in 0..plan.steps {
-        st.step(&mut s);
-        let p = &s.cracks.points;
-        if t_sim.is_none() && !p.is_empty() {
-            let mean = p.iter().map(|q| q.delta_max).sum::<f64>() / p.len() as f64;
-            if mean >= delta_c {
-                t_sim = Some(s.time);
-            }
-        }
-    }
-    assert_eq!(s.cracks.list.iter().filter(|c| c.is_primary()).count(), 1, "one crack");
-    let t_sim = t_sim.expect("the crack opened fully");
     // The 1D solution, explicit Euler at 1 ps.
     let z = rho * (E / rho).sqrt();
     let t_n = SIGMA_C / (E * rate);
@@ -679,13 +662,48 @@ dt = 1.818e-11
         d = (d + h * 2.0 * (E * rate * t - traction) / z).max(0.0);
         t += h;
     }
-    println!(
-        "single crack: fully open {:.2} ns after nucleation (1D solution {:.2} ns)",
-        1e9 * (t_sim - t_n),
-        1e9 * (t - t_n)
+    let opening = |mass: &str| {
+        let sets = [format!("discretization.enriched_mass={mass}")];
+        let case = cpm::Case::from_text("bar.toml", text, &sets).expect("valid");
+        let model = cpm::build(&case).expect("model");
+        let plan = cpm::run::plan(&case, &model, rayon::current_num_threads());
+        let mut s = cpm::solver::State::initial(&model);
+        let mut st = cpm::solver::Stepper::new(&model, plan.dt);
+        st.bound_block_mass(plan.critical.dt_critical);
+        st.initialize(&mut s);
+        let mut t_sim = None;
+        for _ in 0..plan.steps {
+            st.step(&mut s);
+            let p = &s.cracks.points;
+            if t_sim.is_none() && !p.is_empty() {
+                let mean = p.iter().map(|q| q.delta_max).sum::<f64>() / p.len() as f64;
+                if mean >= delta_c {
+                    t_sim = Some(s.time);
+                }
+            }
+        }
+        assert_eq!(s.cracks.list.iter().filter(|c| c.is_primary()).count(), 1, "one crack");
+        let t_sim = t_sim.expect("the crack opened fully");
+        println!(
+            "single crack, {mass} enriched mass: fully open {:.2} ns after nucleation (1D solution {:.2} ns)",
+            1e9 * (t_sim - t_n),
+            1e9 * (t - t_n)
+        );
+        let rel = ((t_sim - t_n) - (t - t_n)).abs() / (t - t_n);
+        assert!(
+            rel < 0.1,
+            "{mass}: time to full opening differs by {:.1} %",
+            100.0 * rel
+        );
+        rel
+    };
+    let (lumped, block) = (opening("lumped"), opening("block"));
+    assert!(
+        block < lumped,
+        "the block mass must open the crack closer to the 1D solution: {:.2} % against {:.2} % lumped",
+        100.0 * block,
+        100.0 * lumped
     );
-    let rel = ((t_sim - t_n) - (t - t_n)).abs() / (t - t_n);
-    assert!(rel < 0.1, "time to full opening differs by {:.1} %", 100.0 * rel);
 }
 
 /// A ring with `[time] dt_until` resumed from a checkpoint written in its

@@ -8,6 +8,7 @@ pub mod tree;
 pub use diagnostic::{CaseErrors, Diagnostic, Source, Span};
 
 pub use crate::crack::cohesive::{Cohesive, CohesiveLaw};
+use crate::crack::enrichment::EnrichedMass;
 pub use crate::crack::obscuration::{Obscuration, WaveSpeed};
 pub use crate::crack::rules::{Criterion, Propagation};
 use crate::geometry::{EdgeTag, Lattice, Notch, QuadratureRule, Shape, P2};
@@ -273,6 +274,8 @@ pub struct Discretization {
     /// Each background cell is split into `n x n` quadrature cells; `None`
     /// takes the default of [`Case::cell_division`].
     pub cell_division: Option<usize>,
+    /// The mass of the enriched degrees of freedom.
+    pub enriched_mass: EnrichedMass,
 }
 
 /// `[initial_velocity]`.
@@ -1422,6 +1425,9 @@ fn read_discretization(
             );
         }
     }
+    let enriched_mass = t
+        .choice(r, "enriched_mass", &["lumped", "block"], Some(0))
+        .map(|i| [EnrichedMass::Lumped, EnrichedMass::Block][i]);
     t.finish(r);
     Some(Discretization {
         spacing: spacing?,
@@ -1430,6 +1436,7 @@ fn read_discretization(
         jitter: jitter?,
         quadrature: quadrature?,
         cell_division: cell_division?,
+        enriched_mass: enriched_mass?,
     })
 }
 
@@ -1830,6 +1837,30 @@ mod tests {
         assert!(msg.contains("did you mean `density`?"), "{msg}");
         let line = DEFAULT_CASE.lines().position(|l| l.starts_with("density")).unwrap() + 1;
         assert!(msg.contains(&format!("t.toml:{line}:")), "{msg}");
+    }
+
+    /// `[discretization] enriched_mass`: lumped by default, `block` read,
+    /// anything else refused with the key and the choices named.
+    #[test]
+    fn the_enriched_mass_is_lumped_unless_the_block_is_asked_for() {
+        let read = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            Case::from_text("t.toml", DEFAULT_CASE, &sets)
+        };
+        let mass = |sets: &[&str]| {
+            read(sets)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .discretization
+                .enriched_mass
+        };
+        assert_eq!(mass(&[]), EnrichedMass::Lumped);
+        assert_eq!(mass(&["discretization.enriched_mass=lumped"]), EnrichedMass::Lumped);
+        assert_eq!(mass(&["discretization.enriched_mass=block"]), EnrichedMass::Block);
+        let msg = read(&["discretization.enriched_mass=consistent"])
+            .expect_err("must fail")
+            .to_string();
+        assert!(msg.contains("`discretization.enriched_mass`"), "{msg}");
+        assert!(msg.contains("lumped") && msg.contains("block"), "{msg}");
     }
 
     #[test]

@@ -18,7 +18,7 @@ use super::scatter::Scatter;
 use super::state::Schedule;
 use super::state::{Energy, State};
 use super::{deterministic_sum, deterministic_vector_sum};
-use crate::crack::enrichment::Enrichment;
+use crate::crack::enrichment::{EnrichedMass, Enrichment};
 use crate::crack::initiation::{apply_rules, candidates, Candidate, Tips};
 use crate::crack::{insert, seed_notches, InsertArgs};
 use crate::dim::{Dim, Dimension};
@@ -35,6 +35,10 @@ static SERIAL: Serial = Serial;
 
 /// Particles or points per parallel task: large enough to amortise scheduling.
 const MIN_LEN: usize = 512;
+/// The largest `|m_c| / m_I` a coupled block ever takes
+/// ([`EnrichedMass::Block`]): the block's condition number `(1 + L) /
+/// (1 - L)` stays below 66 however short the step.
+const BLOCK_CAP: f64 = 0.97;
 
 /// Every rank's crack candidates, in rank order (the ranks' particle
 /// ranges ascend: particle order, as one rank finds them), and the bytes
@@ -345,6 +349,10 @@ where
     /// On one rank, the internal forces scattered by the stress pass (its
     /// blocks, for the thread count it was built for).
     scatter: Option<(usize, Scatter<D>)>,
+    /// Under [`EnrichedMass::Block`], the largest `|m_c| / m_I` a coupled
+    /// block takes ([`Stepper::bound_block_mass`]); 0 keeps the lumped
+    /// masses.
+    block_limit: f64,
 }
 
 /// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
@@ -444,7 +452,27 @@ where
             halo: None,
             work_terms: Vec::new(),
             scatter: None,
+            block_limit: 0.0,
         }
+    }
+
+    /// Bounds the coupling of [`EnrichedMass::Block`] so that the steps of
+    /// the schedule stay stable where the lumped masses' critical step is
+    /// `dt_critical`: a block `[[m, m_c], [m_c, m]]` with `|m_c| <= L m` is
+    /// at least `(1 - L)` times its lumped diagonal, so the highest
+    /// frequency grows at most by `1 / sqrt(1 - L)` and a step `dt` stays
+    /// below the critical one while `L <= 1 - (dt / dt_critical)^2` (0.84
+    /// at the fracture default `cfl = 0.4`), capped at [`BLOCK_CAP`].
+    /// Without the call, or with a step at or above `dt_critical`, the
+    /// lumped masses are kept.
+    pub fn bound_block_mass(&mut self, dt_critical: f64) {
+        let dt = self.schedule.first.max(self.schedule.then);
+        let ratio = dt / dt_critical;
+        self.block_limit = if ratio.is_finite() && ratio < 1.0 {
+            (1.0 - ratio * ratio).min(BLOCK_CAP)
+        } else {
+            0.0
+        };
     }
 
     /// Spreads the stress and force passes over the ranks of `comm`, each
@@ -1076,6 +1104,50 @@ where
             }
             self.profile.add(Stage::Exchange, since, bytes);
         }
+        if kick {
+            self.block_kick(s, half);
+        }
+    }
+
+    /// The coupling mass `m_c` of enrichment `k` where
+    /// [`EnrichedMass::Block`] couples it with its particle: the particle
+    /// holds that enrichment only and none of its components is
+    /// prescribed; `m_c` is clamped to `block_limit m_I` in size
+    /// ([`Stepper::bound_block_mass`]: a crack leaving little of the
+    /// support's weight on its far side would else make the block near
+    /// singular and its frequency unbounded). `None`: the lumped masses.
+    fn coupling(&self, s: &State<D>, k: usize) -> Option<f64> {
+        let fr = self.model.fracture.as_ref()?;
+        if fr.enriched_mass != EnrichedMass::Block || self.block_limit <= 0.0 {
+            return None;
+        }
+        let i = s.cracks.list[k].particle as usize;
+        let mc = *self.enrichment.momentum_mass.get(k)?;
+        let m = self.model.particles.mass[i];
+        let limit = self.block_limit * m;
+        (s.cracks.count[i] == 1 && self.driven[i] == 0).then_some(mc.clamp(-limit, limit))
+    }
+
+    /// Under the block mass, turns the lumped half kicks `half f / m` just
+    /// given to each coupled particle and enrichment into the block's
+    /// `half M^-1 [f, f~]` (in enrichment order; every rank holds all the
+    /// forces and velocities here, so all compute the same).
+    fn block_kick(&self, s: &mut State<D>, half: f64) {
+        if half == 0.0 || s.cracks.list.is_empty() {
+            return;
+        }
+        let mass = &self.model.particles.mass;
+        for k in 0..s.cracks.list.len() {
+            if let Some(mc) = self.coupling(s, k) {
+                let i = s.cracks.list[k].particle as usize;
+                let (m, f, g) = (mass[i], s.force[i], s.cracks.force[k]);
+                let det = m * m - mc * mc;
+                let a = (f * m - g * mc) / det;
+                let b = (g * m - f * mc) / det;
+                s.v[i] += (a - f / m) * half;
+                s.cracks.v[k] += (b - g / m) * half;
+            }
+        }
     }
 
     /// One step, of the schedule's length at the state's step.
@@ -1092,7 +1164,8 @@ where
         let t1 = self.schedule.time(s.step + 1);
 
         // Pass 1: kick + drift (of the rank's own particles when only
-        // the halo is exchanged, else of all).
+        // the halo is exchanged, else of all; with cracks only the latter).
+        self.block_kick(s, half);
         let since = Instant::now();
         let whole = self.halo.is_none();
         let own = if whole { 0..mass.len() } else { self.own_particles() };
@@ -1390,7 +1463,25 @@ where
         let enriched = (0..c.list.len()).fold(SVector::from([-0.0, -0.0]), |acc, k| {
             acc + both(mass[c.list[k].particle as usize], &c.v[k], &c.force[k], 0)
         });
-        let sum = standard + enriched;
+        // Under the block mass, each coupled pair's block forms less the
+        // lumped ones summed above: `m_c v . v~`, and the staggered form
+        // with the block's accelerations.
+        let coupled = (0..c.list.len()).fold(SVector::from([-0.0, -0.0]), |acc, k| {
+            let Some(mc) = self.coupling(s, k) else {
+                return acc;
+            };
+            let i = c.list[k].particle as usize;
+            let (m, v, w, f, g) = (mass[i], &s.v[i], &c.v[k], &s.force[i], &c.force[k]);
+            let det = m * m - mc * mc;
+            let (a, b) = ((f * m - g * mc) / det, (g * m - f * mc) / det);
+            let (lo, hi) = (0.5 * before, 0.5 * after);
+            let block = 0.5
+                * (m * (v - a * lo).dot(&(v + a * hi))
+                    + m * (w - b * lo).dot(&(w + b * hi))
+                    + mc * ((v - a * lo).dot(&(w + b * hi)) + (w - b * lo).dot(&(v + a * hi))));
+            acc + SVector::from([mc * v.dot(w), block - product(m, v, f, 0) - product(m, w, g, 0)])
+        });
+        let sum = standard + enriched + coupled;
         (sum[0], sum[1])
     }
 
@@ -2938,5 +3029,142 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         assert_eq!(s.cracks.v, r.cracks.v);
         resumed.profile_mut().add_seconds(super::Stage::History, 0.5, 10);
         assert_eq!(resumed.profile().of(super::Stage::History), (1, 0.5, 10.0));
+    }
+
+    /// The block enriched mass on a free cracked plate: unbounded it is
+    /// the lumped one; bounded for `dt = 0.4 dt_critical` its coupling is
+    /// `m_c` clamped to `0.84 m` (particles with one enrichment only); a
+    /// half kick moves each coupled pair by the block's inverse,
+    /// `[[m, m_c], [m_c, m]] [dv, dv~] = half [f, f~]`, and every other
+    /// degree of freedom by `half f / m`; stepped, it conserves the block's
+    /// momentum `sum m v + sum m_c v~` (the lumped masses' alone drifts)
+    /// and balances its energy.
+    #[test]
+    fn a_block_mass_kicks_each_coupled_pair_by_its_inverse_and_conserves_its_momentum() {
+        // Branching lets a particle hold more than one enrichment.
+        let model = plate_case(
+            "",
+            "criterion = \"rankine\"\npropagation = \"tip\"\nbranching_speed = 0.5",
+            "",
+            &["discretization.enriched_mass=block"],
+        );
+        let mass = &model.particles.mass;
+        let mut s = State::initial(&model);
+        crack_the_middle(&model, &mut s.cracks);
+        // A second crack, across the first: the particles both cut hold
+        // two enrichments and keep the lumped masses.
+        let p = nearest(&model, origin(&model) + Vector2::new(1.05e-3, 5.5e-4), |j| {
+            s.cracks.count[j] == 0
+        });
+        let at = model.particles.position[p];
+        crack_at(
+            &model,
+            &mut s.cracks,
+            p,
+            at,
+            Vector2::new(0.0, 1.0),
+            CrackKind::Nucleation,
+        );
+        for (i, x) in model.particles.position.iter().enumerate() {
+            s.v[i] = Vector2::new(0.2 + 1e2 * x[1], -0.1 + 5e1 * x[0]);
+            s.force[i] = Vector2::new(3.0 * (i % 7) as f64, -2.0 * (i % 5) as f64);
+        }
+        for k in 0..s.cracks.v.len() {
+            s.cracks.v[k] = Vector2::new(0.03 * (k % 4) as f64, -0.02);
+            s.cracks.force[k] = Vector2::new(-1.0, 2.0 * (k % 3) as f64);
+        }
+        let dt = 1e-9;
+        let mut stepper = Stepper::new(&model, dt);
+        stepper.rebuild(&s.cracks);
+        let n = s.cracks.list.len();
+        assert!((0..n).all(|k| stepper.coupling(&s, k).is_none()));
+        stepper.bound_block_mass(dt / 0.4);
+        assert!((stepper.block_limit - 0.84).abs() < 1e-12, "{}", stepper.block_limit);
+        let mc: Vec<Option<f64>> = (0..n).map(|k| stepper.coupling(&s, k)).collect();
+        let (mut coupled, mut clamped) = (0, 0);
+        for (k, c) in mc.iter().enumerate() {
+            let i = s.cracks.list[k].particle as usize;
+            let full = stepper.enrichment.momentum_mass[k];
+            match c {
+                Some(c) => {
+                    coupled += 1;
+                    assert_eq!(s.cracks.count[i], 1);
+                    assert!(c.abs() <= 0.84 * mass[i] * (1.0 + 1e-15));
+                    if full.abs() > 0.84 * mass[i] {
+                        clamped += 1;
+                        assert_eq!(*c, 0.84 * mass[i] * full.signum());
+                    } else {
+                        assert_eq!(*c, full);
+                    }
+                }
+                None => assert!(s.cracks.count[i] > 1, "enrichment {k}"),
+            }
+        }
+        assert!(coupled > 0 && coupled < n, "{coupled} of {n} coupled");
+        assert!(clamped > 0 && clamped < coupled, "{clamped} of {coupled} clamped");
+        // The lumped half kick, then the block's correction.
+        let half = 0.5 * dt;
+        let mut k1 = s.clone();
+        k1.v.iter_mut()
+            .zip(&k1.force)
+            .zip(mass)
+            .for_each(|((v, f), m)| *v += f * (half / m));
+        for k in 0..n {
+            let m = mass[s.cracks.list[k].particle as usize];
+            let g = k1.cracks.force[k];
+            k1.cracks.v[k] += g * (half / m);
+        }
+        let lumped = k1.clone();
+        stepper.block_kick(&mut k1, half);
+        let mut pairs = vec![None; mass.len()];
+        for (k, c) in mc.iter().enumerate() {
+            if let Some(c) = c {
+                pairs[s.cracks.list[k].particle as usize] = Some((k, *c));
+            }
+        }
+        let mut moved = 0;
+        for i in 0..mass.len() {
+            let dv = k1.v[i] - s.v[i];
+            match pairs[i] {
+                None => assert_eq!(k1.v[i], lumped.v[i], "particle {i}"),
+                Some((k, c)) => {
+                    let dw = k1.cracks.v[k] - s.cracks.v[k];
+                    let (f, g) = (s.force[i] * half, s.cracks.force[k] * half);
+                    let scale = f.norm() + g.norm();
+                    assert!((dv * mass[i] + dw * c - f).norm() <= 1e-12 * scale, "particle {i}");
+                    assert!((dv * c + dw * mass[i] - g).norm() <= 1e-12 * scale, "particle {i}");
+                    if (k1.v[i] - lumped.v[i]).norm() > 0.1 * dv.norm() {
+                        moved += 1;
+                    }
+                }
+            }
+        }
+        // The block differs from the lumped kick but where the crack halves
+        // the support (`m_c` near 0).
+        assert!(2 * moved > coupled, "{moved} of {coupled} moved by a tenth");
+        for k in 0..n {
+            if mc[k].is_none() {
+                assert_eq!(k1.cracks.v[k], lumped.cracks.v[k], "enrichment {k}");
+            }
+        }
+        // Stepped from the forces of its state.
+        let block_momentum = |stepper: &Stepper<2>, s: &State<2>| {
+            (0..n).fold(stepper.standard_momentum(s), |p, k| match stepper.coupling(s, k) {
+                Some(c) => p + s.cracks.v[k] * c,
+                None => p,
+            })
+        };
+        stepper.initialize(&mut s);
+        let (p0, q0) = (block_momentum(&stepper, &s), stepper.standard_momentum(&s));
+        for _ in 0..40 {
+            stepper.step(&mut s);
+        }
+        assert_eq!(s.cracks.list.len(), n, "no crack inserted");
+        let (p1, q1) = (block_momentum(&stepper, &s), stepper.standard_momentum(&s));
+        let scale = (0..mass.len()).map(|i| mass[i] * s.v[i].norm()).sum::<f64>();
+        assert!((p1 - p0).norm() <= 1e-13 * scale, "{p0} -> {p1} (scale {scale:e})");
+        assert!((q1 - q0).norm() > 1e-9 * scale, "{q0} -> {q1}: the block must act");
+        let e = stepper.energy(&s);
+        assert!(e.balance_error.abs() < 1e-6, "balance error {:e}", e.balance_error);
     }
 }
