@@ -614,16 +614,9 @@ fn b7_reduced_the_more_heterogeneous_material_breaks_into_fewer_fragments() {
     );
 }
 
-/// One crack in a bar stretched at 1e5 /s (the B5 material; strength 1.5 GPa
-/// but 300 MPa on a weak line at the centre, so it cracks alone): its
-/// opening follows the 1D wave solution `delta' = 2 (E eps_dot t - t(delta)) / (rho c)`
-/// from its nucleation at `sigma_c / (E eps_dot)`; the times to full opening
-/// agree within 10 % with either enriched mass, and the block mass, which
-/// gives each side of the crack its own kinetic energy, comes closer
-/// (docs/fragmentation.md, "The enriched mass").
-#[test]
-fn a_single_crack_opens_as_the_one_dimensional_wave_solution_says() {
-    let text = r#"
+/// One crack in a bar stretched at 1e5 /s: the B5 material, strength 1.5
+/// GPa but 300 MPa on a weak line at the centre, so it cracks alone.
+const ONE_CRACK_BAR: &str = r#"
 name = "one-crack-bar"
 [geometry]
 shape = "rectangle"
@@ -651,6 +644,17 @@ weak_lines = [{ from = [0.005, -0.001], to = [0.005, 0.001], factor = 0.2 }]
 end = 4.0e-8
 dt = 1.818e-11
 "#;
+
+/// One crack in a bar stretched at 1e5 /s (the B5 material; strength 1.5 GPa
+/// but 300 MPa on a weak line at the centre, so it cracks alone): its
+/// opening follows the 1D wave solution `delta' = 2 (E eps_dot t - t(delta)) / (rho c)`
+/// from its nucleation at `sigma_c / (E eps_dot)`; the times to full opening
+/// agree within 10 % with either enriched mass, and the block mass, which
+/// gives each side of the crack its own kinetic energy, comes closer
+/// (docs/fragmentation.md, "The enriched mass").
+#[test]
+fn a_single_crack_opens_as_the_one_dimensional_wave_solution_says() {
+    let text = ONE_CRACK_BAR;
     let (rho, rate) = (2750.0, 1e5);
     let delta_c = 2.0 * G_C / SIGMA_C;
     // The 1D solution, explicit Euler at 1 ps.
@@ -703,6 +707,44 @@ dt = 1.818e-11
         "the block mass must open the crack closer to the 1D solution: {:.2} % against {:.2} % lumped",
         100.0 * block,
         100.0 * lumped
+    );
+}
+
+/// `[discretization] enriched_mass = "block"` reaches the stepper of a
+/// run (`run::run` bounds its coupling by the plan's critical step): the
+/// one-crack bar's run, stopped at 30 ns while its crack opens (fully open
+/// at 33-34 ns), differs from the lumped one in its dissipation and
+/// balances its energy as well.
+#[test]
+fn a_run_with_the_block_mass_couples_its_enrichments() {
+    let run = |mass: &str| {
+        let sets = [
+            format!("discretization.enriched_mass={mass}"),
+            "time.end=3.0e-8".to_string(),
+        ];
+        let case = cpm::Case::from_text("bar.toml", ONE_CRACK_BAR, &sets).expect("valid");
+        let model = cpm::build(&case).expect("model");
+        let plan = cpm::run::plan(&case, &model, rayon::current_num_threads());
+        let dir = std::env::temp_dir().join(format!("cpm-bar-{mass}-{}", std::process::id()));
+        let s = cpm::run::run(&case, &model, &plan, &dir, &mut |_| {}).expect("run");
+        let _ = std::fs::remove_dir_all(&dir);
+        let c = s.cracks.expect("cracks");
+        println!(
+            "{mass}: dissipated {:.6e} J/m, balance error {:.2e}",
+            c.dissipated_open + c.dissipated_partly_open,
+            s.energy.balance_error
+        );
+        assert!(
+            s.energy.balance_error.abs() < 1e-6,
+            "{mass}: balance error {:e}",
+            s.energy.balance_error
+        );
+        c.dissipated_open + c.dissipated_partly_open
+    };
+    let (lumped, block) = (run("lumped"), run("block"));
+    assert!(
+        (block - lumped).abs() > 1e-3 * lumped,
+        "the block run dissipates as the lumped one: {block:e} against {lumped:e}"
     );
 }
 
