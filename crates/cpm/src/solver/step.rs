@@ -468,7 +468,8 @@ where
     pub fn bound_block_mass(&mut self, dt_critical: f64) {
         let dt = self.schedule.first.max(self.schedule.then);
         let ratio = dt / dt_critical;
-        self.block_limit = if ratio.is_finite() && ratio < 1.0 {
+        // A NaN or infinite ratio (no critical step) keeps the lumped masses.
+        self.block_limit = if ratio < 1.0 {
             (1.0 - ratio * ratio).min(BLOCK_CAP)
         } else {
             0.0
@@ -3077,6 +3078,14 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         let mut stepper = Stepper::new(&model, dt);
         stepper.rebuild(&s.cracks);
         let n = s.cracks.list.len();
+        assert!((0..n).all(|k| stepper.coupling(&s, k).is_none()));
+        // A step at the critical one, or no critical step: lumped; a short
+        // step: the cap.
+        for (critical, limit) in [(dt, 0.0), (0.0, 0.0), (f64::NAN, 0.0), (dt / 0.1, 0.97)] {
+            stepper.bound_block_mass(critical);
+            assert_eq!(stepper.block_limit, limit, "dt_critical {critical:e}");
+        }
+        stepper.bound_block_mass(dt);
         assert!((0..n).all(|k| stepper.coupling(&s, k).is_none()));
         stepper.bound_block_mass(dt / 0.4);
         assert!((stepper.block_limit - 0.84).abs() < 1e-12, "{}", stepper.block_limit);
