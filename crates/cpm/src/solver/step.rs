@@ -355,6 +355,18 @@ where
     block_limit: f64,
 }
 
+/// The accelerations `[[m, m_c], [m_c, m]]^-1 [f, g]` of a particle and its
+/// enrichment coupled by the block enriched mass (`|m_c| < m`).
+fn block_accelerations<const D: usize>(
+    m: f64,
+    mc: f64,
+    f: &SVector<f64, D>,
+    g: &SVector<f64, D>,
+) -> (SVector<f64, D>, SVector<f64, D>) {
+    let det = m * m - mc * mc;
+    ((f * m - g * mc) / det, (g * m - f * mc) / det)
+}
+
 /// Determinant of a small square matrix (Gaussian elimination, partial pivoting).
 pub fn determinant<const D: usize>(m: &SMatrix<f64, D, D>) -> f64 {
     let mut a = *m;
@@ -1134,7 +1146,7 @@ where
     /// `half M^-1 [f, f~]` (in enrichment order; every rank holds all the
     /// forces and velocities here, so all compute the same).
     fn block_kick(&self, s: &mut State<D>, half: f64) {
-        if half == 0.0 || s.cracks.list.is_empty() {
+        if half == 0.0 || self.block_limit <= 0.0 || s.cracks.list.is_empty() {
             return;
         }
         let mass = &self.model.particles.mass;
@@ -1142,9 +1154,7 @@ where
             if let Some(mc) = self.coupling(s, k) {
                 let i = s.cracks.list[k].particle as usize;
                 let (m, f, g) = (mass[i], s.force[i], s.cracks.force[k]);
-                let det = m * m - mc * mc;
-                let a = (f * m - g * mc) / det;
-                let b = (g * m - f * mc) / det;
+                let (a, b) = block_accelerations(m, mc, &f, &g);
                 s.v[i] += (a - f / m) * half;
                 s.cracks.v[k] += (b - g / m) * half;
             }
@@ -1473,8 +1483,7 @@ where
             };
             let i = c.list[k].particle as usize;
             let (m, v, w, f, g) = (mass[i], &s.v[i], &c.v[k], &s.force[i], &c.force[k]);
-            let det = m * m - mc * mc;
-            let (a, b) = ((f * m - g * mc) / det, (g * m - f * mc) / det);
+            let (a, b) = block_accelerations(m, mc, f, g);
             let (lo, hi) = (0.5 * before, 0.5 * after);
             let block = 0.5
                 * (m * (v - a * lo).dot(&(v + a * hi))
@@ -3111,6 +3120,63 @@ time_function = { kind = "ramp", start = 0.0, duration = 5e-8 }
         }
         assert!(coupled > 0 && coupled < n, "{coupled} of {n} coupled");
         assert!(clamped > 0 && clamped < coupled, "{clamped} of {coupled} clamped");
+        // The kinetic energies against sums written out: `1/2 m v.v` over
+        // every degree of freedom plus `m_c v . v~` per coupled pair; the
+        // staggered `1/2 (v - dt a / 2) . M (v + dt a / 2)` with `a = M^-1 f`,
+        // the block's inverse taken by nalgebra.
+        let (mut kinetic, mut stag) = (0.0, 0.0);
+        let half_form = |m: f64, v: &Vector2<f64>, a: &Vector2<f64>, w: &Vector2<f64>, b: &Vector2<f64>| {
+            0.5 * m * (v - a * (0.5 * dt)).dot(&(w + b * (0.5 * dt)))
+        };
+        for i in 0..mass.len() {
+            kinetic += 0.5 * mass[i] * s.v[i].norm_squared();
+        }
+        for (k, c) in mc.iter().enumerate() {
+            let i = s.cracks.list[k].particle as usize;
+            let (m, v, w, f, g) = (mass[i], s.v[i], s.cracks.v[k], s.force[i], s.cracks.force[k]);
+            kinetic += 0.5 * m * w.norm_squared();
+            match c {
+                None => stag += half_form(m, &w, &(g / m), &w, &(g / m)),
+                Some(c) => {
+                    kinetic += c * v.dot(&w);
+                    let inv = Matrix2::new(m, *c, *c, m).try_inverse().expect("a regular block");
+                    let (mut a, mut b) = (Vector2::zeros(), Vector2::zeros());
+                    for d in 0..2 {
+                        let x = inv * Vector2::new(f[d], g[d]);
+                        (a[d], b[d]) = (x[0], x[1]);
+                    }
+                    stag += half_form(m, &v, &a, &v, &a)
+                        + half_form(m, &w, &b, &w, &b)
+                        + half_form(*c, &v, &a, &w, &b)
+                        + half_form(*c, &w, &b, &v, &a);
+                }
+            }
+        }
+        let coupled_particle: Vec<bool> = {
+            let mut c = vec![false; mass.len()];
+            for (k, x) in mc.iter().enumerate() {
+                c[s.cracks.list[k].particle as usize] |= x.is_some();
+            }
+            c
+        };
+        for i in 0..mass.len() {
+            if !coupled_particle[i] {
+                let a = s.force[i] / mass[i];
+                stag += half_form(mass[i], &s.v[i], &a, &s.v[i], &a);
+            }
+        }
+        let (k, st) = stepper.kinetic_energies(&s);
+        assert!((k - kinetic).abs() <= 1e-12 * kinetic, "{k} against {kinetic}");
+        assert!((st - stag).abs() <= 1e-12 * stag, "{st} against {stag}");
+        // The lumped masses' forms differ (the block must matter here).
+        let lumped_kinetic = kinetic
+            - mc.iter().enumerate().fold(0.0, |e, (k, c)| {
+                e + c.map_or(0.0, |c| c * s.v[s.cracks.list[k].particle as usize].dot(&s.cracks.v[k]))
+            });
+        assert!(
+            (k - lumped_kinetic).abs() > 1e-9 * kinetic,
+            "{k} against lumped {lumped_kinetic}"
+        );
         // The lumped half kick, then the block's correction.
         let half = 0.5 * dt;
         let mut k1 = s.clone();
