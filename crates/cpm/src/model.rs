@@ -175,7 +175,7 @@ pub struct FractureModel {
     /// or [`ENRICHMENTS_WITH_BRANCHING`] with branching.
     pub enrichments: usize,
     /// The mass of the enriched degrees of freedom.
-    pub enriched_mass: crate::crack::enrichment::EnrichedMass,
+    pub enriched_mass: crate::crack::rules::EnrichedMass,
 }
 
 /// When and how a running tip splits in two under the crack-tip rule

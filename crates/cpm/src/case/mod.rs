@@ -8,8 +8,8 @@ pub mod tree;
 pub use diagnostic::{CaseErrors, Diagnostic, Source, Span};
 
 pub use crate::crack::cohesive::{Cohesive, CohesiveLaw};
-use crate::crack::enrichment::EnrichedMass;
 pub use crate::crack::obscuration::{Obscuration, WaveSpeed};
+use crate::crack::rules::EnrichedMass;
 pub use crate::crack::rules::{Criterion, Propagation};
 use crate::geometry::{EdgeTag, Lattice, Notch, QuadratureRule, Shape, P2};
 pub use crate::material::damage::Damage;

@@ -15,22 +15,6 @@ use crate::model::Model;
 use nalgebra::SVector;
 use rayon::prelude::*;
 
-/// The mass of an enriched degree of freedom (`[discretization]
-/// enriched_mass`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum EnrichedMass {
-    /// Row-sum lumped, `m~ = m_I` (since `psi^2 = 1`), uncoupled from the
-    /// particle's standard degree of freedom.
-    #[default]
-    Lumped,
-    /// The particle's and its one enrichment's 2 x 2 block
-    /// `[[m_I, m_c], [m_c, m_I]]`, with the coupling `m_c = int rho psi N_I`
-    /// (the row-sum of the consistent coupling): the kinetic energy of a
-    /// field that one side of the crack carries is then that side's, not
-    /// half of it (docs/fragmentation.md, "The enriched mass").
-    Block,
-}
-
 /// Derived enrichment rows.
 #[derive(Debug, Clone, Default)]
 pub struct Enrichment<const D: usize> {

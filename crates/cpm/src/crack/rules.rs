@@ -1,6 +1,7 @@
 //! The parameters of the cracking rules: which criterion starts a crack
 //! and how an existing crack grows (MODEL.md 4.2, 4.4), read from
-//! `[initiation]`.
+//! `[initiation]`, and the mass the cracks' enriched degrees of freedom
+//! carry (`[discretization] enriched_mass`).
 
 /// Crack initiation criterion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,4 +26,20 @@ pub enum Propagation {
     /// along that ray; a particle beside a crack does not crack; elsewhere
     /// the criterion nucleates new cracks.
     Tip,
+}
+
+/// The mass of an enriched degree of freedom (`[discretization]
+/// enriched_mass`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EnrichedMass {
+    /// Row-sum lumped, `m~ = m_I` (since `psi^2 = 1`), uncoupled from the
+    /// particle's standard degree of freedom.
+    #[default]
+    Lumped,
+    /// The particle's and its one enrichment's 2 x 2 block
+    /// `[[m_I, m_c], [m_c, m_I]]`, with the coupling `m_c = int rho psi N_I`
+    /// (the row-sum of the consistent coupling): the kinetic energy of a
+    /// field that one side of the crack carries is then that side's, not
+    /// half of it (docs/fragmentation.md, "The enriched mass").
+    Block,
 }
