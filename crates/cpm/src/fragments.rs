@@ -962,23 +962,29 @@ mod tests {
         assert_eq!(labels.update(&model, &state), 1);
         let (c, t) = (o + Vector2::new(1.0e-3, 0.5e-3), Vector2::new(PI / 6.0, 0.0));
         let (t, normal) = (Vector2::new(t.x.cos(), t.x.sin()), Vector2::new(-t.x.sin(), t.x.cos()));
-        let mut inserted = 0;
-        for s in [-0.8e-3, -0.4e-3, 0.0, 0.4e-3, 0.8e-3] {
-            let p = nearest(&model, c + t * s, |i| state.cracks.can_crack(i));
+        // Cracks particle `p` on the line through `c` along `t`.
+        let crack_on_line = |state: &mut State<2>, p: usize| {
             let x = model.particles.position[p];
             let on_line = x - normal * normal.dot(&(x - c));
+            let (time, kind, strength, energy) = (0.0, CrackKind::Nucleation, 3e8, 100.0);
+            let born = Vector2::zeros();
             insert(
                 &model,
                 &mut state.cracks,
                 p,
                 on_line,
                 normal,
-                0.0,
-                CrackKind::Nucleation,
-                3e8,
-                100.0,
-                Vector2::zeros(),
+                time,
+                kind,
+                strength,
+                energy,
+                born,
             );
+        };
+        let mut inserted = 0;
+        for s in [-0.8e-3, -0.4e-3, 0.0, 0.4e-3, 0.8e-3] {
+            let p = nearest(&model, c + t * s, |i| state.cracks.can_crack(i));
+            crack_on_line(&mut state, p);
             inserted += 1;
         }
         assert_eq!(inserted, 5);
@@ -1007,20 +1013,7 @@ mod tests {
         // along its crack, the only one open, cuts the links it crosses
         // four supports from its midpoint as well as beside it.
         let mut state = State::initial(&model);
-        let p = nearest(&model, c, |_| true);
-        let x = model.particles.position[p];
-        insert(
-            &model,
-            &mut state.cracks,
-            p,
-            x - normal * normal.dot(&(x - c)),
-            normal,
-            0.0,
-            CrackKind::Nucleation,
-            3e8,
-            100.0,
-            Vector2::zeros(),
-        );
+        crack_on_line(&mut state, nearest(&model, c, |_| true));
         let long = &mut state.cracks.points[0];
         long.reach = [c - t * 0.8e-3, c + t * 0.8e-3];
         long.delta_max = 2.0 * long.open_at(&law);
